@@ -1,0 +1,39 @@
+"""The `trackbench` command: one module per sub-command, each with `add_subparser`.
+
+Bad arguments or input exit 2 with one sentence on stderr; nothing else reaches stdout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from typing import NoReturn
+
+from trackbench import __version__
+from trackbench.cli import model
+from trackbench.cli.errors import EXIT_USAGE, UsageError
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_USAGE, f"{self.prog}: {message} (see {self.prog} --help)\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="trackbench", description="Operate a tracked-vehicle brake test bench.")
+    parser.add_argument("--version", action="version", version=f"trackbench {__version__}")
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    model.add_subparser(commands)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the console script; returns the process exit code."""
+    args = build_parser().parse_args(argv)
+    try:
+        code: int = args.func(args)
+    except UsageError as exc:
+        print(f"{args.prog}: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    return code

@@ -1,0 +1,43 @@
+"""A benchmark figure beside its target, and the timing helpers every suite shares."""
+
+from __future__ import annotations
+
+import statistics
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Figure:
+    """One measured figure. `better` is "lower" or "higher": which side of the target passes."""
+
+    name: str
+    value: float
+    unit: str
+    target: float
+    better: str = "lower"
+    note: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return self.value <= self.target if self.better == "lower" else self.value >= self.target
+
+    def line(self) -> str:
+        relation = "≤" if self.better == "lower" else "≥"
+        verdict = "ok  " if self.ok else "MISS"
+        note = f"  ({self.note})" if self.note else ""
+        return (
+            f"{verdict} {self.name:<52} {self.value:>12.4g} {self.unit:<6}"
+            f" target {relation} {self.target:g} {self.unit}{note}"
+        )
+
+
+def median_seconds(fn: Callable[[], object], repeats: int = 7) -> float:
+    """Median wall time of `fn` over `repeats` calls (the machines are shared and noisy)."""
+    samples = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        samples.append(time.perf_counter() - start)
+    return statistics.median(samples)
