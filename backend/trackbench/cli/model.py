@@ -37,16 +37,33 @@ def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
     evaluate.set_defaults(func=run_evaluate, prog=evaluate.prog)
 
     simulate = actions.add_parser("simulate", help="a time-domain stop, written as CSV or JSON")
-    simulate.add_argument("--road", choices=sorted(TABLE2_ROADS), default="horizontal",
-                          help="a Table 2 road (default horizontal)")  # fmt: skip
-    simulate.add_argument("--phi", type=float, nargs=2, metavar=("PHI1", "PHI2"),
-                          help="adhesion of side 1 and side 2 (overrides the road's)")  # fmt: skip
+    simulate.add_argument(
+        "--road",
+        choices=sorted(TABLE2_ROADS),
+        default="horizontal",
+        help="a Table 2 road (default horizontal)",
+    )
+    simulate.add_argument(
+        "--phi",
+        type=float,
+        nargs=2,
+        metavar=("PHI1", "PHI2"),
+        help="adhesion of side 1 and side 2 (overrides the road's)",
+    )
     simulate.add_argument("--alpha-deg", type=float, help="longitudinal slope (overrides)")
     simulate.add_argument("--beta-deg", type=float, help="lateral slope (overrides)")
-    simulate.add_argument("--pressure-mpa", type=float, default=1.0,
-                          help="brake line pressure command, held (default 1)")  # fmt: skip
-    simulate.add_argument("--initial-spindle-rpm", type=float, default=1500.0,
-                          help="spindle speed at the start of braking (default 1500)")  # fmt: skip
+    simulate.add_argument(
+        "--pressure-mpa",
+        type=float,
+        default=1.0,
+        help="brake line pressure command, held (default 1)",
+    )
+    simulate.add_argument(
+        "--initial-spindle-rpm",
+        type=float,
+        default=1500.0,
+        help="spindle speed at the start of braking (default 1500)",
+    )
     simulate.add_argument("--dt-s", type=float, default=0.005, help="time step (default 0.005)")
     simulate.add_argument("--vehicle", help="JSON file of vehicle overrides (contract keys)")
     simulate.add_argument("--format", choices=("csv", "json"), default="csv")
@@ -142,8 +159,10 @@ def columns(run: BrakingRun) -> dict[str, list[Any]]:
             cols[name.format(side + 1)] = values[:, side]
     cols["radius_m"] = run.radius_m
     cols["transfer_torque_nm"] = run.transfer_torque_nm
-    return {k: [None if isinstance(x, float) and math.isinf(x) else x for x in v.tolist()]
-            for k, v in cols.items()}  # fmt: skip
+    return {
+        k: [None if isinstance(x, float) and math.isinf(x) else x for x in v.tolist()]
+        for k, v in cols.items()
+    }
 
 
 def _to_json(run: BrakingRun) -> str:

@@ -5,6 +5,7 @@ physics.md (../shared/design) is the reference; docs/model.md says where and why
 the paper's printed formulas.
 """
 
+from trackbench.physics import ground, integrals
 from trackbench.physics.brakes import BrakeSystem, PressureLag
 from trackbench.physics.parameters import TABLE2_ROADS, ParameterError, Road, Vehicle
 from trackbench.physics.quasistatic import QuasiStatic, evaluate, evaluate_states
@@ -29,6 +30,8 @@ __all__ = [
     "Vehicle",
     "evaluate",
     "evaluate_states",
+    "ground",
+    "integrals",
     "simulate_stop",
     "speed_from_spindle_rpm",
 ]

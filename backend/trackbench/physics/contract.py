@@ -65,9 +65,7 @@ def _object(value: object, field: str, allowed: tuple[str, ...]) -> Mapping[str,
     for key in value:
         if key not in allowed:
             where = f"{field}.{key}" if field else str(key)
-            raise ContractError(
-                where, "one of the known keys " + ", ".join(allowed) + " (unknown key)"
-            )
+            raise UnknownKeyError(where, allowed)
     return value
 
 

@@ -36,16 +36,21 @@ def gravity_components(weight_n: F, alpha_rad: F, beta_rad: F) -> tuple[F, F, F]
 
 
 def pressure_centre_offsets(
-    cg_height_m: F, cg_offset_m: F, cg_lateral_offset_m: F, alpha_rad: F, beta_rad: F
+    cg_height_m: F,
+    cg_offset_m: F,
+    cg_lateral_offset_m: F,
+    normal_n: F,
+    grade_n: F,
+    lateral_n: F,
 ) -> tuple[F, F]:
-    """(x0, y0): x0 = h_g·tanα/cosβ + e (rearward), y0 = h_g·tanβ + e_lat (towards side 1).
+    """(x0, y0) from the moment balance of gravity's components about the pressure centre.
 
-    Moment balance of gravity about the pressure centre; on the paper's roads (β = 0 or α = 0)
-    this is its x0 = h_g·tanα + e and y0 = h_g·tanβ + e.
+    x0 = h_g·G_x/G_z + e = h_g·tanα/cosβ + e (rearward), y0 = h_g·G_y/G_z + e_lat = h_g·tanβ + e_lat
+    (towards side 1); on the paper's roads (β = 0 or α = 0) its x0 = h_g·tanα + e and
+    y0 = h_g·tanβ + e. Taking the components of `gravity_components` saves the trigonometry.
     """
-    x0 = cg_height_m * np.tan(alpha_rad) / np.cos(beta_rad) + cg_offset_m
-    y0 = cg_height_m * np.tan(beta_rad) + cg_lateral_offset_m
-    return x0, y0
+    lever = cg_height_m / normal_n
+    return lever * grade_n + cg_offset_m, lever * lateral_n + cg_lateral_offset_m
 
 
 def normal_loads(normal_force_n: F, y0_m: F, track_gauge_m: F) -> tuple[F, F]:

@@ -255,10 +255,15 @@ def simulate_stop(
 
     t, v, yaw_rate, heading = 0.0, float(initial_speed_mps), 0.0, 0.0
     tracks = [
-        _Track(brakes, phi * float(n), vehicle, v / vehicle.wheel_radius_m,
-               brk.PressureLag(brakes.pressure_time_constant_s))
+        _Track(
+            brakes,
+            phi * float(n),
+            vehicle,
+            v / vehicle.wheel_radius_m,
+            brk.PressureLag(brakes.pressure_time_constant_s),
+        )
         for phi, n in zip(road.phi, (loads.normal_load1, loads.normal_load2), strict=True)
-    ]  # fmt: skip
+    ]
     side1, side2 = tracks
     rows: list[tuple[float, ...]] = []
     stopped = False
@@ -273,10 +278,27 @@ def simulate_stop(
             yaw_rate, (F2 - F1) * half_b, resist_side2, resist_side1, J, dt_s
         )
         rows.append(
-            (t, v, yaw_rate, heading, side1.wheel_speed, side2.wheel_speed, side1.pressure_pa,
-             side2.pressure_pa, side1.torque_nm, side2.torque_nm, side1.locked, side2.locked,
-             fb1, fb2, F1, F2, yaw_acc, resist)
-        )  # fmt: skip
+            (
+                t,
+                v,
+                yaw_rate,
+                heading,
+                side1.wheel_speed,
+                side2.wheel_speed,
+                side1.pressure_pa,
+                side2.pressure_pa,
+                side1.torque_nm,
+                side2.torque_nm,
+                side1.locked,
+                side2.locked,
+                fb1,
+                fb2,
+                F1,
+                F2,
+                yaw_acc,
+                resist,
+            )
+        )
 
         v_next, yaw_next = v - (F1 + F2) / m * dt_s, yaw_rate + yaw_acc * dt_s
         frac = _stop_fraction(
@@ -295,9 +317,18 @@ def simulate_stop(
             break
 
     rows.append(
-        (t, v, yaw_rate, heading, side1.wheel_speed, side2.wheel_speed, side1.lag.pressure_pa,
-         side2.lag.pressure_pa, *rows[-1][8:])
-    )  # fmt: skip
+        (
+            t,
+            v,
+            yaw_rate,
+            heading,
+            side1.wheel_speed,
+            side2.wheel_speed,
+            side1.lag.pressure_pa,
+            side2.lag.pressure_pa,
+            *rows[-1][8:],
+        )
+    )
     return _assemble(vehicle, road, np.array(rows, dtype=np.float64), stopped)
 
 
