@@ -5,7 +5,7 @@ from __future__ import annotations
 import importlib
 import sys
 
-SUITES = ("benchmarks.physics",)
+SUITES = ("benchmarks.physics", "benchmarks.loadsim")
 
 
 def main() -> int:

@@ -1,0 +1,108 @@
+"""Error E between a bench channel and the vehicle's, computed one fixed way (physics.md §5).
+
+    E = (x_bench − x_vehicle)/x_vehicle           (a fraction; ×100 for %)
+
+so that a figure means the same in every run and cannot be tuned by the choice of mask:
+
+1. both series are the measured signals, sampled together (aligned in time);
+2. isolated spikes are removed from each by a Hampel filter (window 51 samples, 3 scaled MADs:
+   a sample farther than 3·1.4826·MAD from its window's median is replaced by that median) and
+   counted as `removed` — before the low-pass, which would otherwise smear a spike into its
+   neighbours;
+3. both are low-pass filtered identically (2nd-order Butterworth run forwards and backwards, so
+   without phase shift; cut-off 20 Hz);
+4. E is undefined where the vehicle's value is near zero (before braking, at standstill): samples
+   with |x_vehicle| < 10 % of that channel's peak are masked and counted as `masked`;
+5. E_max = max |E| over the rest; the RMS of x_bench − x_vehicle over the same samples is given
+   in the channel's unit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+from scipy import signal
+
+from trackbench.physics.parameters import ParameterError
+
+Array = npt.NDArray[np.float64]
+BoolArray = npt.NDArray[np.bool_]
+
+CUTOFF_HZ = 20.0  # physics.md §5: one documented cut-off
+FLOOR_FRACTION = 0.10  # physics.md §5: mask |x_vehicle| < 10 % of the channel's peak
+HAMPEL_WINDOW = 51  # physics.md §5: samples
+HAMPEL_SIGMAS = 3.0  # physics.md §5: scaled MADs
+MAD_SCALE = 1.4826  # MAD → σ for Gaussian data
+
+
+@dataclass(frozen=True, slots=True)
+class RelativeError:
+    """E of one channel; `error` is E per sample (NaN where masked)."""
+
+    error: Array
+    e_max: float  # fraction; NaN when every sample is masked
+    rms_error: float  # RMS of x_bench − x_vehicle over the unmasked samples, channel unit
+    masked: int
+    removed: int  # Hampel replacements, both series together
+    samples: int
+
+
+def hampel(
+    x: Array, window: int = HAMPEL_WINDOW, sigmas: float = HAMPEL_SIGMAS
+) -> tuple[Array, BoolArray]:
+    """(x with outliers replaced by their window median, outlier mask); the ends are reflected."""
+    if window < 3 or window % 2 == 0:
+        raise ParameterError("window", "an odd number of samples ≥ 3", window)
+    x = np.asarray(x, dtype=np.float64)
+    half = window // 2
+    if x.size <= half:
+        return x.copy(), np.zeros(x.shape, dtype=bool)
+    windows = np.lib.stride_tricks.sliding_window_view(np.pad(x, half, mode="reflect"), window)
+    median = np.median(windows, axis=1)
+    mad = np.median(np.abs(windows - median[:, None]), axis=1)
+    outlier = np.abs(x - median) > sigmas * MAD_SCALE * mad
+    return np.where(outlier, median, x), outlier
+
+
+def lowpass(x: Array, sample_rate_hz: float, cutoff_hz: float = CUTOFF_HZ) -> Array:
+    """Zero-phase 2nd-order Butterworth low-pass (forwards and backwards)."""
+    if not 0 < cutoff_hz < 0.5 * sample_rate_hz:
+        raise ParameterError(
+            "cutoff_hz", f"a cut-off in (0, {0.5 * sample_rate_hz:g}) Hz", cutoff_hz
+        )
+    sos = signal.butter(2, cutoff_hz, fs=sample_rate_hz, output="sos")
+    return np.asarray(signal.sosfiltfilt(sos, np.asarray(x, dtype=np.float64)), dtype=np.float64)
+
+
+def relative_error(
+    bench: Array,
+    vehicle: Array,
+    sample_rate_hz: float,
+    *,
+    cutoff_hz: float = CUTOFF_HZ,
+    floor_fraction: float = FLOOR_FRACTION,
+    window: int = HAMPEL_WINDOW,
+    sigmas: float = HAMPEL_SIGMAS,
+) -> RelativeError:
+    """E of one channel, steps 2–5 of the module docstring, on aligned measured series."""
+    xb, xv = np.asarray(bench, dtype=np.float64), np.asarray(vehicle, dtype=np.float64)
+    if xb.shape != xv.shape or xb.ndim != 1 or xb.size < 16:
+        raise ParameterError("series", "two aligned 1-D series of at least 16 samples", xb.shape)
+    xb, out_b = hampel(xb, window, sigmas)
+    xv, out_v = hampel(xv, window, sigmas)
+    xb, xv = lowpass(xb, sample_rate_hz, cutoff_hz), lowpass(xv, sample_rate_hz, cutoff_hz)
+    masked = np.abs(xv) < floor_fraction * np.max(np.abs(xv))
+    kept = ~masked
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        error = np.where(kept, (xb - xv) / xv, np.nan)
+    diff = (xb - xv)[kept]
+    return RelativeError(
+        error=error,
+        e_max=float(np.max(np.abs(error[kept]))) if diff.size else float("nan"),
+        rms_error=float(np.sqrt(np.mean(diff * diff))) if diff.size else float("nan"),
+        masked=int(np.count_nonzero(masked)),
+        removed=int(np.count_nonzero(out_b) + np.count_nonzero(out_v)),
+        samples=int(xb.size),
+    )

@@ -1,0 +1,141 @@
+"""`trackbench loadsim`: one side's load simulation offline — summary, CSV and a Fig. 23 plot."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+from trackbench.analysis import relative_error
+from trackbench.cli.errors import UsageError
+from trackbench.loadsim import INPUTS, VARIANTS, LoadSimRun, RunConfig, simulate, summary
+
+PRESSURES_MPA = (1.0, 2.0, 3.0)  # Section 5.3
+CSV_COLUMNS = (
+    "t_s",
+    "brake_torque_nm",
+    "omega_vehicle_rad_s",
+    "omega_bench_rad_s",
+    "motor_torque_nm",
+    "flywheel_inertia_kgm2",
+)
+
+
+def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
+    parser = commands.add_parser(
+        "loadsim", help="simulate the bench following the vehicle (one side), print a summary"
+    )
+    parser.add_argument(
+        "--input",
+        choices=INPUTS,
+        default="stop",
+        help="ramp, square (Fig. 23) or the 1500 rpm stop (default)",
+    )
+    parser.add_argument(
+        "--variant",
+        choices=VARIANTS,
+        default="d",
+        help="controller: a PI, b + torque feedforward, c + compensation module, "
+        "d + compensator (default d)",
+    )
+    parser.add_argument(
+        "--pressure-mpa", default="1", help="brake line pressure of the stop: 1, 2 or 3 (default 1)"
+    )
+    parser.add_argument(
+        "--side",
+        choices=("1", "2"),
+        default="1",
+        help="1 the low-adhesion side, 2 the high (default 1)",
+    )
+    parser.add_argument(
+        "--flywheels",
+        choices=("auto", "none"),
+        default="auto",
+        help="auto: least motor torque; none: J0 only",
+    )
+    parser.add_argument("--out", help="write the series as CSV to this file")
+    parser.add_argument("--plot", help="write a self-contained plotly HTML figure to this file")
+    parser.set_defaults(func=run, prog=parser.prog)
+
+
+def _pressure(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if value not in PRESSURES_MPA:
+        raise UsageError(f"--pressure-mpa: expected 1, 2 or 3 (Section 5.3), got {text!r}")
+    return value
+
+
+def run(args: argparse.Namespace) -> int:
+    config = RunConfig(
+        input=args.input,
+        variant=args.variant,
+        pressure_mpa=_pressure(args.pressure_mpa),
+        side=int(args.side),
+        flywheels=args.flywheels,
+    )
+    outputs = [Path(p) for p in (args.out, args.plot) if p]
+    for path in outputs:
+        if not path.parent.is_dir():
+            raise UsageError(f"cannot write {str(path)!r}: its directory does not exist")
+    result = simulate(config)
+    if args.out:
+        write_csv(result, Path(args.out))
+    if args.plot:
+        write_plot(result, Path(args.plot))
+    json.dump(summary(result), sys.stdout, allow_nan=False)
+    sys.stdout.write("\n")
+    return 0
+
+
+def write_csv(run: LoadSimRun, path: Path) -> None:
+    """The series, one row per period, columns CSV_COLUMNS."""
+    flywheel = run.choice.inertia_kgm2 - run.config.bench.base_inertia_kgm2
+    with path.open("w", newline="", encoding="utf-8") as f:
+        writer = csv.writer(f, lineterminator="\n")
+        writer.writerow(CSV_COLUMNS)
+        for row in zip(
+            run.t_s.tolist(),
+            run.brake_torque_nm.tolist(),
+            run.omega_vehicle_rad_s.tolist(),
+            run.omega_bench_rad_s.tolist(),
+            run.motor_torque_nm.tolist(),
+            strict=True,
+        ):
+            writer.writerow((*(f"{x:.9g}" for x in row), f"{flywheel:g}"))
+
+
+def write_plot(run: LoadSimRun, path: Path) -> None:
+    """Fig. 23 style: vehicle and bench speed over time, and the speed error E below."""
+    from plotly.subplots import make_subplots  # noqa: PLC0415 (only when asked: it is slow to import)
+
+    error = relative_error(
+        run.omega_bench_rad_s, run.omega_vehicle_rad_s, 1.0 / run.config.bench.period_s
+    )
+    fig = make_subplots(
+        rows=2,
+        cols=1,
+        shared_xaxes=True,
+        vertical_spacing=0.08,
+        subplot_titles=("spindle speed", "speed error E (masked near zero)"),
+    )
+    t = run.t_s
+    fig.add_scatter(x=t, y=run.omega_vehicle_rad_s, name="vehicle ω_em", row=1, col=1)
+    fig.add_scatter(x=t, y=run.omega_bench_rad_s, name="bench ω (measured)", row=1, col=1)
+    fig.add_scatter(x=t, y=100.0 * error.error, name="E", row=2, col=1)
+    cfg = run.config
+    fig.update_layout(
+        title=f"load simulation: {cfg.input}, variant ({cfg.variant}), side {cfg.side}"
+        + (f", {cfg.pressure_mpa:g} MPa" if cfg.input == "stop" else "")
+        + f" — E_max {100.0 * error.e_max:.3f} %, {error.masked} samples masked"
+    )
+    fig.update_yaxes(title_text="rad/s", row=1, col=1)
+    fig.update_yaxes(title_text="%", row=2, col=1)
+    fig.update_xaxes(title_text="t (s)", row=2, col=1)
+    fig.write_html(str(path), include_plotlyjs=True, full_html=True)

@@ -1,0 +1,212 @@
+"""Offline run of one side: input → bench plant ⇄ loop body, recorded, with its summary.
+
+The loop is the real-time one: per period the input's torque acts on the plant, the sensors
+sample, `SideLoop.step` commands the motor, the plant advances. The bench as built differs from
+the model the controllers know (`inertia_deviation`, `friction_factor`), as a real one does.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Any, Literal, NamedTuple
+
+import numpy as np
+
+from trackbench.analysis import equivalent_inertia, relative_error
+from trackbench.analysis.error import FLOOR_FRACTION, Array, BoolArray
+from trackbench.loadsim.controllers import Variant, make_controller
+from trackbench.loadsim.inertia import FlywheelChoice, select_flywheels
+from trackbench.loadsim.loop import SideLoop
+from trackbench.loadsim.plant import Bench, BenchPlant
+from trackbench.loadsim.scenarios import SPECS, InputName, TestTorque, make_input
+from trackbench.loadsim.target import VehicleWheel, WheelTarget
+from trackbench.loadsim.tuning import design
+from trackbench.physics import TABLE2_ROADS, BrakeSystem, ParameterError, Road, Vehicle
+from trackbench.physics.parameters import _finite
+
+FlywheelMode = Literal["auto", "none"]
+SETTLE_AFTER_STOP_S = 0.2  # the stop's record ends this long after both are at rest
+# assumption: the flywheel choice needs the stop's torque envelope, not its 1 ms detail
+PREDICTION_PERIOD_S = 0.01
+
+
+@dataclass(frozen=True, slots=True)
+class RunConfig:
+    """One offline run; defaults are the issue's: 1 kHz, motor lag 2 ms, sensor noise on."""
+
+    input: InputName = "stop"
+    variant: Variant = "d"
+    pressure_mpa: float = 1.0  # Section 5.3: 1, 2 or 3 MPa (the stop only)
+    side: int = 1  # 1: low-adhesion side (Table 2 φ1), 2: high
+    vehicle: Vehicle = field(default_factory=Vehicle)
+    road: Road = field(default_factory=lambda: TABLE2_ROADS["horizontal"])
+    brakes: BrakeSystem = field(default_factory=BrakeSystem)
+    bench: Bench = field(default_factory=Bench)  # the model the controllers are designed on
+    # assumption: the as-built bench differs from its model — inertia known to 1 % (a run-down
+    # test), friction 20 % above the model (it drifts with temperature and seal wear).
+    inertia_deviation: float = 0.01
+    friction_factor: float = 1.2
+    flywheels: FlywheelMode = "auto"  # "auto": select_flywheels; "none": the base inertia only
+    duration_s: float | None = None  # None: the input's own (SPECS)
+
+    def __post_init__(self) -> None:
+        if self.input not in SPECS:
+            raise ParameterError("input", "ramp, square or stop", self.input)
+        if self.flywheels not in ("auto", "none"):
+            raise ParameterError("flywheels", "auto or none", self.flywheels)
+        if not (_finite(self.inertia_deviation) and abs(self.inertia_deviation) < 0.5):
+            raise ParameterError(
+                "inertia_deviation", "a fraction in (−0.5, 0.5)", self.inertia_deviation
+            )
+        if self.duration_s is not None and not (_finite(self.duration_s) and self.duration_s > 0):
+            raise ParameterError("duration_s", "a positive duration", self.duration_s)
+
+
+@dataclass(frozen=True, slots=True)
+class LoadSimRun:
+    """Recorded series (one row per period) and what was chosen."""
+
+    config: RunConfig
+    target: WheelTarget
+    choice: FlywheelChoice
+    t_s: Array
+    brake_torque_nm: Array  # the test torque as measured
+    omega_vehicle_rad_s: Array  # ω_em of the target
+    omega_bench_rad_s: Array  # the spindle speed as measured
+    motor_torque_nm: Array  # the motor's torque acting on the spindle
+    locked: BoolArray  # the target's wheel is locked
+
+
+def predict(config: RunConfig, target: WheelTarget) -> tuple[Array, Array, Array]:
+    """The vehicle's own run of the input (an ideal bench): series of T, R and M0 (N·m)."""
+    spec = SPECS[config.input]
+    h = max(PREDICTION_PERIOD_S, config.bench.period_s)
+    source = make_input(config.input, config.brakes, config.pressure_mpa, h)
+    wheel = VehicleWheel(target, spec.initial_speed_rad_s, h)
+    n = round((config.duration_s or spec.duration_s) / h)
+    rows = np.empty((n, 3))
+    friction = config.bench.friction.torque
+    for k in range(n):
+        w = wheel.speed
+        torque = source.torque(k * h, w)
+        rows[k] = (torque, target.resistance(w), friction(w))
+        wheel.step(torque)
+    return rows[:, 0], rows[:, 1], rows[:, 2]
+
+
+def choose_flywheels(config: RunConfig, target: WheelTarget) -> FlywheelChoice:
+    """`select_flywheels` on the predicted run, or the base inertia alone."""
+    if config.flywheels == "none":
+        none = (False,) * len(config.bench.flywheels_kgm2)
+        j = config.bench.inertia(none)
+        return FlywheelChoice(none, j, float("nan"), (), True, "no flywheels asked for")
+    return select_flywheels(config.bench, target.inertia_kgm2, *predict(config, target))
+
+
+class Rig(NamedTuple):
+    """One side assembled: the loop body, the as-built plant it drives and the test input."""
+
+    loop: SideLoop
+    plant: BenchPlant
+    source: TestTorque
+    target: WheelTarget
+    choice: FlywheelChoice
+
+
+def build(config: RunConfig) -> Rig:
+    """Target, flywheel choice, controller, as-built plant and input of one side, at rest."""
+    spec = SPECS[config.input]
+    h = config.bench.period_s
+    target = WheelTarget.of(config.vehicle, config.road, config.side)
+    choice = choose_flywheels(config, target)
+    built = replace(config.bench, friction=config.bench.friction.scaled(config.friction_factor))
+    plant = BenchPlant(
+        built, choice.inertia_kgm2 * (1.0 + config.inertia_deviation), spec.initial_speed_rad_s
+    )
+    wheel = VehicleWheel(target, spec.initial_speed_rad_s, h)
+    controller = make_controller(
+        config.variant, design(config.bench, choice.inertia_kgm2), spec.initial_speed_rad_s
+    )
+    source = make_input(config.input, config.brakes, config.pressure_mpa, h)
+    return Rig(SideLoop(wheel, controller), plant, source, target, choice)
+
+
+def simulate(config: RunConfig) -> LoadSimRun:
+    """Run the closed loop over the input; the stop ends 0.2 s after bench and vehicle rest."""
+    spec = SPECS[config.input]
+    h = config.bench.period_s
+    loop, plant, source, target, choice = build(config)
+    wheel = loop.target
+    n = round((config.duration_s or spec.duration_s) / h)
+    cols: list[list[float]] = [[0.0] * n for _ in range(5)]
+    t_col, torque_col, vehicle_col, bench_col, motor_col = cols
+    locked = [False] * n
+    ends_on_rest = config.input == "stop" and config.duration_s is None
+    end = n
+    # Bound methods as locals: this loop is the offline speed figure of `make bench`.
+    torque_of, sense, loop_step, plant_step = source.torque, plant.sense, loop.step, plant.step
+    for k in range(n):
+        if k == end:
+            break
+        t = k * h
+        torque = torque_of(t, plant.speed)
+        sense(torque)
+        measured = plant.measured_torque
+        t_col[k], torque_col[k], bench_col[k] = t, measured, plant.measured_speed
+        motor_col[k], locked[k] = plant.motor_torque, wheel.locked
+        plant_step(loop_step(measured, plant.measured_speed), torque)
+        vehicle_col[k] = loop.vehicle_speed
+        if ends_on_rest and end == n and plant.speed == 0.0 and wheel.speed == 0.0:
+            end = min(n, k + round(SETTLE_AFTER_STOP_S / h))
+    end = min(end, n)
+    return LoadSimRun(
+        config=config,
+        target=target,
+        choice=choice,
+        t_s=np.array(t_col[:end]),
+        brake_torque_nm=np.array(torque_col[:end]),
+        omega_vehicle_rad_s=np.array(vehicle_col[:end]),
+        omega_bench_rad_s=np.array(bench_col[:end]),
+        motor_torque_nm=np.array(motor_col[:end]),
+        locked=np.array(locked[:end], dtype=bool),
+    )
+
+
+def inertia_window(run: LoadSimRun) -> slice:
+    """Samples for the inertia fit: from the start until the vehicle first falls below the E
+    floor or its wheel locks (the emulated inertia is J_em only while rolling)."""
+    w = run.omega_vehicle_rad_s
+    out = (np.abs(w) < FLOOR_FRACTION * np.max(np.abs(w))) | run.locked
+    stop = int(np.argmax(out)) if out.any() else w.size
+    return slice(0, stop)
+
+
+def summary(run: LoadSimRun) -> dict[str, Any]:
+    """speed_e_max, speed_rms_error_rad_s, inertia_error and the counts behind them."""
+    fs = 1.0 / run.config.bench.period_s
+    speed = relative_error(run.omega_bench_rad_s, run.omega_vehicle_rad_s, fs)
+    window = inertia_window(run)
+    w = run.omega_bench_rad_s[window]
+    net = run.brake_torque_nm[window] + np.array([run.target.resistance(x) for x in w])
+    j_sim = equivalent_inertia(run.t_s[window], w, net)
+    cfg = run.config
+    return {
+        "speed_e_max": speed.e_max,
+        "speed_rms_error_rad_s": speed.rms_error,
+        "inertia_error": j_sim / run.target.inertia_kgm2 - 1.0,
+        "masked_samples": speed.masked,
+        "removed_samples": speed.removed,
+        "samples": speed.samples,
+        "input": cfg.input,
+        "variant": cfg.variant,
+        "pressure_mpa": cfg.pressure_mpa if cfg.input == "stop" else None,
+        "side": cfg.side,
+        "vehicle_inertia_kgm2": run.target.inertia_kgm2,
+        "simulated_inertia_kgm2": j_sim,
+        "bench_inertia_kgm2": run.choice.inertia_kgm2,
+        "flywheel_inertia_kgm2": run.choice.inertia_kgm2 - cfg.bench.base_inertia_kgm2,
+        "flywheels": run.choice.reason,
+        "locked_samples": int(np.count_nonzero(run.locked)),
+        "peak_motor_torque_nm": float(np.max(np.abs(run.motor_torque_nm))),
+        "duration_s": float(run.t_s[-1]) if run.t_s.size else 0.0,
+    }

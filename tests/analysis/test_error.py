@@ -1,0 +1,57 @@
+"""E per channel (physics.md §5): masking near zero, spike removal, filtering, the inertia fit."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.testing import assert_allclose
+
+from trackbench.analysis import equivalent_inertia, hampel, lowpass, relative_error
+
+FS = 1000.0
+
+
+def stop(n: int = 5000) -> np.ndarray:
+    return np.linspace(100.0, 0.0, n)  # a linear stop to zero
+
+
+def test_constant_ratio_gives_that_error_and_masks_the_last_tenth():
+    vehicle = stop()
+    e = relative_error(1.002 * vehicle, vehicle, FS)
+    # |x_vehicle| < 10 % of the 100 rad/s peak: the last 500 of 5000 samples (the filter keeps
+    # a straight line straight)
+    assert e.masked == int(np.count_nonzero(vehicle < 10.0)) == 500
+    assert np.isnan(e.error[-500:]).all() and not np.isnan(e.error[:-500]).any()
+    assert_allclose(e.e_max, 0.002, rtol=1e-3)
+    assert_allclose(e.rms_error, 0.002 * np.sqrt(np.mean(vehicle[:-500] ** 2)), rtol=1e-3)
+    assert e.removed == 0 and e.samples == 5000
+
+
+def test_isolated_spike_is_removed_and_counted_not_reported():
+    rng = np.random.default_rng(1)
+    vehicle = stop()
+    bench = vehicle + rng.normal(0.0, 0.01, vehicle.size)
+    bench[1000] += 5.0  # an acquisition spike of 6 % at 80 rad/s
+    e = relative_error(bench, vehicle, FS)
+    assert e.removed >= 1
+    assert e.e_max < 5e-4
+
+
+def test_hampel_replaces_outliers_by_the_window_median():
+    x = np.zeros(200)
+    x[50] = 1.0
+    y, out = hampel(x + np.sin(np.arange(200) * 0.01) * 1e-3)
+    assert out[50] and np.count_nonzero(out) == 1
+    assert abs(y[50]) < 1e-2
+
+
+def test_lowpass_has_no_phase_shift():
+    t = np.arange(4000) / FS
+    x = np.sin(2 * np.pi * 2.0 * t)  # 2 Hz, well inside 20 Hz
+    assert_allclose(lowpass(x, FS)[500:-500], x[500:-500], atol=1e-3)
+
+
+def test_equivalent_inertia_from_torque_and_speed():
+    t = np.arange(3000) / FS
+    torque = -1000.0 - 500.0 * np.sin(3.0 * t)
+    speed = 100.0 + np.concatenate(([0.0], np.cumsum((torque[1:] + torque[:-1]) / 2) / FS)) / 80.0
+    assert_allclose(equivalent_inertia(t, speed, torque), 80.0, rtol=1e-9)

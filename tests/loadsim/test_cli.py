@@ -1,0 +1,73 @@
+"""`trackbench loadsim` through the real console script."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+
+KEYS = {"speed_e_max", "speed_rms_error_rad_s", "inertia_error", "masked_samples"}
+COLUMNS = [
+    "t_s",
+    "brake_torque_nm",
+    "omega_vehicle_rad_s",
+    "omega_bench_rad_s",
+    "motor_torque_nm",
+    "flywheel_inertia_kgm2",
+]
+
+
+def test_stop_prints_the_summary_and_writes_csv_and_html(trackbench, tmp_path):
+    out, plot = tmp_path / "run.csv", tmp_path / "run.html"
+    done = trackbench(
+        "loadsim",
+        "--input",
+        "stop",
+        "--variant",
+        "d",
+        "--pressure-mpa",
+        "1",
+        "--out",
+        str(out),
+        "--plot",
+        str(plot),
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stderr == ""
+    summary = json.loads(done.stdout)
+    assert set(summary) >= KEYS
+    assert 0 < summary["speed_e_max"] < 0.005 and abs(summary["inertia_error"]) < 0.01
+    assert summary["masked_samples"] > 0  # the last 10 % of the speed, near standstill
+    with out.open() as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == COLUMNS
+    assert len(rows) - 1 == summary["samples"]
+    assert float(rows[1][2]) == pytest.approx(1500 * 2 * 3.141592653589793 / 60, rel=1e-6)
+    html = plot.read_text()
+    # self-contained: plotly.js is embedded (megabytes), no script is fetched from a CDN
+    assert "<html>" in html and len(html) > 1_000_000 and '<script src="http' not in html
+
+
+def test_ramp_and_square_run(trackbench):
+    for name in ("ramp", "square"):
+        done = trackbench("loadsim", "--input", name, "--variant", "a")
+        assert done.returncode == 0, done.stderr
+        assert json.loads(done.stdout)["input"] == name
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("--pressure-mpa", "4"),
+        ("--pressure-mpa", "x"),
+        ("--variant", "e"),
+        ("--input", "sine"),
+        ("--out", "/nonexistent-dir/run.csv"),
+    ],
+)
+def test_bad_arguments_exit_2_with_one_line(trackbench, args):
+    done = trackbench("loadsim", *args)
+    assert done.returncode == 2
+    assert done.stdout == ""
+    assert len(done.stderr.strip().splitlines()) == 1 and done.stderr.startswith("trackbench")
