@@ -11,7 +11,7 @@ from collections.abc import Sequence
 from typing import NoReturn
 
 from trackbench import __version__
-from trackbench.cli import loadsim, model
+from trackbench.cli import loadsim, model, twin
 from trackbench.cli.errors import EXIT_USAGE, UsageError
 
 
@@ -26,6 +26,7 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     model.add_subparser(commands)
     loadsim.add_subparser(commands)
+    twin.add_subparser(commands)
     return parser
 
 

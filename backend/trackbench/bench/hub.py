@@ -1,0 +1,195 @@
+"""A CAN bus between OS processes on 127.0.0.1: a small hub speaking the socketcand protocol.
+
+This machine has no kernel vcan and python-can's `virtual` bus stays inside one process, so the
+default link between worker and twin is python-can's own `socketcand` client against this hub.
+It was chosen on the numbers in ../shared/design/architecture.md (0.23 ms median round trip,
+≈ 87 000 frames/s, against ≈ 25 000 for python-can-remote; the bench needs ≈ 4 000 frames/s) and
+because a real bench reached over the network through socketcand is then the same client.
+
+Like a bus, every frame one client sends reaches every other client in raw mode. The hub listens
+on a loopback address only; it refuses any other.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import ipaddress
+import threading
+import time
+from dataclasses import dataclass, field
+
+from trackbench.bench.errors import BusConfigError
+
+RAW_MODE_GRACE_S = 0.02  # python-can's client reads "< ok >" alone: no frame may share its segment
+MAX_CLIENT_BACKLOG = 1 << 20  # bytes queued for one client before it is dropped (bus-off)
+
+
+@dataclass
+class HubStats:
+    """What crossed the hub: frames and data bytes, for the measured bus load."""
+
+    frames: int = 0
+    data_bytes: int = 0
+    clients: int = 0
+    dropped_clients: int = 0
+    started: float = field(default_factory=time.monotonic)
+
+
+def _check_loopback(host: str) -> None:
+    try:
+        loopback = ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        loopback = host == "localhost"
+    if not loopback:
+        raise BusConfigError(f"hub host: expected a loopback address (127.0.0.1), got {host!r}")
+
+
+def _parse_send(line: str) -> tuple[str, bytes] | None:
+    """'< send 110 6 f0 49 32 ee f0 3 >' → ('110', bytes); None if malformed."""
+    parts = line[1:-1].split()
+    if len(parts) < 3 or parts[0] != "send":
+        return None
+    try:
+        length = int(parts[2], 16)
+        data = bytes(int(b, 16) for b in parts[3 : 3 + length])
+        int(parts[1], 16)
+    except ValueError:
+        return None
+    if len(data) != length or length > 8:
+        return None
+    return parts[1], data
+
+
+class _Client:
+    __slots__ = ("raw", "task", "writer")
+
+    def __init__(self, writer: asyncio.StreamWriter) -> None:
+        self.writer = writer
+        self.raw = False
+        self.task = asyncio.current_task()
+
+
+class Hub:
+    """The socketcand-protocol hub of one channel. Start with `serve()` in an event loop."""
+
+    def __init__(
+        self, host: str = "127.0.0.1", port: int = 0, channel: str = "trackbench0"
+    ) -> None:
+        _check_loopback(host)
+        self.host, self.port, self.channel = host, port, channel
+        self.stats = HubStats()
+        self._clients: list[_Client] = []
+        self._server: asyncio.Server | None = None
+
+    async def serve(self) -> None:
+        """Bind and accept clients until cancelled; `port` is the bound port afterwards."""
+        self._server = await asyncio.start_server(self._handle, self.host, self.port)
+        self.port = self._server.sockets[0].getsockname()[1]
+
+    async def close(self) -> None:
+        if self._server is not None:
+            self._server.close()
+            await self._server.wait_closed()
+        for client in list(self._clients):
+            client.writer.close()
+            if client.task is not None:
+                client.task.cancel()
+        await asyncio.sleep(0)  # let the cancelled handlers finish
+
+    async def _handle(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
+        client = _Client(writer)
+        self._clients.append(client)
+        self.stats.clients += 1
+        writer.write(b"< hi >")
+        try:
+            while line := await self._read_command(reader):
+                await self._command(client, line)
+        except (ConnectionError, asyncio.IncompleteReadError, asyncio.CancelledError):
+            pass
+        finally:
+            self._clients.remove(client)
+            writer.close()
+
+    @staticmethod
+    async def _read_command(reader: asyncio.StreamReader) -> str:
+        await reader.readuntil(b"<")
+        return "<" + (await reader.readuntil(b">")).decode("ascii", "replace")
+
+    async def _command(self, client: _Client, line: str) -> None:
+        words = line[1:-1].split()
+        if not words:
+            return
+        if words[0] == "send" and client.raw:
+            parsed = _parse_send(line)
+            if parsed is not None:
+                self._broadcast(client, *parsed)
+        elif words[0] == "open":
+            ok = len(words) == 2 and words[1] == self.channel
+            client.writer.write(b"< ok >" if ok else b"< error unknown channel >")
+        elif words[0] == "rawmode":
+            client.writer.write(b"< ok >")
+            await client.writer.drain()
+            await asyncio.sleep(RAW_MODE_GRACE_S)
+            client.raw = True
+        else:
+            client.writer.write(b"< error unknown command >")
+
+    def _broadcast(self, sender: _Client, can_id: str, data: bytes) -> None:
+        now = time.time()
+        frame = f"< frame {can_id} {now:.6f} {data.hex().upper()} >".encode("ascii")
+        self.stats.frames += 1
+        self.stats.data_bytes += len(data)
+        for client in self._clients:
+            if client is sender or not client.raw:
+                continue
+            transport = client.writer.transport
+            if transport.get_write_buffer_size() > MAX_CLIENT_BACKLOG:
+                self.stats.dropped_clients += 1
+                client.raw = False
+                transport.abort()
+                continue
+            client.writer.write(frame)
+
+
+class HubThread:
+    """The hub on its own event loop in a daemon thread: `with HubThread() as hub: hub.port`."""
+
+    def __init__(
+        self, host: str = "127.0.0.1", port: int = 0, channel: str = "trackbench0"
+    ) -> None:
+        self.hub = Hub(host, port, channel)
+        self._loop = asyncio.new_event_loop()
+        self._ready = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="can-hub", daemon=True)
+
+    @property
+    def port(self) -> int:
+        return self.hub.port
+
+    def start(self) -> HubThread:
+        self._thread.start()
+        if not self._ready.wait(5.0):
+            raise BusConfigError("hub: could not start listening within 5 s")
+        return self
+
+    def stop(self) -> None:
+        if not self._thread.is_alive():
+            return
+        asyncio.run_coroutine_threadsafe(self.hub.close(), self._loop).result(5.0)
+        self._loop.call_soon_threadsafe(self._loop.stop)
+        self._thread.join(5.0)
+
+    def __enter__(self) -> HubThread:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    def _run(self) -> None:
+        asyncio.set_event_loop(self._loop)
+        self._loop.run_until_complete(self.hub.serve())
+        self._ready.set()
+        with contextlib.suppress(RuntimeError):
+            self._loop.run_forever()
+        self._loop.close()

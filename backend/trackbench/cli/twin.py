@@ -1,0 +1,86 @@
+"""`trackbench twin`: the bench digital twin as its own process, hosting the loopback CAN hub."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import threading
+from typing import Any
+
+from trackbench.bench.bus import DEFAULT_HUB_PORT, BusConfig, open_bus
+from trackbench.bench.errors import BenchError
+from trackbench.bench.hub import HubThread
+from trackbench.bench.twin import Fault, TwinNode
+from trackbench.bench.twin_model import Axle, TwinModel, TwinParameters
+from trackbench.cli.errors import UsageError
+
+
+def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
+    twin = commands.add_parser("twin", help="run the bench digital twin (hosts the CAN hub)")
+    twin.add_argument("--host", default="127.0.0.1", help="hub address, loopback only")
+    twin.add_argument("--port", type=int, default=DEFAULT_HUB_PORT, help="hub port (0: any free)")
+    twin.add_argument(
+        "--bus", help="join this bus instead of hosting the hub (key=value,… or .json)"
+    )
+    twin.add_argument("--axle", choices=("rigid", "independent"), default="rigid")
+    twin.add_argument(
+        "--fault",
+        action="append",
+        default=[],
+        metavar="SPEC",
+        help="kind=drop|delay|freeze|spike|silence|estop,target=…,at=S,duration=S,"
+        "value=V (seconds after the first command); repeatable",
+    )
+    twin.add_argument("--duration-s", type=float, help="stop after this long (default: on signal)")
+    twin.add_argument("--seed", type=int, default=0, help="sensor noise seed")
+    twin.set_defaults(func=run_twin, prog=twin.prog)
+
+
+def run_twin(args: argparse.Namespace) -> int:
+    try:
+        faults = tuple(Fault.parse(spec) for spec in args.fault)
+    except ValueError as exc:
+        raise UsageError(f"--fault: {exc}") from None
+    params = TwinParameters(axle=Axle(mode=args.axle), seed=args.seed)
+    stop = threading.Event()
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: stop.set())
+    hub = None
+    try:
+        if args.bus:
+            config = BusConfig.parse(args.bus)
+        else:
+            hub = HubThread(args.host, args.port).start()
+            config = BusConfig.hub(hub.port, args.host)
+        bus = open_bus(config)
+    except BenchError as exc:
+        if hub:
+            hub.stop()
+        raise UsageError(str(exc)) from None
+    print(json.dumps({"twin": "ready", "bus": config.describe()}), flush=True)
+    node = TwinNode(bus, TwinModel(params), faults)
+    try:
+        if args.duration_s:
+            node.run_for(args.duration_s, stop.is_set)
+        else:
+            node.run_until(stop.is_set)
+    finally:
+        bus.shutdown()
+        if hub:
+            hub.stop()
+    stats = node.stats
+    print(
+        json.dumps(
+            {
+                "twin": "stopped",
+                "sent": stats.sent,
+                "received": stats.received,
+                "rejected": dict(stats.rejected),
+                "watchdog_trips": stats.watchdog_trips,
+                "estops": stats.estops,
+            }
+        ),
+        flush=True,
+    )
+    return 0

@@ -1,0 +1,174 @@
+"""Test plans: a list of steps, each with entry and exit conditions, on a mu-split road.
+
+Steps (speeds are spindle speeds):
+
+- `spin_up` to `speed_rpm`: entry at any speed with the brakes released; the motors close the
+  speed loop; exit when both spindles are within `tolerance_rpm` for `settle_s`.
+- `brake` at `pressure_mpa` until `until_rpm`: entry with both spindles above `until_rpm`; the
+  load simulation runs and the brakes blend retarder and mechanical brake by spindle speed
+  (Fig. 27); exit when both the vehicle model and the spindles are at or below `until_rpm`.
+- `wait` for `duration_s`: motors off, brakes held at `hold_pressure_mpa`; exit on time.
+
+Every step also ends, as a fault, when `timeout_s` runs out. The built-in plan `paper` is the
+paper's Section 5.3: 1500 rpm → 0 at 1, 2 and 3 MPa on each Table 2 road, nine stops.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from trackbench.physics.contract import ContractError, parse_road
+from trackbench.physics.parameters import TABLE2_ROADS, Road
+
+StepKind = Literal["spin_up", "brake", "wait"]
+STEP_KINDS: tuple[StepKind, ...] = ("spin_up", "brake", "wait")
+
+
+class PlanError(ValueError):
+    """A plan that cannot run: `field` is the dotted path of the offending key."""
+
+    def __init__(self, field: str, reason: str) -> None:
+        self.field = field
+        super().__init__(f"{field}: {reason}")
+
+
+@dataclass(frozen=True)
+class Step:
+    """One step; the fields that do not apply to its kind keep their defaults."""
+
+    kind: StepKind
+    speed_rpm: float = 1500.0  # spin_up: Section 5.3's initial spindle speed
+    tolerance_rpm: float = 5.0  # spin_up: assumption, 0.3 % of 1500 rpm
+    settle_s: float = 0.5  # spin_up: assumption, several speed-loop time constants
+    pressure_mpa: float = 1.0  # brake
+    until_rpm: float = 0.0  # brake: 0 is standstill (below STANDSTILL_RPM)
+    road: Road = field(default_factory=Road)  # brake
+    duration_s: float = 1.0  # wait
+    hold_pressure_mpa: float = 1.0  # wait: assumption, holds the spindles at rest
+    timeout_s: float = 60.0
+
+    def describe(self) -> str:
+        if self.kind == "spin_up":
+            return f"spin up to {self.speed_rpm:g} rpm"
+        if self.kind == "brake":
+            return (
+                f"brake at {self.pressure_mpa:g} MPa to {self.until_rpm:g} rpm on {self.road.kind}"
+            )
+        return f"wait {self.duration_s:g} s"
+
+
+STANDSTILL_RPM = 1.0  # a spindle below this is at rest (10× the speed sensor's noise)
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A named list of steps."""
+
+    name: str
+    steps: tuple[Step, ...]
+
+    @property
+    def stops(self) -> tuple[Step, ...]:
+        """The brake steps: each is one stop of the report."""
+        return tuple(s for s in self.steps if s.kind == "brake")
+
+
+def paper_plan() -> Plan:
+    """Section 5.3: from 1500 rpm to 0 at 1, 2, 3 MPa on the three Table 2 roads."""
+    steps: list[Step] = []
+    for road in ("horizontal", "longitudinal", "lateral"):
+        for pressure in (1.0, 2.0, 3.0):
+            steps += [
+                Step("spin_up", speed_rpm=1500.0),
+                Step("brake", pressure_mpa=pressure, until_rpm=0.0, road=TABLE2_ROADS[road]),
+                Step("wait", duration_s=0.5),
+            ]
+    return Plan("paper", tuple(steps))
+
+
+BUILT_IN = {"paper": paper_plan}
+
+_STEP_KEYS = {
+    "spin_up": ("kind", "speed_rpm", "tolerance_rpm", "settle_s", "timeout_s"),
+    "brake": ("kind", "pressure_mpa", "until_rpm", "road", "timeout_s"),
+    "wait": ("kind", "duration_s", "hold_pressure_mpa", "timeout_s"),
+}
+_RANGES = {
+    "speed_rpm": (STANDSTILL_RPM, 3000.0),  # the loading motor's speed limit
+    "tolerance_rpm": (0.1, 100.0),
+    "settle_s": (0.0, 60.0),
+    "pressure_mpa": (0.0, 10.0),
+    "until_rpm": (0.0, 3000.0),
+    "duration_s": (0.0, 3600.0),
+    "hold_pressure_mpa": (0.0, 10.0),
+    "timeout_s": (0.1, 3600.0),
+}
+
+
+def parse_step(data: object, where: str) -> Step:
+    """A Step from its JSON object; PlanError names the field."""
+    if not isinstance(data, dict):
+        raise PlanError(where, "expected a JSON object")
+    kind = data.get("kind")
+    if kind not in STEP_KINDS:
+        raise PlanError(f"{where}.kind", f"expected one of {', '.join(STEP_KINDS)}, got {kind!r}")
+    values: dict[str, Any] = {}
+    for key, value in data.items():
+        if key not in _STEP_KEYS[kind]:
+            allowed = ", ".join(_STEP_KEYS[kind])
+            raise PlanError(f"{where}.{key}", f"unknown key for a {kind} step; expected {allowed}")
+        if key == "kind":
+            continue
+        if key == "road":
+            try:
+                values[key] = parse_road(value, f"{where}.road")
+            except ContractError as exc:
+                raise PlanError(exc.field, exc.reason) from None
+            continue
+        low, high = _RANGES[key]
+        ok = isinstance(value, int | float) and not isinstance(value, bool)
+        if not (ok and math.isfinite(value) and low <= value <= high):
+            raise PlanError(
+                f"{where}.{key}", f"expected a number in [{low:g}, {high:g}], got {value!r}"
+            )
+        values[key] = float(value)
+    return Step(kind, **values)
+
+
+def parse_plan(data: object, name: str = "plan") -> Plan:
+    """A Plan from {"name": …, "steps": [...]}; spin-ups must precede brakes they feed."""
+    if not isinstance(data, dict):
+        raise PlanError("plan", "expected a JSON object with name and steps")
+    unknown = set(data) - {"name", "steps"}
+    if unknown:
+        raise PlanError(sorted(unknown)[0], "unknown key; expected name, steps")
+    steps = data.get("steps")
+    if not isinstance(steps, list) or not steps:
+        raise PlanError("steps", "expected a non-empty list of steps")
+    parsed = tuple(parse_step(step, f"steps[{i}]") for i, step in enumerate(steps))
+    if not any(s.kind == "brake" for s in parsed):
+        raise PlanError("steps", "expected at least one brake step")
+    return Plan(str(data.get("name", name)), parsed)
+
+
+def load_plan(spec: str) -> Plan:
+    """A built-in plan by name, or a JSON file."""
+    if spec in BUILT_IN:
+        return BUILT_IN[spec]()
+    try:
+        data = json.loads(Path(spec).read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise PlanError(
+            "plan",
+            f"expected a built-in plan ({', '.join(BUILT_IN)}) or a "
+            f"readable JSON file, got {spec!r} ({exc.strerror})",
+        ) from None
+    except json.JSONDecodeError as exc:
+        raise PlanError(
+            "plan", f"{spec} is not valid JSON ({exc.msg} at line {exc.lineno})"
+        ) from None
+    return parse_plan(data, Path(spec).stem)

@@ -1,0 +1,68 @@
+"""The bus factory and the loopback hub."""
+
+from __future__ import annotations
+
+import json
+import time
+
+import pytest
+
+from trackbench.bench.bus import BusConfig, open_bus
+from trackbench.bench.errors import BusConfigError
+from trackbench.bench.hub import HubThread
+from trackbench.bench.protocol import Protocol
+
+
+def test_configuration_from_key_values_and_from_json(tmp_path):
+    config = BusConfig.parse("interface=pcan,channel=PCAN_USBBUS1,bitrate=500000")
+    assert (config.interface, config.channel, config.bitrate, config.options) == (
+        "pcan",
+        "PCAN_USBBUS1",
+        500_000,
+        {},
+    )
+    path = tmp_path / "bus.json"
+    path.write_text(json.dumps({"interface": "socketcand", "port": 1234}))
+    hub = BusConfig.parse(str(path))
+    assert hub.options == {"host": "127.0.0.1", "port": 1234}
+    assert BusConfig.parse(hub.describe()) == hub
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [("interface=carrier_pigeon", "interface"), ("bitrate=5", "bitrate"), ("channel", "key=value")],
+)
+def test_bad_configuration_names_the_key(text, message):
+    with pytest.raises(BusConfigError, match=message):
+        BusConfig.parse(text)
+
+
+def test_the_hub_refuses_a_non_loopback_address():
+    with pytest.raises(BusConfigError, match="loopback"):
+        HubThread("0.0.0.0")
+
+
+def test_frames_cross_the_hub_between_clients_and_not_back():
+    protocol = Protocol()
+    with HubThread() as hub:
+        a, b = open_bus(BusConfig.hub(hub.port)), open_bus(BusConfig.hub(hub.port))
+        try:
+            time.sleep(0.05)
+            sent = protocol.encode("HEARTBEAT_WORKER", {"WorkerAlive": 7})
+            a.send(sent)
+            got = b.recv(2.0)
+            assert got is not None and protocol.decode(got).signals == {"WorkerAlive": 7}
+            assert a.recv(0.1) is None  # a bus does not echo a node's own frames
+            assert hub.hub.stats.frames == 1
+        finally:
+            a.shutdown()
+            b.shutdown()
+
+
+def test_opening_a_bus_that_is_not_there_fails_at_once():
+    with HubThread() as hub:
+        port = hub.port  # a port that was free a moment ago and is closed now
+    start = time.perf_counter()
+    with pytest.raises(BusConfigError, match=f"no socketcand server at 127.0.0.1:{port}"):
+        open_bus(BusConfig.hub(port))
+    assert time.perf_counter() - start < 2.0
