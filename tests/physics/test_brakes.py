@@ -16,12 +16,13 @@ RPM = 2 * math.pi / 60
 
 def test_retarder_curve_peaks_at_its_critical_speed():
     b = BrakeSystem()
+    peak = b.retarder_peak_torque_nm
     assert brk.retarder_torque(b, 0.0) == 0.0
-    assert_allclose(brk.retarder_torque(b, 800 * RPM), 1500.0)
+    assert_allclose(brk.retarder_torque(b, 800 * RPM), peak)
     for n in (300, 600, 1000, 1500):
-        assert brk.retarder_torque(b, n * RPM) < 1500.0
+        assert brk.retarder_torque(b, n * RPM) < peak
     x = 1500 / 800
-    assert_allclose(brk.retarder_torque(b, 1500 * RPM), 1500 * 2 * x / (1 + x * x))
+    assert_allclose(brk.retarder_torque(b, 1500 * RPM), peak * 2 * x / (1 + x * x))
     assert_allclose(
         brk.retarder_torque(b, 1500 * RPM, excitation=0.5), 0.5 * brk.retarder_torque(b, 1500 * RPM)
     )

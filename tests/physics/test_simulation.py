@@ -72,7 +72,10 @@ def test_side_1_locks_at_2_mpa_but_not_at_1_mpa_on_the_horizontal_road():
     # locked: the ground force is the adhesion limit and the wheel slips behind its track
     locked = high.locked[:-1, 0]
     assert_allclose(high.ground_brake_force_n[:-1, 0][locked], 0.45 * V.weight_n / 2)
-    slip = high.wheel_speed_rad_s[:-1, 0] * V.wheel_radius_m <= high.track_speed_mps[:-1, 0]
+    # ≤ up to rounding: at the lock instant the wheel still turns with its track
+    slip = high.wheel_speed_rad_s[:-1, 0] * V.wheel_radius_m <= high.track_speed_mps[:-1, 0] * (
+        1 + 1e-12
+    )
     assert slip[locked].all()
     fb = high.ground_brake_force_n[:-1]
     pulled = locked & (fb[:, 1] > fb[:, 0])  # the locked side brakes less than the rolling one
@@ -123,8 +126,9 @@ def test_pressure_profile_interpolates_and_holds():
 
 def test_a_ramp_profile_delays_the_lock():
     step = simulate_stop(V, TABLE2_ROADS["horizontal"], BRAKES, PressureProfile.constant(3.0), V0)
+    # the mechanical brake joins below 1000 rpm, about 4 s in: the ramp is still rising then
     ramp = simulate_stop(
-        V, TABLE2_ROADS["horizontal"], BRAKES, PressureProfile((0.0, 3.0), (0.0, 3.0)), V0
+        V, TABLE2_ROADS["horizontal"], BRAKES, PressureProfile((0.0, 8.0), (0.0, 3.0)), V0
     )
     first_lock = [run.t_s[np.argmax(run.locked[:, 0])] for run in (step, ramp)]
     assert first_lock[1] > first_lock[0]

@@ -33,7 +33,10 @@ class BrakeSystem:
     pressure_time_constant_s: float = 0.1  # assumption: hydraulic line + caliper, 0.05–0.15 s
     # Eddy-current retarder (the paper's bench, Section 5.3), curve of Wouterse (1991):
     # T(n) = T_peak·2·(n/n_c) / (1 + (n/n_c)²), a maximum T_peak at the critical speed n_c.
-    retarder_peak_torque_nm: float = 1500.0  # assumption: at the spindle
+    # assumption, at the spindle: the largest peak that keeps side 2 rolling at 3 MPa on all three
+    # Table 2 roads, as physics.md §2 asks (lateral slope: side 2's limit 8.18 kN·m, the 3 MPa
+    # mechanical brake 7.54 kN·m, so the retarder may add ≈ 0.6 kN·m in the blended band)
+    retarder_peak_torque_nm: float = 600.0
     retarder_critical_speed_rpm: float = 800.0  # assumption
     # Blending (Fig. 27): retarder alone above the upper threshold, both between, mechanical below.
     retarder_only_above_rpm: float = 1000.0  # paper Section 5.3
