@@ -11,10 +11,19 @@ import time
 from collections.abc import Iterator
 
 from benchmarks.report import Figure, median_seconds
-from trackbench.loadsim import VARIANTS, RunConfig, simulate, summary
+from trackbench.loadsim import (
+    VARIANTS,
+    AxleBench,
+    AxleLoop,
+    RunConfig,
+    axle_summary,
+    simulate,
+    simulate_axle,
+    summary,
+)
 from trackbench.loadsim.frequency import bandwidth_hz
 from trackbench.loadsim.runner import build, choose_flywheels
-from trackbench.loadsim.scenarios import INPUTS
+from trackbench.loadsim.scenarios import INPUTS, make_input
 from trackbench.loadsim.target import WheelTarget
 from trackbench.loadsim.tuning import design
 
@@ -45,10 +54,40 @@ def _loop_body_times_us() -> list[float]:
     return samples
 
 
+def _axle_loop_times_us() -> list[float]:
+    """Per-period time of AxleLoop.step (coupled target + common and differential mode)."""
+    config = RunConfig(input="stop", pressure_mpa=3.0, layout="axle")
+    w0 = 1500.0 * 2.0 * 3.141592653589793 / 60.0
+    rig = AxleBench.at_speed(config.bench, config.axle, (97.5, 97.5), w0)
+    loop = AxleLoop(config.vehicle, config.road, config.bench, "d", w0, 0.001, 97.5)
+    stops = [make_input("stop", config.brakes, 3.0, 0.001) for _ in range(2)]
+    left, right = rig.left, rig.right
+    samples = []
+    clock = time.perf_counter_ns
+    for k in range(4000):
+        t = k * 0.001
+        torque_l, torque_r = stops[0].torque(t, left.speed), stops[1].torque(t, right.speed)
+        rig.sense(torque_l, torque_r)
+        start = clock()
+        u_l, u_r = loop.step(
+            left.measured_torque,
+            right.measured_torque,
+            left.measured_speed,
+            right.measured_speed,
+            rig.shaft.measured_torque_nm,
+        )
+        samples.append((clock() - start) / 1000.0)
+        rig.step(u_l, u_r, torque_l, torque_r)
+    return samples
+
+
 def figures() -> Iterator[Figure]:
     times = sorted(_loop_body_times_us())
     yield Figure("loop body, both sides: median", statistics.median(times), "µs", 25.0)
     yield Figure("loop body, both sides: p99", times[int(0.99 * len(times))], "µs", 100.0)
+    times = sorted(_axle_loop_times_us())
+    yield Figure("loop body, hard axle (AxleLoop): median", statistics.median(times), "µs", 25.0)
+    yield Figure("loop body, hard axle (AxleLoop): p99", times[int(0.99 * len(times))], "µs", 100.0)
 
     twenty = RunConfig(input="stop", duration_s=20.0)
     wall = median_seconds(lambda: simulate(twenty), repeats=3)
@@ -77,20 +116,44 @@ def figures() -> Iterator[Figure]:
             note=f"J = {j:g} kg·m² (1 MPa stop's flywheels)",
         )
 
-    for side in (2, 1):
-        for pressure in (1.0, 2.0, 3.0):
-            s = summary(simulate(RunConfig(input="stop", pressure_mpa=pressure, side=side)))
-            lock = f", wheel locked {s['locked_samples']} ms" if s["locked_samples"] else ""
+    for pressure in (1.0, 2.0, 3.0):  # side 2 on a single spindle: it never saturates
+        s = summary(simulate(RunConfig(input="stop", pressure_mpa=pressure, side=2)))
+        yield Figure(
+            f"(d) stop {pressure:g} MPa single side 2: speed E_max",
+            s["speed_e_max"],
+            "",
+            HEADLINE_E,
+            note=f"masked {s['masked_samples']}, removed {s['removed_samples']}",
+        )
+        yield Figure(
+            f"(d) stop {pressure:g} MPa single side 2: |inertia error|",
+            abs(s["inertia_error"]),
+            "",
+            HEADLINE_INERTIA,
+        )
+    for pressure in (1.0, 2.0, 3.0):  # both sides on the hard-axle bench (the paper's)
+        s = axle_summary(simulate_axle(RunConfig(pressure_mpa=pressure, layout="axle")))
+        sides = ", ".join(s["saturated_sides"]) or "none"
+        yield Figure(
+            f"(d) stop {pressure:g} MPa hard axle: speed E_max",
+            s["speed_e_max"],
+            "",
+            HEADLINE_E,
+            note=f"saturated: {sides}; masked {s['masked_samples']}",
+        )
+        yield Figure(
+            f"(d) stop {pressure:g} MPa hard axle: |inertia error|",
+            abs(s["inertia_error"]),
+            "",
+            HEADLINE_INERTIA,
+        )
+        if s["chamber_torque_e_max"] is not None:
+            peak = s["peak_motor_torque_nm"]
             yield Figure(
-                f"(d) stop {pressure:g} MPa side {side}: speed E_max",
-                s["speed_e_max"],
+                f"(d) stop {pressure:g} MPa hard axle: chamber torque E_max",
+                s["chamber_torque_e_max"],
                 "",
-                HEADLINE_E,
-                note=f"masked {s['masked_samples']}, removed {s['removed_samples']}{lock}",
-            )
-            yield Figure(
-                f"(d) stop {pressure:g} MPa side {side}: |inertia error|",
-                abs(s["inertia_error"]),
-                "",
-                HEADLINE_INERTIA,
+                ACCEPTANCE,
+                note=f"peak T_d/i_r {s['peak_transfer_torque_nm']:.0f} N·m, motors "
+                f"{peak['left']:.0f} / {peak['right']:.0f} N·m",
             )

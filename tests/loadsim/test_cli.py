@@ -36,17 +36,30 @@ def test_stop_prints_the_summary_and_writes_csv_and_html(trackbench, tmp_path):
     assert done.returncode == 0, done.stderr
     assert done.stderr == ""
     summary = json.loads(done.stdout)
-    assert set(summary) >= KEYS
+    assert set(summary) >= KEYS | {"chamber_torque_e_max", "saturated_sides"}
+    assert summary["bench"] == "axle"  # the stop's default: both sides on the hard axle
     assert 0 < summary["speed_e_max"] < 0.005 and abs(summary["inertia_error"]) < 0.01
     assert summary["masked_samples"] > 0  # the last 10 % of the speed, near standstill
+    assert summary["chamber_torque_e_max"] is None and summary["saturated_sides"] == []
     with out.open() as f:
         rows = list(csv.reader(f))
-    assert rows[0] == COLUMNS
+    assert rows[0][: len(COLUMNS)] == COLUMNS
+    assert rows[0][len(COLUMNS) :][-2:] == ["chamber_torque_nm", "transfer_torque_nm"]
     assert len(rows) - 1 == summary["samples"]
     assert float(rows[1][2]) == pytest.approx(1500 * 2 * 3.141592653589793 / 60, rel=1e-6)
     html = plot.read_text()
     # self-contained: plotly.js is embedded (megabytes), no script is fetched from a CDN
     assert "<html>" in html and len(html) > 1_000_000 and '<script src="http' not in html
+
+
+def test_single_bench_stop_and_a_saturating_axle_stop(trackbench):
+    done = trackbench("loadsim", "--bench", "single", "--side", "2")
+    assert done.returncode == 0, done.stderr
+    single = json.loads(done.stdout)
+    assert single["side"] == 2 and "chamber_torque_e_max" not in single
+    done = trackbench("loadsim", "--pressure-mpa", "2")
+    axle = json.loads(done.stdout)
+    assert axle["saturated_sides"] == ["left"] and axle["chamber_torque_e_max"] > 0
 
 
 def test_ramp_and_square_run(trackbench):
@@ -63,6 +76,8 @@ def test_ramp_and_square_run(trackbench):
         ("--pressure-mpa", "x"),
         ("--variant", "e"),
         ("--input", "sine"),
+        ("--input", "ramp", "--bench", "axle"),
+        ("--bench", "bent"),
         ("--out", "/nonexistent-dir/run.csv"),
     ],
 )

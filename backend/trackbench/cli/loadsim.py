@@ -1,4 +1,8 @@
-"""`trackbench loadsim`: one side's load simulation offline — summary, CSV and a Fig. 23 plot."""
+"""`trackbench loadsim`: the load simulation offline — summary, CSV and a Fig. 23 plot.
+
+`--bench axle` (the default for the stop) runs both sides on the hard-axle bench (`AxleLoop`);
+`--bench single` one side (`--side`) on one spindle, as ramp and square always do.
+"""
 
 from __future__ import annotations
 
@@ -13,6 +17,7 @@ from typing import Any
 from trackbench.analysis import relative_error
 from trackbench.cli.errors import UsageError
 from trackbench.loadsim import INPUTS, VARIANTS, LoadSimRun, RunConfig, simulate, summary
+from trackbench.loadsim.runner import AxleRun, axle_summary, simulate_axle
 
 PRESSURES_MPA = (1.0, 2.0, 3.0)  # Section 5.3
 CSV_COLUMNS = (
@@ -22,6 +27,15 @@ CSV_COLUMNS = (
     "omega_bench_rad_s",
     "motor_torque_nm",
     "flywheel_inertia_kgm2",
+)
+# --bench axle: brake and motor torque above are both sides summed, the bench speed their mean
+AXLE_COLUMNS = (
+    "brake_torque_left_nm",
+    "brake_torque_right_nm",
+    "motor_torque_left_nm",
+    "motor_torque_right_nm",
+    "chamber_torque_nm",
+    "transfer_torque_nm",
 )
 
 
@@ -49,7 +63,14 @@ def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
         "--side",
         choices=("1", "2"),
         default="1",
-        help="1 the low-adhesion side, 2 the high (default 1)",
+        help="--bench single: 1 the low-adhesion side, 2 the high (default 1)",
+    )
+    parser.add_argument(
+        "--bench",
+        choices=("axle", "single"),
+        default=None,
+        help="stop: axle, both sides on the hard-axle bench (default), or single, one side; "
+        "ramp and square run on a single spindle",
     )
     parser.add_argument(
         "--flywheels",
@@ -72,6 +93,14 @@ def _pressure(text: str) -> float:
     return value
 
 
+def _layout(args: argparse.Namespace) -> str:
+    if args.bench is None:
+        return "axle" if args.input == "stop" else "single"
+    if args.bench == "axle" and args.input != "stop":
+        raise UsageError(f"--bench axle: runs the stop only; {args.input} is a one-side input")
+    return str(args.bench)
+
+
 def run(args: argparse.Namespace) -> int:
     config = RunConfig(
         input=args.input,
@@ -79,39 +108,55 @@ def run(args: argparse.Namespace) -> int:
         pressure_mpa=_pressure(args.pressure_mpa),
         side=int(args.side),
         flywheels=args.flywheels,
+        layout="axle" if _layout(args) == "axle" else "single",
     )
     outputs = [Path(p) for p in (args.out, args.plot) if p]
     for path in outputs:
         if not path.parent.is_dir():
             raise UsageError(f"cannot write {str(path)!r}: its directory does not exist")
-    result = simulate(config)
+    result: LoadSimRun | AxleRun = (
+        simulate_axle(config) if config.layout == "axle" else simulate(config)
+    )
     if args.out:
         write_csv(result, Path(args.out))
     if args.plot:
         write_plot(result, Path(args.plot))
-    json.dump(summary(result), sys.stdout, allow_nan=False)
+    report = axle_summary(result) if isinstance(result, AxleRun) else summary(result)
+    json.dump(report, sys.stdout, allow_nan=False)
     sys.stdout.write("\n")
     return 0
 
 
-def write_csv(run: LoadSimRun, path: Path) -> None:
-    """The series, one row per period, columns CSV_COLUMNS."""
+def write_csv(run: LoadSimRun | AxleRun, path: Path) -> None:
+    """The series, one row per period: CSV_COLUMNS, and AXLE_COLUMNS after them for the axle."""
     flywheel = run.choice.inertia_kgm2 - run.config.bench.base_inertia_kgm2
+    if isinstance(run, AxleRun):
+        head = [run.torque_left_nm + run.torque_right_nm, run.motor_left_nm + run.motor_right_nm]
+        tail = [
+            run.torque_left_nm,
+            run.torque_right_nm,
+            run.motor_left_nm,
+            run.motor_right_nm,
+            run.chamber_torque_nm,
+            run.transfer_torque_nm,
+        ]
+    else:
+        head, tail = [run.brake_torque_nm, run.motor_torque_nm], []
+    columns = [run.t_s, head[0], run.omega_vehicle_rad_s, run.omega_bench_rad_s, head[1]]
     with path.open("w", newline="", encoding="utf-8") as f:
         writer = csv.writer(f, lineterminator="\n")
-        writer.writerow(CSV_COLUMNS)
-        for row in zip(
-            run.t_s.tolist(),
-            run.brake_torque_nm.tolist(),
-            run.omega_vehicle_rad_s.tolist(),
-            run.omega_bench_rad_s.tolist(),
-            run.motor_torque_nm.tolist(),
+        writer.writerow(CSV_COLUMNS + (AXLE_COLUMNS if tail else ()))
+        for row, extra in zip(
+            zip(*(c.tolist() for c in columns), strict=True),
+            zip(*(c.tolist() for c in tail), strict=True) if tail else ((),) * run.t_s.size,
             strict=True,
         ):
-            writer.writerow((*(f"{x:.9g}" for x in row), f"{flywheel:g}"))
+            writer.writerow(
+                (*(f"{x:.9g}" for x in row), f"{flywheel:g}", *(f"{x:.9g}" for x in extra))
+            )
 
 
-def write_plot(run: LoadSimRun, path: Path) -> None:
+def write_plot(run: LoadSimRun | AxleRun, path: Path) -> None:
     """Fig. 23 style: vehicle and bench speed over time, and the speed error E below."""
     from plotly.subplots import make_subplots  # noqa: PLC0415 (only when asked: it is slow to import)
 
@@ -131,7 +176,8 @@ def write_plot(run: LoadSimRun, path: Path) -> None:
     fig.add_scatter(x=t, y=100.0 * error.error, name="E", row=2, col=1)
     cfg = run.config
     fig.update_layout(
-        title=f"load simulation: {cfg.input}, variant ({cfg.variant}), side {cfg.side}"
+        title=f"load simulation: {cfg.input}, variant ({cfg.variant}), "
+        + ("hard-axle bench" if isinstance(run, AxleRun) else f"side {cfg.side}")
         + (f", {cfg.pressure_mpa:g} MPa" if cfg.input == "stop" else "")
         + f" — E_max {100.0 * error.e_max:.3f} %, {error.masked} samples masked"
     )

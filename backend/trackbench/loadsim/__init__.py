@@ -1,8 +1,9 @@
-"""Load simulation: the bench spindle made to behave like one drive wheel of the vehicle.
+"""Load simulation: the bench spindles made to behave like the vehicle's drive wheels.
 
-Pure and step-based: every per-period object (`BenchPlant`, `VehicleWheel`, the controllers,
-`SideLoop`) takes and returns Python floats and allocates nothing in `step`, so the same objects
-run offline and in the 1 kHz real-time loop. No I/O, no CAN, no web.
+Pure and step-based: every per-period object (`BenchPlant`, `AxleBench`, `VehicleWheel`,
+`CoupledVehicle`, the controllers, `SideLoop`, `AxleLoop`, `IndependentPair`) takes and returns
+Python floats and allocates nothing in `step`, so the same objects run offline and in the 1 kHz
+real-time loop. No I/O, no CAN, no web.
 
 Sign convention (physics.md §4), kept everywhere in this package: every torque is signed on the
 spindle, positive in the direction of rotation; the spindle turns one way, ω ≥ 0; a braking torque
@@ -12,11 +13,21 @@ reflected to the spindle: inertias divided by i_r², ground forces times r/i_r.
 docs/load-simulation.md gives each controller's diagram, transfer function and tuning rule.
 """
 
+from trackbench.loadsim.axle import Axle, AxleBench, Shaft
 from trackbench.loadsim.controllers import VARIANTS, Controller, Variant, make_controller
+from trackbench.loadsim.coupled import AxleLoop, CoupledVehicle, IndependentPair, Pair, make_pair
 from trackbench.loadsim.inertia import FlywheelChoice, mixed_inertia_torque, select_flywheels
 from trackbench.loadsim.loop import SideLoop
 from trackbench.loadsim.plant import Bench, BenchPlant, Friction, Motor, Sensors
-from trackbench.loadsim.runner import LoadSimRun, RunConfig, simulate, summary
+from trackbench.loadsim.runner import (
+    AxleRun,
+    LoadSimRun,
+    RunConfig,
+    axle_summary,
+    simulate,
+    simulate_axle,
+    summary,
+)
 from trackbench.loadsim.scenarios import INPUTS, InputName
 from trackbench.loadsim.target import VehicleWheel, WheelTarget
 from trackbench.loadsim.tuning import Design, design
@@ -24,25 +35,36 @@ from trackbench.loadsim.tuning import Design, design
 __all__ = [
     "INPUTS",
     "VARIANTS",
+    "Axle",
+    "AxleBench",
+    "AxleLoop",
+    "AxleRun",
     "Bench",
     "BenchPlant",
     "Controller",
+    "CoupledVehicle",
     "Design",
     "FlywheelChoice",
     "Friction",
+    "IndependentPair",
     "InputName",
     "LoadSimRun",
     "Motor",
+    "Pair",
     "RunConfig",
     "Sensors",
+    "Shaft",
     "SideLoop",
     "Variant",
     "VehicleWheel",
     "WheelTarget",
+    "axle_summary",
     "design",
     "make_controller",
+    "make_pair",
     "mixed_inertia_torque",
     "select_flywheels",
     "simulate",
+    "simulate_axle",
     "summary",
 ]

@@ -57,8 +57,10 @@ class Motor:
     """The loading motor and its drive, at the spindle."""
 
     lag_s: float = 0.002  # issue 3: motor torque lag 2 ms
-    torque_limit_nm: float = 3000.0  # assumption: sized for the motor-only Fig. 23 inputs
-    power_limit_w: float = 250e3  # assumption: a 250 kW PMSM loading motor
+    # assumption: sized for the Table 2 roads at 1–3 MPa: the 10° grade's share alone is 2.7 kN·m
+    # at the spindle (420 kW at 1500 rpm), the 3 MPa transfer-torque split 3.3 kN·m per side
+    torque_limit_nm: float = 5000.0
+    power_limit_w: float = 800e3  # assumption: an 800 kW PMSM loading motor, 5 kN·m to 1530 rpm
     speed_limit_rad_s: float = 3000.0 * RAD_S_PER_RPM  # assumption: twice the 1500 rpm test speed
 
     def __post_init__(self) -> None:

@@ -1,8 +1,12 @@
-"""Offline run of one side: input → bench plant ⇄ loop body, recorded, with its summary.
+"""Offline runs: input → bench plant ⇄ loop body, recorded, with their summaries.
 
 The loop is the real-time one: per period the input's torque acts on the plant, the sensors
-sample, `SideLoop.step` commands the motor, the plant advances. The bench as built differs from
+sample, the loop body commands the motor, the plant advances. The bench as built differs from
 the model the controllers know (`inertia_deviation`, `friction_factor`), as a real one does.
+
+- `layout="single"`: one side, `SideLoop` on one `BenchPlant` (`simulate`, `summary`).
+- `layout="axle"`: the stop on the two-spindle hard-axle bench, `AxleLoop` on an `AxleBench`
+  (both sides braked at the same pressure; `simulate_axle`, `axle_summary`).
 """
 
 from __future__ import annotations
@@ -14,7 +18,9 @@ import numpy as np
 
 from trackbench.analysis import equivalent_inertia, relative_error
 from trackbench.analysis.error import FLOOR_FRACTION, Array, BoolArray
+from trackbench.loadsim.axle import Axle, AxleBench
 from trackbench.loadsim.controllers import Variant, make_controller
+from trackbench.loadsim.coupled import AxleLoop, CoupledVehicle
 from trackbench.loadsim.inertia import FlywheelChoice, select_flywheels
 from trackbench.loadsim.loop import SideLoop
 from trackbench.loadsim.plant import Bench, BenchPlant
@@ -25,6 +31,8 @@ from trackbench.physics import TABLE2_ROADS, BrakeSystem, ParameterError, Road, 
 from trackbench.physics.parameters import _finite
 
 FlywheelMode = Literal["auto", "none"]
+BenchLayout = Literal["single", "axle"]
+LAYOUTS: tuple[BenchLayout, ...] = ("axle", "single")
 SETTLE_AFTER_STOP_S = 0.2  # the stop's record ends this long after both are at rest
 # assumption: the flywheel choice needs the stop's torque envelope, not its 1 ms detail
 PREDICTION_PERIOD_S = 0.01
@@ -48,6 +56,10 @@ class RunConfig:
     friction_factor: float = 1.2
     flywheels: FlywheelMode = "auto"  # "auto": select_flywheels; "none": the base inertia only
     duration_s: float | None = None  # None: the input's own (SPECS)
+    # "single": one side (`side`) on one spindle; "axle": both sides on the hard-axle bench
+    # (the paper's bench, Section 2.1), the stop only
+    layout: BenchLayout = "single"
+    axle: Axle = field(default_factory=Axle)  # the as-built shaft of the axle layout
 
     def __post_init__(self) -> None:
         if self.input not in SPECS:
@@ -60,6 +72,14 @@ class RunConfig:
             )
         if self.duration_s is not None and not (_finite(self.duration_s) and self.duration_s > 0):
             raise ParameterError("duration_s", "a positive duration", self.duration_s)
+        if self.layout not in LAYOUTS:
+            raise ParameterError("layout", "axle or single", self.layout)
+        if self.layout == "axle" and (self.input != "stop" or self.axle.mode != "rigid"):
+            raise ParameterError(
+                "layout",
+                "the stop on a rigid axle (ramp and square are one-side inputs)",
+                self.input,
+            )
 
 
 @dataclass(frozen=True, slots=True)
@@ -208,5 +228,170 @@ def summary(run: LoadSimRun) -> dict[str, Any]:
         "flywheels": run.choice.reason,
         "locked_samples": int(np.count_nonzero(run.locked)),
         "peak_motor_torque_nm": float(np.max(np.abs(run.motor_torque_nm))),
+        "duration_s": float(run.t_s[-1]) if run.t_s.size else 0.0,
+    }
+
+
+@dataclass(frozen=True, slots=True)
+class AxleRun:
+    """Recorded series of a hard-axle stop (one row per period) and what was chosen."""
+
+    config: RunConfig
+    target: CoupledVehicle  # at the end of the run (its parameters: .left, .right)
+    choice: FlywheelChoice  # the same set on both sides
+    t_s: Array
+    torque_left_nm: Array  # the brake torques as measured
+    torque_right_nm: Array
+    omega_vehicle_rad_s: Array  # ω_em of the coupled target
+    omega_bench_rad_s: Array  # the mean spindle speed as measured
+    motor_left_nm: Array  # the motors' torques acting on the spindles
+    motor_right_nm: Array
+    chamber_torque_nm: Array  # the shaft torque as the chamber's meter reads it
+    transfer_torque_nm: Array  # the model's T_d/i_r
+    saturated_left: BoolArray  # the side's brake at or beyond its adhesion limit
+    saturated_right: BoolArray
+    pair_locked: BoolArray
+
+
+def predict_pair(config: RunConfig) -> tuple[Array, Array, Array]:
+    """The coupled vehicle's own stop: per side T + shaft torque, the rest R', and M0 (N·m).
+
+    For side i the spindle must give dω/dt = a of the vehicle under its brake T_i and the shaft's
+    torque S_i (−T_d/i_r on the left, +T_d/i_r on the right). With T'_i = T_i + S_i and
+    R'_i = J_em·a − T'_i, `mixed_inertia_torque` gives that side's motor torque; both sides'
+    series are returned one after the other, so `select_flywheels` minimises the larger peak.
+    """
+    spec = SPECS[config.input]
+    h = max(PREDICTION_PERIOD_S, config.bench.period_s)
+    sources = [make_input(config.input, config.brakes, config.pressure_mpa, h) for _ in range(2)]
+    vehicle = CoupledVehicle(config.vehicle, config.road, spec.initial_speed_rad_s, h)
+    j_em = vehicle.left.inertia_kgm2
+    n = round((config.duration_s or spec.duration_s) / h)
+    rows = np.empty((2, n, 3))
+    friction = config.bench.friction.torque
+    for k in range(n):
+        w = vehicle.speed
+        t_l, t_r = (source.torque(k * h, w) for source in sources)
+        a = vehicle.step(t_l, t_r)
+        shaft = vehicle.transfer_torque_nm
+        for i, torque in enumerate((t_l - shaft, t_r + shaft)):
+            rows[i, k] = (torque, j_em * a - torque, friction(w))
+    both = rows.reshape(2 * n, 3)
+    return both[:, 0], both[:, 1], both[:, 2]
+
+
+def simulate_axle(config: RunConfig) -> AxleRun:
+    """The stop on the hard-axle bench; it ends 0.2 s after both spindles and the vehicle rest."""
+    if config.layout != "axle":
+        raise ParameterError("layout", "axle", config.layout)
+    spec = SPECS[config.input]
+    h, w0 = config.bench.period_s, spec.initial_speed_rad_s
+    j_em = config.vehicle.spindle_equivalent_inertia
+    if config.flywheels == "none":
+        choice = choose_flywheels(config, WheelTarget.of(config.vehicle, config.road, 1))
+    else:
+        choice = select_flywheels(config.bench, j_em, *predict_pair(config))
+    j = choice.inertia_kgm2
+    built = replace(config.bench, friction=config.bench.friction.scaled(config.friction_factor))
+    j_built = j * (1.0 + config.inertia_deviation)
+    rig = AxleBench.at_speed(built, config.axle, (j_built, j_built), w0)
+    loop = AxleLoop(config.vehicle, config.road, config.bench, config.variant, w0, h, j)
+    sources = [make_input(config.input, config.brakes, config.pressure_mpa, h) for _ in range(2)]
+    n = round((config.duration_s or spec.duration_s) / h)
+    cols: list[list[float]] = [[0.0] * n for _ in range(9)]
+    t_col, tl_col, tr_col, veh_col, bench_col, ml_col, mr_col, ch_col, td_col = cols
+    flags: list[list[bool]] = [[False] * n for _ in range(3)]
+    sat_l, sat_r, locked = flags
+    left, right, shaft, coupled = rig.left, rig.right, rig.shaft, loop.target
+    ends_on_rest = config.duration_s is None
+    end = n
+    for k in range(n):
+        if k == end:
+            break
+        t = k * h
+        torque_l = sources[0].torque(t, left.speed)
+        torque_r = sources[1].torque(t, right.speed)
+        rig.sense(torque_l, torque_r)
+        m_l, m_r = left.measured_torque, right.measured_torque
+        t_col[k], tl_col[k], tr_col[k] = t, m_l, m_r
+        bench_col[k] = 0.5 * (left.measured_speed + right.measured_speed)
+        ml_col[k], mr_col[k], ch_col[k] = (
+            left.motor_torque,
+            right.motor_torque,
+            shaft.measured_torque_nm,
+        )
+        u_l, u_r = loop.step(m_l, m_r, left.measured_speed, right.measured_speed, ch_col[k])
+        veh_col[k], td_col[k] = loop.target_speed_left, loop.transfer_torque_nm
+        sat_l[k], sat_r[k], locked[k] = loop.locked_left, loop.locked_right, coupled.pair_locked
+        rig.step(u_l, u_r, torque_l, torque_r)
+        resting = left.speed == 0.0 and right.speed == 0.0 and coupled.speed == 0.0
+        if ends_on_rest and end == n and resting:
+            end = min(n, k + round(SETTLE_AFTER_STOP_S / h))
+    end = min(end, n)
+    series = [np.array(c[:end]) for c in cols]
+    masks = [np.array(f[:end], dtype=bool) for f in flags]
+    return AxleRun(config, coupled, choice, *series, *masks)
+
+
+def axle_summary(run: AxleRun) -> dict[str, Any]:
+    """As `summary`, plus the chamber-torque error and which side saturated.
+
+    The inertia the bench presents is fitted per side against what drives the model,
+    J·(ω_k − ω_0) = ∫(−(g_L + g_R) + R_L + R_R)/2 dt with g_i = min(b_i, T_φi) of the measured
+    torques, up to the E floor or a pair lock. The chamber error is E of the measured shaft
+    torque against T_d/i_r; it is None when no side saturated (T_d is then the torque meters'
+    noise and E has no meaning).
+    """
+    fs = 1.0 / run.config.bench.period_s
+    speed = relative_error(run.omega_bench_rad_s, run.omega_vehicle_rad_s, fs)
+    w_v = run.omega_vehicle_rad_s
+    out = (np.abs(w_v) < FLOOR_FRACTION * np.max(np.abs(w_v))) | run.pair_locked
+    window = slice(0, int(np.argmax(out)) if out.any() else w_v.size)
+    left, right = run.target.left, run.target.right
+    w = run.omega_bench_rad_s[window]
+    ground = np.minimum(-run.torque_left_nm[window], left.adhesion_torque_nm) + np.minimum(
+        -run.torque_right_nm[window], right.adhesion_torque_nm
+    )
+    resistance = np.array([left.resistance(x) + right.resistance(x) for x in w])
+    j_sim = equivalent_inertia(run.t_s[window], w, 0.5 * (resistance - ground))
+    saturated = [
+        name
+        for name, flags in (("left", run.saturated_left), ("right", run.saturated_right))
+        if flags.any()
+    ]
+    chamber = (
+        relative_error(run.chamber_torque_nm, run.transfer_torque_nm, fs) if saturated else None
+    )
+    cfg = run.config
+    return {
+        "speed_e_max": speed.e_max,
+        "speed_rms_error_rad_s": speed.rms_error,
+        "inertia_error": j_sim / left.inertia_kgm2 - 1.0,
+        "masked_samples": speed.masked,
+        "removed_samples": speed.removed,
+        "samples": speed.samples,
+        "chamber_torque_e_max": chamber.e_max if chamber else None,
+        "chamber_torque_rms_error_nm": chamber.rms_error if chamber else None,
+        "chamber_masked_samples": chamber.masked if chamber else None,
+        "saturated_sides": saturated,
+        "saturated_samples": {
+            "left": int(np.count_nonzero(run.saturated_left)),
+            "right": int(np.count_nonzero(run.saturated_right)),
+        },
+        "pair_locked_samples": int(np.count_nonzero(run.pair_locked)),
+        "peak_transfer_torque_nm": float(np.max(np.abs(run.transfer_torque_nm))),
+        "input": cfg.input,
+        "variant": cfg.variant,
+        "pressure_mpa": cfg.pressure_mpa,
+        "bench": "axle",
+        "vehicle_inertia_kgm2": left.inertia_kgm2,
+        "simulated_inertia_kgm2": j_sim,
+        "bench_inertia_kgm2": run.choice.inertia_kgm2,
+        "flywheel_inertia_kgm2": run.choice.inertia_kgm2 - cfg.bench.base_inertia_kgm2,
+        "flywheels": run.choice.reason,
+        "peak_motor_torque_nm": {
+            "left": float(np.max(np.abs(run.motor_left_nm))),
+            "right": float(np.max(np.abs(run.motor_right_nm))),
+        },
         "duration_s": float(run.t_s[-1]) if run.t_s.size else 0.0,
     }

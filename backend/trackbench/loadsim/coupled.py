@@ -1,0 +1,435 @@
+"""Both drive wheels at once: the coupled vehicle and the loop bodies of a two-spindle bench.
+
+**Target `CoupledVehicle`.** On the paper's bench the two spindles are joined by a hard axle that
+plays the vehicle's coupling mechanism: the vehicle runs straight and both drive wheels share one
+speed ω_em. Per period, from the measured brake torques b_L, b_R (magnitudes at the spindle,
+b = −T in loadsim's sign convention), each side's ground torque follows Fig. 7,
+
+    g_i = min(b_i, T_φi),   T_φi = φ_i·N_i·r/i_r      (rolling: F_b = F_μ; once reached: φ·N)
+
+and the common speed
+
+    2·J_em·dω_em/dt = −(g_L + g_R) + R_L(ω_em) + R_R(ω_em)
+
+(J_em = Vehicle.spindle_equivalent_inertia; R_i ≤ 0 the side's resistance share, as
+`WheelTarget` has them). A side at its limit does not stop its wheel: its ground force saturates
+and the difference is carried by the coupling, the transfer torque (physics.turning, with the
+side forces F_i = g_i·i_r/r + half of every resistance and M_μβ from
+quasistatic.steering_resistance)
+
+    T_d = r·((F_2 − F_1)/2 − m·B·ψ̈/4),   at the spindle T_d/i_r   (= (g_R − g_L)/2 straight)
+
+with ψ̈ ≠ 0 only when the yaw moment (F_2 − F_1)·B/2 beats M_μβ; R = a/ψ̈ (∞ when straight).
+When both sides saturate the pair locks: the common wheel (2·J_w) is driven by the adhesion
+torques against the brakes while the vehicle (2·(J_em − J_w)) slides on,
+
+    2·J_w·dω/dt = −(b_L + b_R) + T_φL + T_φR,   2·(J_em − J_w)·dv/dt = −(T_φL + T_φR) + R_L + R_R
+
+and it rolls again once the wheel has caught up with the vehicle. This is `VehicleWheel` with
+both sides summed (inertias, limits, resistances) and driven by −(g_L + g_R), or by
+−(b_L + b_R) when both sides are at their limits — so the same code integrates one side and the
+pair.
+
+**Controller `AxleLoop`** (hard-axle bench). Common mode: one of the four variants, designed for
+the summed bench (J_L + J_R, both frictions, both motors), makes the mean spindle speed
+(ω_L + ω_R)/2 follow ω_em from the summed measured torque T_L + T_R; it returns the summed
+command u. Differential mode: for a rigid shaft between equal inertias (J_L = J_R = J) the
+spindle balances
+
+    J·ω̇ = T_L + M0_L + u_L − T_s,    J·ω̇ = T_R + M0_R + u_R + T_s
+
+give T_s = (T_L − T_R)/2 + (u_L − u_R)/2 + (M0_L − M0_R)/2 = (b_R − b_L)/2 + Δ + (M0_L − M0_R)/2
+with u_L = u/2 + Δ, u_R = u/2 − Δ. So the shaft carries the model's T_d/i_r when
+
+    Δ = T_d/i_r − (b_R − b_L)/2 + Δ_I,   Δ_I[k+1] = Δ_I[k] + K_s·Ts·(T_d/i_r − T_s,measured)
+
+where the slow integral Δ_I takes out what the rule does not know (the friction difference,
+unequal flywheels). Speed has priority over the chamber torque: when a side's drive limits its
+command, Δ is cut so that u_L + u_R = u still holds where the other side can take it.
+
+**`IndependentPair`**: the same interface around two `SideLoop`s, for a bench whose sides turn
+on their own (the twin's `--axle independent`): each side is a `VehicleWheel` (locks on its own)
+and the transfer torque is only reported (no shaft carries it).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import Literal, Protocol
+
+from trackbench.loadsim.controllers import Controller, Variant, make_controller
+from trackbench.loadsim.loop import SideLoop
+from trackbench.loadsim.plant import Bench, Motor
+from trackbench.loadsim.target import VehicleWheel, WheelTarget
+from trackbench.loadsim.tuning import design
+from trackbench.physics import longitudinal, turning
+from trackbench.physics.parameters import ParameterError, Road, Vehicle, _positive
+from trackbench.physics.quasistatic import road_loads, steering_resistance
+
+AxleLayout = Literal["rigid", "independent"]
+AXLE_LAYOUTS: tuple[AxleLayout, ...] = ("rigid", "independent")
+# assumption: the chamber-torque trim's integral gain (1/s). The trim only takes out slow
+# differences (friction, flywheels), and its loop (unit gain from Δ to T_s) must stay well below
+# the shaft's torsional mode, ω_n = sqrt(k/J_red) = 64 rad/s with the twin's default axle and all
+# flywheels: K_s = 10 s⁻¹ is a crossover of 10 rad/s, a 0.1 s time constant.
+SHAFT_TRIM_GAIN_PER_S = 10.0
+
+
+class Turning:
+    """The model's transfer torque T_d/i_r and radius R from the two ground torques (spindle)."""
+
+    __slots__ = (
+        "_gauge",
+        "_grade",
+        "_lever",
+        "_mass",
+        "_radius",
+        "_ratio",
+        "_resistance",
+        "_rolling",
+        "_wind",
+        "_yaw_inertia",
+        "force_left_n",
+        "force_right_n",
+        "transfer_torque_nm",
+        "yaw_acceleration",
+    )
+
+    def __init__(self, vehicle: Vehicle, road: Road) -> None:
+        loads = road_loads(vehicle, road.alpha, road.beta)
+        self._lever = vehicle.wheel_radius_m / vehicle.reducer_ratio  # ground force → spindle
+        self._ratio = vehicle.reducer_ratio
+        self._radius = vehicle.wheel_radius_m
+        self._mass = vehicle.mass_kg
+        self._gauge = vehicle.track_gauge_m
+        self._yaw_inertia = vehicle.yaw_inertia
+        self._rolling, self._grade = float(loads.rolling), float(loads.grade)
+        # the wind force at 1 m/s is its coefficient: F_w = F_w(1)·v² (as WheelTarget.of)
+        self._wind = float(
+            longitudinal.wind_resistance(
+                vehicle.air_density, vehicle.drag_coefficient, vehicle.frontal_area_m2, 1.0
+            )
+        )
+        # M_μβ for a turn towards side 2 (s = +1) and towards side 1 (s = −1)
+        self._resistance = tuple(
+            float(steering_resistance(vehicle, loads, sign)[2]) for sign in (1.0, -1.0)
+        )
+        self.force_left_n = self.force_right_n = 0.0
+        self.yaw_acceleration = 0.0
+        self.transfer_torque_nm = 0.0
+
+    def update(self, ground_left_nm: float, ground_right_nm: float, speed_rad_s: float) -> float:
+        """T_d/i_r (N·m at the spindle) for these ground torques at this spindle speed."""
+        lever = self._lever
+        v = speed_rad_s * lever
+        f1, f2 = turning.resultant_forces(
+            ground_left_nm / lever,
+            ground_right_nm / lever,
+            self._rolling,
+            self._wind * v * v,
+            self._grade,
+        )
+        moment = self._resistance[0] if f2 >= f1 else self._resistance[1]
+        yaw = float(turning.yaw_acceleration(f1, f2, moment, self._yaw_inertia, self._gauge))
+        t_d = turning.transfer_torque(f1, f2, self._mass, yaw, self._gauge, self._radius)
+        self.force_left_n, self.force_right_n, self.yaw_acceleration = f1, f2, yaw
+        self.transfer_torque_nm = float(t_d) / self._ratio
+        return self.transfer_torque_nm
+
+    @property
+    def radius_m(self) -> float:
+        """R (m), signed (positive towards side 2), ∞ while the vehicle keeps straight."""
+        if self.yaw_acceleration == 0.0:  # physics.turning: R = ∞ when ψ̈ = 0 (skip numpy)
+            return math.inf
+        return float(
+            turning.instantaneous_radius(
+                self.force_left_n, self.force_right_n, self._mass, self.yaw_acceleration
+            )
+        )
+
+
+def pair_target(left: WheelTarget, right: WheelTarget) -> WheelTarget:
+    """Both sides as one wheel: inertias, adhesion limits and resistances summed."""
+    return WheelTarget(
+        inertia_kgm2=left.inertia_kgm2 + right.inertia_kgm2,
+        wheel_inertia_kgm2=left.wheel_inertia_kgm2 + right.wheel_inertia_kgm2,
+        adhesion_torque_nm=left.adhesion_torque_nm + right.adhesion_torque_nm,
+        resistance_nm=left.resistance_nm + right.resistance_nm,
+        wind_nm_s2=left.wind_nm_s2 + right.wind_nm_s2,
+    )
+
+
+class CoupledVehicle:
+    """The running coupled target: `speed` is ω_em now; `step(T_L, T_R)` returns dω_em/dt."""
+
+    __slots__ = (
+        "ground_left_nm",
+        "ground_right_nm",
+        "left",
+        "rate",
+        "right",
+        "saturated_left",
+        "saturated_right",
+        "turning",
+        "wheel",
+    )
+
+    def __init__(self, vehicle: Vehicle, road: Road, speed_rad_s: float, period_s: float) -> None:
+        self.left = WheelTarget.of(vehicle, road, 1)
+        self.right = WheelTarget.of(vehicle, road, 2)
+        self.wheel = VehicleWheel(pair_target(self.left, self.right), speed_rad_s, period_s)
+        self.turning = Turning(vehicle, road)
+        self.ground_left_nm = self.ground_right_nm = 0.0
+        self.saturated_left = self.saturated_right = False
+        self.rate = 0.0
+
+    @property
+    def speed(self) -> float:
+        """ω_em (rad/s at the spindle), the common speed of both drive wheels."""
+        return self.wheel.speed
+
+    @property
+    def pair_locked(self) -> bool:
+        """Both sides at their limits: the wheels have locked, the vehicle slides on."""
+        return self.wheel.locked
+
+    @property
+    def transfer_torque_nm(self) -> float:
+        """The model's T_d/i_r (N·m at the spindle), positive when the right holds the left back."""
+        return self.turning.transfer_torque_nm
+
+    @property
+    def radius_m(self) -> float:
+        return self.turning.radius_m
+
+    def step(self, torque_left_nm: float, torque_right_nm: float) -> float:
+        """Hold the measured brake torques T_L, T_R (signed, N·m) over one period.
+
+        Returns the realised rate (ω_em[k+1] − ω_em[k])/Ts; T_d/i_r and R are those of the period.
+        """
+        b_l, b_r = -torque_left_nm, -torque_right_nm
+        limit_l, limit_r = self.left.adhesion_torque_nm, self.right.adhesion_torque_nm
+        sat_l, sat_r = b_l >= limit_l, b_r >= limit_r
+        g_l = limit_l if sat_l else b_l
+        g_r = limit_r if sat_r else b_r
+        self.saturated_left, self.saturated_right = sat_l, sat_r
+        self.ground_left_nm, self.ground_right_nm = g_l, g_r
+        wheel = self.wheel
+        self.turning.update(g_l, g_r, wheel.track_speed)
+        self.rate = wheel.step(-(b_l + b_r) if sat_l and sat_r else -(g_l + g_r))
+        return self.rate
+
+
+class Pair(Protocol):
+    """The loop body of a two-spindle bench, called once per period by the worker."""
+
+    target_speed_left: float
+    target_speed_right: float
+    transfer_torque_nm: float
+    radius_m: float
+    locked_left: bool
+    locked_right: bool
+
+    def step(
+        self,
+        torque_left_nm: float,
+        torque_right_nm: float,
+        speed_left_rad_s: float,
+        speed_right_rad_s: float,
+        chamber_torque_nm: float,
+    ) -> tuple[float, float]: ...
+
+
+def pair_bench(bench: Bench) -> Bench:
+    """Both sides of a rigid axle seen as one spindle: inertias, friction and motors doubled."""
+    m = bench.motor
+    return replace(
+        bench,
+        base_inertia_kgm2=2.0 * bench.base_inertia_kgm2,
+        flywheels_kgm2=tuple(2.0 * j for j in bench.flywheels_kgm2),
+        friction=bench.friction.scaled(2.0),
+        motor=Motor(m.lag_s, 2.0 * m.torque_limit_nm, 2.0 * m.power_limit_w, m.speed_limit_rad_s),
+    )
+
+
+def _engaged(bench: Bench, period_s: float, inertia_kgm2: float | None) -> tuple[Bench, float]:
+    _positive("period_s", period_s)
+    if period_s != bench.period_s:
+        bench = replace(bench, period_s=period_s)
+    if inertia_kgm2 is None:  # the twin's default: every flywheel engaged (Commands.flywheels)
+        inertia_kgm2 = bench.inertia((True,) * len(bench.flywheels_kgm2))
+    _positive("inertia_kgm2", inertia_kgm2)
+    return bench, inertia_kgm2
+
+
+class AxleLoop:
+    """Loop body of the hard-axle bench: common speed from the variant, shaft torque from Δ."""
+
+    __slots__ = (
+        "_limit",
+        "_period",
+        "_trim",
+        "_trim_gain",
+        "command_left",
+        "command_right",
+        "controller",
+        "locked_left",
+        "locked_right",
+        "radius_m",
+        "target",
+        "target_speed_left",
+        "target_speed_right",
+        "transfer_torque_nm",
+    )
+
+    def __init__(
+        self,
+        vehicle: Vehicle,
+        road: Road,
+        bench: Bench,
+        variant: Variant,
+        speed_rad_s: float,
+        period_s: float,
+        inertia_kgm2: float | None = None,
+        trim_gain_per_s: float = SHAFT_TRIM_GAIN_PER_S,
+    ) -> None:
+        """`inertia_kgm2`: J0 + engaged flywheels of each side (nominal; None: all engaged)."""
+        bench, j = _engaged(bench, period_s, inertia_kgm2)
+        _positive("trim_gain_per_s", trim_gain_per_s)
+        self.target = CoupledVehicle(vehicle, road, speed_rad_s, period_s)
+        self.controller: Controller = make_controller(
+            variant, design(pair_bench(bench), 2.0 * j), speed_rad_s
+        )
+        self._limit = bench.motor.limit
+        self._period = period_s
+        self._trim_gain = trim_gain_per_s
+        self._trim = 0.0
+        self.target_speed_left = self.target_speed_right = speed_rad_s
+        self.transfer_torque_nm = 0.0
+        self.radius_m = math.inf
+        self.locked_left = self.locked_right = False
+        self.command_left = self.command_right = 0.0
+
+    def step(
+        self,
+        torque_left_nm: float,
+        torque_right_nm: float,
+        speed_left_rad_s: float,
+        speed_right_rad_s: float,
+        chamber_torque_nm: float,
+    ) -> tuple[float, float]:
+        """One period: ω_em[k], T_d[k] from T_L[k], T_R[k]; then (u_L, u_R) in N·m."""
+        target = self.target
+        speed = target.speed
+        rate = target.step(torque_left_nm, torque_right_nm)
+        wanted = target.turning.transfer_torque_nm
+        self.target_speed_left = self.target_speed_right = speed
+        self.transfer_torque_nm = wanted
+        self.radius_m = target.turning.radius_m
+        self.locked_left, self.locked_right = target.saturated_left, target.saturated_right
+        u = self.controller.step(
+            speed,
+            rate,
+            0.5 * (speed_left_rad_s + speed_right_rad_s),
+            torque_left_nm + torque_right_nm,
+        )
+        # Δ = T_d/i_r − (b_R − b_L)/2 + Δ_I, with b = −T: (b_R − b_L)/2 = (T_L − T_R)/2
+        delta = wanted - 0.5 * (torque_left_nm - torque_right_nm) + self._trim
+        limit = self._limit
+        asked = 0.5 * u + delta
+        left = limit(asked, speed_left_rad_s)
+        delivered = left == asked
+        right = limit(u - left, speed_right_rad_s)
+        if right != u - left:  # the right drive is at its limit: give the rest back to the left
+            left = limit(u - right, speed_left_rad_s)
+            delivered = False
+        if delivered:  # anti-windup: the trim integrates only while Δ reaches the shaft
+            self._trim += self._trim_gain * self._period * (wanted - chamber_torque_nm)
+        self.command_left, self.command_right = left, right
+        return left, right
+
+
+class IndependentPair:
+    """Loop body of a bench whose sides turn independently: two `SideLoop`s, one interface."""
+
+    __slots__ = (
+        "left",
+        "locked_left",
+        "locked_right",
+        "radius_m",
+        "right",
+        "target_speed_left",
+        "target_speed_right",
+        "transfer_torque_nm",
+        "turning",
+    )
+
+    def __init__(
+        self,
+        vehicle: Vehicle,
+        road: Road,
+        bench: Bench,
+        variant: Variant,
+        speed_rad_s: float,
+        period_s: float,
+        inertia_kgm2: float | None = None,
+    ) -> None:
+        """As `AxleLoop`; each side is designed for its own engaged inertia."""
+        bench, j = _engaged(bench, period_s, inertia_kgm2)
+        loops = [
+            SideLoop(
+                VehicleWheel(WheelTarget.of(vehicle, road, side), speed_rad_s, period_s),
+                make_controller(variant, design(bench, j), speed_rad_s),
+            )
+            for side in (1, 2)
+        ]
+        self.left, self.right = loops
+        self.turning = Turning(vehicle, road)
+        self.target_speed_left = self.target_speed_right = speed_rad_s
+        self.transfer_torque_nm = 0.0
+        self.radius_m = math.inf
+        self.locked_left = self.locked_right = False
+
+    def step(
+        self,
+        torque_left_nm: float,
+        torque_right_nm: float,
+        speed_left_rad_s: float,
+        speed_right_rad_s: float,
+        chamber_torque_nm: float,
+    ) -> tuple[float, float]:
+        """One period of each side's SideLoop; the chamber torque is not used (no shaft)."""
+        left, right = self.left, self.right
+        u_l = left.step(torque_left_nm, speed_left_rad_s)
+        u_r = right.step(torque_right_nm, speed_right_rad_s)
+        self.target_speed_left, self.target_speed_right = left.vehicle_speed, right.vehicle_speed
+        wheel_l, wheel_r = left.target, right.target
+        self.locked_left, self.locked_right = wheel_l.locked, wheel_r.locked
+        limit_l = wheel_l.params.adhesion_torque_nm
+        limit_r = wheel_r.params.adhesion_torque_nm
+        self.transfer_torque_nm = self.turning.update(
+            min(-torque_left_nm, limit_l),
+            min(-torque_right_nm, limit_r),
+            0.5 * (wheel_l.track_speed + wheel_r.track_speed),
+        )
+        self.radius_m = self.turning.radius_m
+        return u_l, u_r
+
+
+def make_pair(
+    axle: AxleLayout,
+    vehicle: Vehicle,
+    road: Road,
+    bench: Bench,
+    variant: Variant,
+    speed_rad_s: float,
+    period_s: float,
+    inertia_kgm2: float | None = None,
+) -> Pair:
+    """The loop body for the bench's axle: `AxleLoop` (rigid) or `IndependentPair`."""
+    if axle == "rigid":
+        return AxleLoop(vehicle, road, bench, variant, speed_rad_s, period_s, inertia_kgm2)
+    if axle == "independent":
+        return IndependentPair(vehicle, road, bench, variant, speed_rad_s, period_s, inertia_kgm2)
+    raise ParameterError("axle", f"one of {', '.join(AXLE_LAYOUTS)}", axle)
