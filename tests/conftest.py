@@ -1,12 +1,18 @@
-"""Shared test helpers: run the real console script as a user would."""
+"""Shared test helpers: the real console script, and a real `trackbench twin` process."""
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
+import threading
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
+import can
 import pytest
+
+from trackbench.bench.bus import BusConfig, open_bus
 
 TRACKBENCH = Path(sys.executable).with_name("trackbench")
 
@@ -26,3 +32,61 @@ def trackbench():
         )
 
     return run
+
+
+class TwinProcess:
+    """A started twin: `bus()` opens a client on its hub; `stop()` ends it and returns its stats."""
+
+    def __init__(self, *args: str) -> None:
+        self.proc = subprocess.Popen(
+            [str(TRACKBENCH), "twin", "--port", "0", *args],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        assert self.proc.stdout is not None
+        ready = json.loads(self.proc.stdout.readline())
+        assert ready["twin"] == "ready", ready
+        self.config = BusConfig.parse(ready["bus"])
+        self._buses: list[can.BusABC] = []
+
+    def bus(self) -> can.BusABC:
+        bus = open_bus(self.config)
+        self._buses.append(bus)
+        return bus
+
+    def stop(self) -> dict:
+        for bus in self._buses:
+            bus.shutdown()
+        self._buses.clear()
+        if self.proc.poll() is None:
+            self.proc.terminate()
+        out, err = self.proc.communicate(timeout=10)
+        assert self.proc.returncode == 0, err
+        return json.loads(out.strip().splitlines()[-1])
+
+
+@pytest.fixture
+def twin() -> Iterator[Callable[..., TwinProcess]]:
+    """Start twins with extra arguments; every one is stopped (and must exit 0) afterwards."""
+    started: list[TwinProcess] = []
+
+    def start(*args: str) -> TwinProcess:
+        started.append(TwinProcess(*args))
+        return started[-1]
+
+    yield start
+    for process in started:
+        if process.proc.poll() is None:
+            process.stop()
+
+
+@pytest.fixture(autouse=True)
+def no_leaked_threads() -> Iterator[None]:
+    """Tests fail on leaked threads (buses, hubs) as python-can's own suite does."""
+    before = set(threading.enumerate())
+    yield
+    leaked = [t for t in threading.enumerate() if t not in before and t.is_alive()]
+    for thread in leaked:
+        thread.join(2.0)
+    assert not [t for t in leaked if t.is_alive()], leaked

@@ -14,15 +14,18 @@ def stop(n: int = 5000) -> np.ndarray:
     return np.linspace(100.0, 0.0, n)  # a linear stop to zero
 
 
-def test_constant_ratio_gives_that_error_and_masks_the_last_tenth():
+def test_constant_ratio_gives_that_error_and_masks_the_last_tenth_and_the_edges():
     vehicle = stop()
     e = relative_error(1.002 * vehicle, vehicle, FS)
     # |x_vehicle| < 10 % of the 100 rad/s peak: the last 500 of 5000 samples (the filter keeps
-    # a straight line straight)
-    assert e.masked == int(np.count_nonzero(vehicle < 10.0)) == 500
-    assert np.isnan(e.error[-500:]).all() and not np.isnan(e.error[:-500]).any()
+    # a straight line straight), and the first 25 ms where the filter settles
+    edge = round(0.025 * FS)
+    assert e.masked == int(np.count_nonzero(vehicle < 10.0)) + edge == 500 + edge
+    assert np.isnan(e.error[-500:]).all() and np.isnan(e.error[:edge]).all()
+    assert not np.isnan(e.error[edge:-500]).any()
     assert_allclose(e.e_max, 0.002, rtol=1e-3)
-    assert_allclose(e.rms_error, 0.002 * np.sqrt(np.mean(vehicle[:-500] ** 2)), rtol=1e-3)
+    kept = vehicle[edge:-500]
+    assert_allclose(e.rms_error, 0.002 * np.sqrt(np.mean(kept**2)), rtol=1e-3)
     assert e.removed == 0 and e.samples == 5000
 
 

@@ -11,8 +11,10 @@ so that a figure means the same in every run and cannot be tuned by the choice o
    neighbours;
 3. both are low-pass filtered identically (2nd-order Butterworth run forwards and backwards, so
    without phase shift; cut-off 20 Hz);
-4. E is undefined where the vehicle's value is near zero (before braking, at standstill): samples
-   with |x_vehicle| < 10 % of that channel's peak are masked and counted as `masked`;
+4. the first and last 25 ms are masked: the zero-phase filter has no data beyond them, and its
+   start-up transient (three time constants of the 20 Hz cut-off) is no error of the bench;
+   E is also undefined where the vehicle's value is near zero (before braking, at standstill):
+   samples with |x_vehicle| < 10 % of that channel's peak are masked; both counted as `masked`;
 5. E_max = max |E| over the rest; the RMS of x_bench − x_vehicle over the same samples is given
    in the channel's unit.
 """
@@ -32,6 +34,7 @@ BoolArray = npt.NDArray[np.bool_]
 
 CUTOFF_HZ = 20.0  # physics.md §5: one documented cut-off
 FLOOR_FRACTION = 0.10  # physics.md §5: mask |x_vehicle| < 10 % of the channel's peak
+EDGE_S = 0.025  # 3/(2π·20 Hz): the filter's settling at either end of the series
 HAMPEL_WINDOW = 51  # physics.md §5: samples
 HAMPEL_SIGMAS = 3.0  # physics.md §5: scaled MADs
 MAD_SCALE = 1.4826  # MAD → σ for Gaussian data
@@ -94,6 +97,8 @@ def relative_error(
     xv, out_v = hampel(xv, window, sigmas)
     xb, xv = lowpass(xb, sample_rate_hz, cutoff_hz), lowpass(xv, sample_rate_hz, cutoff_hz)
     masked = np.abs(xv) < floor_fraction * np.max(np.abs(xv))
+    edge = round(EDGE_S * sample_rate_hz)
+    masked[:edge] = masked[len(masked) - edge :] = True
     kept = ~masked
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         error = np.where(kept, (xb - xv) / xv, np.nan)

@@ -11,7 +11,7 @@ from collections.abc import Sequence
 from typing import NoReturn
 
 from trackbench import __version__
-from trackbench.cli import loadsim, model, twin
+from trackbench.cli import loadsim, model, run, twin
 from trackbench.cli.errors import EXIT_USAGE, UsageError
 
 
@@ -27,6 +27,7 @@ def build_parser() -> argparse.ArgumentParser:
     model.add_subparser(commands)
     loadsim.add_subparser(commands)
     twin.add_subparser(commands)
+    run.add_subparser(commands)
     return parser
 
 

@@ -1,0 +1,146 @@
+"""The reference for E: what the real vehicle does with the same brakes (issue 4, item 7).
+
+The twin's brake models — the line pressure through its lag to the mechanical brake, the
+eddy-current retarder at the vehicle's own speed — receive the very brake commands the run gave
+the bench (its recorded pressure and retarder commands, the blending decided once, by the loop)
+and act on the true vehicle: the vehicle model the worker's load simulation follows (the coupled
+pair for a hard-axle bench, two independent wheels otherwise) with its full inertia, and no bench
+and no loading motor. So E measures exactly what the load simulation fails to reproduce. The
+series are then "measured" by sensors with the bench's noise and resolution, so that both sides
+of E are measured signals (physics.md §5). After the bench's stop the last commands are held
+until the reference vehicle stops too.
+"""
+
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from trackbench.loadsim.coupled import CoupledVehicle, Turning
+from trackbench.loadsim.target import VehicleWheel, WheelTarget
+from trackbench.physics import brakes as brk
+from trackbench.physics.brakes import RPM_PER_RAD_S
+from trackbench.physics.parameters import Road
+from trackbench.worker.loop import LoopSettings
+from trackbench.worker.plan import STANDSTILL_RPM
+
+Array = npt.NDArray[np.float64]
+MAX_STOP_S = 120.0
+
+
+@dataclass(frozen=True)
+class ReferenceStop:
+    """Measured-like reference series of one stop, from brake start, one sample per period."""
+
+    road: Road
+    pressure_mpa: float
+    speed_rpm_left: Array
+    speed_rpm_right: Array
+    brake_torque_nm_left: Array
+    brake_torque_nm_right: Array
+    transfer_torque_nm: Array
+
+
+class _IndependentWheels:
+    """Two wheels that lock on their own; T_d from their ground torques (reported only)."""
+
+    def __init__(self, settings: LoopSettings, road: Road, speed: float) -> None:
+        v, dt = settings.vehicle, settings.period_s
+        self.wheels = [VehicleWheel(WheelTarget.of(v, road, side), speed, dt) for side in (1, 2)]
+        self.turning = Turning(v, road)
+
+    def step(self, torque_left: float, torque_right: float) -> None:
+        ground = [
+            w.params.adhesion_torque_nm if w.locked else -t
+            for w, t in zip(self.wheels, (torque_left, torque_right), strict=True)
+        ]
+        self.turning.update(
+            ground[0], ground[1], 0.5 * (self.wheels[0].speed + self.wheels[1].speed)
+        )
+        self.wheels[0].step(torque_left)
+        self.wheels[1].step(torque_right)
+
+    @property
+    def speeds(self) -> tuple[float, float]:
+        return self.wheels[0].speed, self.wheels[1].speed
+
+    @property
+    def transfer_torque_nm(self) -> float:
+        return self.turning.transfer_torque_nm
+
+
+class _Coupled:
+    def __init__(self, settings: LoopSettings, road: Road, speed: float) -> None:
+        self.vehicle = CoupledVehicle(settings.vehicle, road, speed, settings.period_s)
+
+    def step(self, torque_left: float, torque_right: float) -> None:
+        self.vehicle.step(torque_left, torque_right)
+
+    @property
+    def speeds(self) -> tuple[float, float]:
+        return self.vehicle.speed, self.vehicle.speed
+
+    @property
+    def transfer_torque_nm(self) -> float:
+        return self.vehicle.transfer_torque_nm
+
+
+def _measured(values: list[float], noise: float, resolution: float, rng: random.Random) -> Array:
+    x = (
+        np.asarray(values) + np.asarray([rng.gauss(0.0, noise) for _ in values])
+        if noise
+        else np.asarray(values)
+    )
+    return np.round(x / resolution) * resolution if resolution else x
+
+
+def reference_stop(
+    settings: LoopSettings,
+    road: Road,
+    pressure_mpa: float,
+    initial_speed_rpm: float,
+    commands: Array,
+    seed: int = 1,
+) -> ReferenceStop:
+    """The stop from `initial_speed_rpm` under `commands`, rows of per-period
+    (pressure_left_mpa, pressure_right_mpa, retarder_left_pct, retarder_right_pct)."""
+    brakes, dt = settings.brakes, settings.period_s
+    speed = initial_speed_rpm / RPM_PER_RAD_S
+    vehicle = (_Coupled if settings.axle == "rigid" else _IndependentWheels)(settings, road, speed)
+    lags = [brk.PressureLag(brakes.pressure_time_constant_s) for _ in range(2)]
+    rows: list[tuple[float, float, float, float, float]] = []
+    last = len(commands) - 1
+    for k in range(round(MAX_STOP_S / dt)):
+        command = commands[min(k, last)]
+        speeds = vehicle.speeds
+        torques = []
+        for i, (lag, w) in enumerate(zip(lags, speeds, strict=True)):
+            retarder = brk.retarder_torque(brakes, w, command[2 + i] / 100.0)
+            torques.append(retarder + brk.mechanical_torque(brakes, lag.pressure_pa))
+            lag.step(command[i] * 1e6, dt)
+        vehicle.step(-torques[0], -torques[1])
+        rows.append((speeds[0], speeds[1], torques[0], torques[1], vehicle.transfer_torque_nm))
+        if k >= last and max(speeds) * RPM_PER_RAD_S < STANDSTILL_RPM:
+            break
+    sensors = settings.bench.sensors
+    rng = random.Random(seed)
+    cols = list(zip(*rows, strict=True))
+    speed_noise, speed_lsb = (
+        sensors.speed_noise_rad_s * RPM_PER_RAD_S,
+        sensors.speed_resolution_rad_s * RPM_PER_RAD_S,
+    )
+    torque_args = (sensors.torque_noise_nm, sensors.torque_resolution_nm)
+    return ReferenceStop(
+        road=road,
+        pressure_mpa=pressure_mpa,
+        speed_rpm_left=_measured([w * RPM_PER_RAD_S for w in cols[0]], speed_noise, speed_lsb, rng),
+        speed_rpm_right=_measured(
+            [w * RPM_PER_RAD_S for w in cols[1]], speed_noise, speed_lsb, rng
+        ),
+        brake_torque_nm_left=_measured(list(cols[2]), *torque_args, rng),
+        brake_torque_nm_right=_measured(list(cols[3]), *torque_args, rng),
+        transfer_torque_nm=_measured(list(cols[4]), sensors.torque_noise_nm, 0.0, rng),
+    )

@@ -1,0 +1,175 @@
+"""`trackbench run --plan paper|FILE [--dry-run] [--bus CONFIG] [--json]`: run a test plan.
+
+Without `--bus` the embedded bench twin is started as its own process on 127.0.0.1 and stopped
+afterwards. Exit 0 when the run completed (pass or fail), 1 when it aborted, 2 on bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import subprocess
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Any
+
+from trackbench.analysis.stops import ACCEPTANCE_LIMIT, TABLE3, StopResult, analyse_run
+from trackbench.bench.bus import BusConfig
+from trackbench.bench.errors import BenchError, BusConfigError
+from trackbench.cli.errors import UsageError
+from trackbench.worker.loop import LoopSettings
+from trackbench.worker.plan import PlanError, load_plan
+from trackbench.worker.run import BenchRun, RunResult, dry_run
+
+EXIT_ABORTED = 1
+
+
+def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
+    run = commands.add_parser("run", help="run a test plan on the bench (default: the twin)")
+    run.add_argument("--plan", required=True, help="a built-in plan (paper) or a JSON plan file")
+    run.add_argument(
+        "--dry-run",
+        action="store_true",
+        help="against the twin's model in this process, as fast as the CPU allows",
+    )
+    run.add_argument(
+        "--bus", help="the bench's bus (key=value,… or .json); default: start the twin"
+    )
+    run.add_argument(
+        "--variant",
+        choices=("a", "b", "c", "d"),
+        default="d",
+        help="load-simulation controller (default d, the paper's choice)",
+    )
+    run.add_argument(
+        "--axle",
+        choices=("rigid", "independent"),
+        default="rigid",
+        help="the bench's sides: joined by the hard axle (default) or independent",
+    )
+    run.add_argument("--json", action="store_true", help="print one JSON object")
+    run.set_defaults(func=run_plan, prog=run.prog)
+
+
+@contextmanager
+def embedded_twin(axle: str) -> Iterator[BusConfig]:
+    """`trackbench twin` on a free loopback port for the length of the run."""
+    twin = subprocess.Popen(
+        [sys.executable, "-m", "trackbench", "twin", "--port", "0", "--axle", axle],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert twin.stdout is not None
+        line = twin.stdout.readline()
+        try:
+            ready = json.loads(line)
+        except json.JSONDecodeError:
+            raise BenchError(
+                f"the twin did not start: {twin.stderr.read() if twin.stderr else ''}"
+            ) from None
+        yield BusConfig.parse(ready["bus"])
+    finally:
+        twin.terminate()
+        try:
+            twin.communicate(timeout=10)
+        except subprocess.TimeoutExpired:
+            twin.kill()
+            twin.communicate()
+
+
+def _run(args: argparse.Namespace, settings: LoopSettings) -> RunResult:
+    plan = load_plan(args.plan)
+    if args.dry_run:
+        return dry_run(plan, settings)
+    if args.bus:
+        return BenchRun(plan, settings, BusConfig.parse(args.bus)).collect()
+    with embedded_twin(args.axle) as config:
+        return BenchRun(plan, settings, config).collect()
+
+
+def _finite(x: float | None) -> float | None:
+    return None if x is None or not math.isfinite(x) else x
+
+
+def summary(result: RunResult, stops: list[StopResult]) -> dict[str, Any]:
+    """The command's JSON object (issue 4 item 8)."""
+    pacing = result.pacing
+    return {
+        "outcome": result.outcome,
+        "stops": [
+            {
+                "road": s.road,
+                "pressure_mpa": s.pressure_mpa,
+                "e_max": s.e_max,
+                "verdict": s.verdict,
+                "limit": s.limit,
+                "table3": TABLE3.get(s.road),
+                "notes": {k: c.note for k, c in s.channels.items() if c.note},
+            }
+            for s in stops
+        ],
+        "loop": {
+            "period_p50_us": pacing.period_p50_us if pacing else None,
+            "period_p99_us": pacing.period_p99_us if pacing else None,
+            "period_error_p99_us": pacing.period_error_p99_us if pacing else None,
+            "deadline_misses": pacing.deadline_misses if pacing else None,
+            "periods": pacing.periods if pacing else len(result.data),
+        },
+        "bus": {
+            "load": _finite(result.bus_load),
+            "frames_per_s": _finite(result.frames_per_s),
+            "rejected": result.rejected,
+        },
+        "events": [
+            {
+                "t_s": round(e.t_s, 4),
+                "kind": e.kind,
+                "cause": e.cause,
+                "detail": e.detail,
+                "value": e.value,
+            }
+            for e in result.events
+            if e.kind != "step"
+        ],
+        "simulated_s": result.duration_s,
+        "wall_s": result.wall_s,
+    }
+
+
+def _table(data: dict[str, Any]) -> str:
+    lines = [
+        f"outcome: {data['outcome']}",
+        "road          p/MPa  left   right  speed  chamber  verdict",
+    ]
+    for stop in data["stops"]:
+        cells = [f"{v * 100:5.2f}%" if v is not None else "   -  " for v in stop["e_max"].values()]
+        lines.append(
+            f"{stop['road']:<13} {stop['pressure_mpa']:5.1f}  "
+            + " ".join(cells)
+            + f"  {stop['verdict']}"
+        )
+    lines.append(
+        f"limit {ACCEPTANCE_LIMIT:.0%}; loop p99 {data['loop']['period_p99_us']} µs, "
+        f"misses {data['loop']['deadline_misses']}; bus load {data['bus']['load']}"
+    )
+    return "\n".join(lines)
+
+
+def run_plan(args: argparse.Namespace) -> int:
+    settings = LoopSettings(variant=args.variant, axle=args.axle)
+    try:
+        result = _run(args, settings)
+    except PlanError as exc:
+        raise UsageError(f"--plan: {exc}") from None
+    except BusConfigError as exc:
+        raise UsageError(f"--bus: {exc}") from None
+    except BenchError as exc:
+        print(f"{args.prog}: {exc}", file=sys.stderr)
+        return EXIT_ABORTED
+    data = summary(result, analyse_run(result.data, result.stops, settings))
+    print(json.dumps(data, allow_nan=False) if args.json else _table(data))
+    return 0 if result.outcome == "completed" else EXIT_ABORTED

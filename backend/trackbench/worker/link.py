@@ -1,0 +1,193 @@
+"""The worker's view of the bench: measurements in, commands out, over CAN or in-process.
+
+`CanLink` talks the bench protocol through a BenchClient, sending each command frame at its
+DBC cycle time. `DirectLink` drives a TwinModel in the same process with no bus and no pacing:
+the dry run, which predicts torques and limit hits as fast as the CPU allows.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+from trackbench.bench.client import BenchClient
+from trackbench.bench.twin import ESTOP_PRESSURE_PA
+from trackbench.bench.twin_model import TwinModel
+from trackbench.physics.brakes import RPM_PER_RAD_S
+
+PA_PER_MPA = 1e6
+ALL_FLYWHEELS = 0b111  # bit mask: the twin's three flywheels
+
+
+@dataclass(slots=True)
+class Measurements:
+    """The latest bench values, SI but for rpm, MPa and °C (named so); torques braking > 0."""
+
+    speed_rpm_left: float = 0.0
+    speed_rpm_right: float = 0.0
+    brake_torque_nm_left: float = 0.0
+    brake_torque_nm_right: float = 0.0
+    chamber_torque_nm: float = 0.0
+    line_pressure_mpa_left: float = 0.0
+    line_pressure_mpa_right: float = 0.0
+    retarder_torque_nm_left: float = 0.0
+    retarder_torque_nm_right: float = 0.0
+    motor_torque_nm_left: float = 0.0
+    motor_torque_nm_right: float = 0.0
+    disc_temp_c_left: float = 25.0
+    disc_temp_c_right: float = 25.0
+    bench_state: int = 0
+    estop_pressed: bool = False
+    safe_torque_off: bool = False
+    fast_age_s: float = float("inf")  # since the older of the two fast frames arrived
+
+    @property
+    def motor_torque_abs_nm_left(self) -> float:
+        return abs(self.motor_torque_nm_left)
+
+    @property
+    def motor_torque_abs_nm_right(self) -> float:
+        return abs(self.motor_torque_nm_right)
+
+
+@dataclass(slots=True)
+class Commands:
+    """What the worker asks of the bench this period."""
+
+    motor_torque_nm: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    motor_enable: bool = False
+    pressure_mpa: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    retarder_percent: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    flywheels: list[int] = field(default_factory=lambda: [ALL_FLYWHEELS, ALL_FLYWHEELS])
+    estop: bool = False
+    estop_cause: int = 0
+
+
+class Link(Protocol):
+    """Read the bench at the start of a period, write the commands at its end."""
+
+    def read(self, now: float) -> Measurements: ...
+
+    def write(self, commands: Commands, now: float) -> None: ...
+
+
+#: DBC signal → Measurements field, for the frames the bench sends.
+_SIGNALS = {
+    "SpindleSpeedLeft": "speed_rpm_left",
+    "SpindleSpeedRight": "speed_rpm_right",
+    "BrakeTorqueLeft": "brake_torque_nm_left",
+    "BrakeTorqueRight": "brake_torque_nm_right",
+    "ChamberTorque": "chamber_torque_nm",
+    "LinePressureLeft": "line_pressure_mpa_left",
+    "LinePressureRight": "line_pressure_mpa_right",
+    "RetarderTorqueLeft": "retarder_torque_nm_left",
+    "RetarderTorqueRight": "retarder_torque_nm_right",
+    "MotorTorqueFbLeft": "motor_torque_nm_left",
+    "MotorTorqueFbRight": "motor_torque_nm_right",
+    "DiscTempLeft": "disc_temp_c_left",
+    "DiscTempRight": "disc_temp_c_right",
+    "BenchState": "bench_state",
+    "EStopPressed": "estop_pressed",
+    "FaultWatchdog": "safe_torque_off",
+}
+
+
+class CanLink:
+    """The bench over CAN: the worker's frames at their DBC rates, the bench's taken in."""
+
+    def __init__(self, client: BenchClient, period_s: float) -> None:
+        self.client = client
+        self.measurements = Measurements()
+        protocol = client.protocol
+        self._every = {
+            name: max(1, round(protocol.cycle_time_s(name) / period_s))
+            for name in ("MOTOR_CMD", "BRAKE_CMD", "BENCH_CMD", "HEARTBEAT_WORKER", "ESTOP_WORKER")
+        }
+        self._tick = 0
+        self._estop_sent = False
+        self._brakes_sent: tuple[float, ...] = ()
+
+    def read(self, now: float) -> Measurements:
+        client, m = self.client, self.measurements
+        client.poll(now)
+        for signal, value in client.latest.items():
+            attribute = _SIGNALS.get(signal)
+            if attribute is not None:
+                setattr(m, attribute, value)
+        m.fast_age_s = max(client.age("MEAS_FAST_LEFT", now), client.age("MEAS_FAST_RIGHT", now))
+        return m
+
+    def write(self, commands: Commands, now: float) -> None:
+        due = {name: self._tick % every == 0 for name, every in self._every.items()}
+        c = commands
+        send = self.client.send
+        send(
+            "MOTOR_CMD",
+            {
+                "MotorTorqueCmdLeft": c.motor_torque_nm[0],
+                "MotorTorqueCmdRight": c.motor_torque_nm[1],
+                "MotorEnable": c.motor_enable,
+            },
+        )
+        brakes = (*c.pressure_mpa, *c.retarder_percent)
+        if due["BRAKE_CMD"] or brakes != self._brakes_sent:  # cyclic, and at once on a change
+            self._brakes_sent = brakes
+            send(
+                "BRAKE_CMD",
+                {
+                    "PressureCmdLeft": c.pressure_mpa[0],
+                    "PressureCmdRight": c.pressure_mpa[1],
+                    "RetarderCmdLeft": c.retarder_percent[0],
+                    "RetarderCmdRight": c.retarder_percent[1],
+                },
+            )
+        if due["BENCH_CMD"]:
+            send(
+                "BENCH_CMD",
+                {
+                    "FlywheelCmdLeft": c.flywheels[0],
+                    "FlywheelCmdRight": c.flywheels[1],
+                    "BenchModeCmd": 2 if c.estop else 1,
+                },
+            )
+        if due["HEARTBEAT_WORKER"]:
+            send("HEARTBEAT_WORKER", {})
+        if due["ESTOP_WORKER"] or c.estop != self._estop_sent:  # at once on a change
+            send("ESTOP_WORKER", {"EStopCommand": c.estop, "EStopCause": c.estop_cause})
+            self._estop_sent = c.estop
+        self._tick += 1
+
+
+class DirectLink:
+    """The twin's model in this process: commands applied, one model step per period."""
+
+    def __init__(self, model: TwinModel) -> None:
+        self.model = model
+        self.measurements = Measurements(fast_age_s=0.0)
+
+    def read(self, now: float) -> Measurements:
+        m, model = self.measurements, self.model
+        left, right = model.sides
+        m.speed_rpm_left = left.plant.measured_speed * RPM_PER_RAD_S
+        m.speed_rpm_right = right.plant.measured_speed * RPM_PER_RAD_S
+        m.brake_torque_nm_left = -left.plant.measured_torque
+        m.brake_torque_nm_right = -right.plant.measured_torque
+        m.chamber_torque_nm = model.measured_axle_nm
+        m.line_pressure_mpa_left = left.lag.pressure_pa / PA_PER_MPA
+        m.line_pressure_mpa_right = right.lag.pressure_pa / PA_PER_MPA
+        m.retarder_torque_nm_left, m.retarder_torque_nm_right = left.retarder_nm, right.retarder_nm
+        m.motor_torque_nm_left = left.plant.motor_torque
+        m.motor_torque_nm_right = right.plant.motor_torque
+        m.disc_temp_c_left, m.disc_temp_c_right = left.disc_c, right.disc_c
+        return m
+
+    def write(self, commands: Commands, now: float) -> None:
+        c, target = commands, self.model.commands
+        if c.flywheels != target.flywheels:
+            self.model.engage_flywheels(list(c.flywheels))
+        target.motor_torque_nm[:] = c.motor_torque_nm
+        target.motor_enable = c.motor_enable and not c.estop
+        pressure = [ESTOP_PRESSURE_PA] * 2 if c.estop else [p * PA_PER_MPA for p in c.pressure_mpa]
+        target.pressure_pa[:] = pressure
+        target.retarder_excitation[:] = [r / 100.0 for r in c.retarder_percent]
+        self.model.step(safe_torque_off=c.estop)

@@ -1,0 +1,327 @@
+"""The real-time loop body: read the bench, run the plan's step, check safety, command, record.
+
+One `BenchLoop.period(now)` per control period. The plan's steps run in order (plan.py); during
+a brake step the load simulation (loadsim) drives the motors and the brakes blend by spindle
+speed. Safety overrides everything: the bench link silent for 20 ms, a critical limit, the
+bench's e-stop or the operator's all lead to the one safe-state teardown — motor torque off, the
+brakes applied until both spindles stand still — which also ends every normal run. Every event is
+kept with its time and cause.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Literal
+
+from trackbench.loadsim.controllers import Variant
+from trackbench.loadsim.coupled import AxleLayout, Pair, make_pair
+from trackbench.loadsim.plant import Bench
+from trackbench.physics import brakes as brk
+from trackbench.physics.brakes import RPM_PER_RAD_S, BrakeSystem
+from trackbench.physics.parameters import Vehicle
+from trackbench.worker.link import Commands, Link, Measurements
+from trackbench.worker.plan import STANDSTILL_RPM, Plan, Step
+from trackbench.worker.recorder import Recorder
+from trackbench.worker.safety import CRITICAL, AlarmMonitor, default_limits
+
+LINK_TIMEOUT_S = 0.020  # issue 4: bench frames missing for 20 ms → safe state
+SAFE_PRESSURE_MPA = 2.0  # assumption: brakes the spindles to rest in seconds without locking
+SAFE_REST_S = 0.5  # both spindles below STANDSTILL_RPM this long: the safe state is reached
+SPEED_LOOP_BANDWIDTH_RAD_S = 5.0  # assumption: spin-up speed loop, slow against the motor lag
+
+Outcome = Literal["completed", "aborted"]
+ESTOP_CAUSES = {"operator": 1, "link_lost": 2, "critical_limit": 3, "worker_fault": 4, "end": 5}
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something that happened: seconds since the run began, a kind, and what caused it."""
+
+    t_s: float
+    kind: str  # step, alarm, safe_state, end
+    cause: str
+    detail: str = ""
+    value: float | None = None  # the figure behind it: an alarm's reading, the link's silence (s)
+
+
+@dataclass(frozen=True)
+class LoopSettings:
+    """What the loop needs besides the plan."""
+
+    vehicle: Vehicle = field(default_factory=Vehicle)
+    bench: Bench = field(default_factory=Bench)
+    brakes: BrakeSystem = field(default_factory=BrakeSystem)
+    variant: Variant = "d"
+    axle: AxleLayout = "rigid"
+    period_s: float = 0.001
+
+
+@dataclass
+class StopWindow:
+    """Where a brake step's samples are in the record, for the report."""
+
+    step_index: int
+    step: Step
+    first_sample: int
+    last_sample: int = -1
+    initial_speed_rpm: float = 0.0
+
+
+class _SpeedLoop:
+    """PI speed control of one spindle for spin-up: Kp = J·ω_c, Ti = 4/ω_c (a slow, safe loop)."""
+
+    def __init__(self, inertia: float, limit: float, period_s: float) -> None:
+        self.kp = inertia * SPEED_LOOP_BANDWIDTH_RAD_S
+        self.ki = self.kp * SPEED_LOOP_BANDWIDTH_RAD_S / 4.0
+        self.limit, self.period_s, self.integral = limit, period_s, 0.0
+
+    def step(self, error_rad_s: float) -> float:
+        wanted = self.kp * error_rad_s + self.integral
+        command = min(max(wanted, -self.limit), self.limit)
+        if command == wanted:  # integrate only while not limited: anti-windup
+            self.integral += self.ki * error_rad_s * self.period_s
+        return command
+
+
+class BenchLoop:
+    """Runs `plan` over `link`; `period(now)` is the loop body, `run()` paces it."""
+
+    def __init__(self, plan: Plan, link: Link, recorder: Recorder, settings: LoopSettings) -> None:
+        self.plan, self.link, self.recorder, self.settings = plan, link, recorder, settings
+        self.commands = Commands()
+        self.alarms = AlarmMonitor(default_limits(settings.bench))
+        self.events: list[Event] = []
+        self.stops: list[StopWindow] = []
+        self.step_index = -1
+        self.outcome: Outcome | None = None
+        self.done = False
+        self._safe_since: float | None = None
+        self._safe_cause = ""
+        self._rest_since: float | None = None
+        self._step_started = 0.0
+        self._settled_since: float | None = None
+        self._pair: Pair | None = None
+        self._speed_loops: list[_SpeedLoop] = []
+        self._operator_estop = False
+        self._t0: float | None = None
+        self._tick_started = 0.0
+
+    # -- control from outside (the API, signals) ----------------------------------------------
+    def estop(self) -> None:
+        """The operator's e-stop: honoured at the next period, whatever the loop is doing."""
+        self._operator_estop = True
+
+    # -- the loop body --------------------------------------------------------------------------
+    def period(self, now: float) -> None:
+        """One control period at time `now` (seconds, any monotonic origin)."""
+        if self._t0 is None:
+            self._t0 = now
+            self._enter_step(0, now)
+        t = now - self._t0
+        started = time.perf_counter()
+        m = self.link.read(now)
+        self._check_safety(m, t)
+        if self._safe_since is None:
+            try:
+                self._run_step(m, t)
+            except Exception as exc:  # a bug in a step must still end in the safe state
+                self._go_safe(t, "worker_fault", f"{type(exc).__name__}: {exc}")
+        if self._safe_since is not None:
+            self._safe_state(m, t)
+        self.link.write(self.commands, now)
+        self._record(m, t, (time.perf_counter() - started) * 1e6)
+
+    # -- safety -----------------------------------------------------------------------------
+    def _check_safety(self, m: Measurements, t: float) -> None:
+        for change in self.alarms.check(t, m):
+            self.events.append(
+                Event(t, "alarm", change.limit.name, change.describe(), change.value)
+            )
+            if change.level == CRITICAL:
+                self._go_safe(t, "critical_limit", change.describe())
+        if m.fast_age_s > LINK_TIMEOUT_S and t > LINK_TIMEOUT_S:
+            age = m.fast_age_s
+            self._go_safe(t, "link_lost", f"no bench measurement for {age * 1e3:.0f} ms", age)
+        if m.estop_pressed:
+            self._go_safe(t, "bench_estop", "the bench's e-stop button")
+        if self._operator_estop:
+            self._go_safe(t, "operator", "e-stop from the operator")
+
+    def _go_safe(self, t: float, cause: str, detail: str, value: float | None = None) -> None:
+        if self._safe_since is not None:
+            return
+        self._safe_since, self._safe_cause = t, cause
+        self.events.append(Event(t, "safe_state", cause, detail, value))
+        self.outcome = "completed" if cause == "end" else "aborted"
+        self._close_stop()
+
+    def _safe_state(self, m: Measurements, t: float) -> None:
+        """The one teardown: no motor torque, brakes on until both spindles rest, then done."""
+        c = self.commands
+        c.motor_enable, c.motor_torque_nm[:] = False, [0.0, 0.0]
+        c.pressure_mpa[:] = [SAFE_PRESSURE_MPA, SAFE_PRESSURE_MPA]
+        c.retarder_percent[:] = [0.0, 0.0]
+        abnormal = self._safe_cause not in ("end",)
+        c.estop = abnormal
+        c.estop_cause = ESTOP_CAUSES.get(self._safe_cause, ESTOP_CAUSES["worker_fault"])
+        at_rest = max(m.speed_rpm_left, m.speed_rpm_right) < STANDSTILL_RPM
+        self._rest_since = (self._rest_since or t) if at_rest else None
+        link_dead = self._safe_cause == "link_lost" and m.fast_age_s > 1.0
+        if (self._rest_since is not None and t - self._rest_since >= SAFE_REST_S) or link_dead:
+            if not self.done:
+                self.events.append(
+                    Event(
+                        t,
+                        "end",
+                        self._safe_cause,
+                        "spindles at rest, motor torque off"
+                        if not link_dead
+                        else "bench silent for 1 s: torque off by its watchdog",
+                    )
+                )
+            self.done = True
+
+    # -- plan steps -------------------------------------------------------------------------
+    def _enter_step(self, index: int, t: float) -> None:
+        self.step_index = index
+        if index >= len(self.plan.steps):
+            self._go_safe(t, "end", "plan complete")
+            return
+        step = self.plan.steps[index]
+        self._step_started, self._settled_since, self._pair = t, None, None
+        self.events.append(
+            Event(
+                t,
+                "step",
+                step.kind,
+                f"step {index + 1} of {len(self.plan.steps)}: {step.describe()}",
+            )
+        )
+
+    def _run_step(self, m: Measurements, t: float) -> None:
+        step = self.plan.steps[self.step_index]
+        if t - self._step_started > step.timeout_s:
+            self._go_safe(
+                t, "worker_fault", f"{step.describe()}: timed out after {step.timeout_s:g} s"
+            )
+            return
+        finished = {"spin_up": self._spin_up, "brake": self._brake, "wait": self._wait}[step.kind](
+            step, m, t
+        )
+        if finished:
+            self._enter_step(self.step_index + 1, t)
+
+    def _spin_up(self, step: Step, m: Measurements, t: float) -> bool:
+        c = self.commands
+        if not self._speed_loops:
+            bench, period = self.settings.bench, self.settings.period_s
+            inertia = bench.inertia((True,) * len(bench.flywheels_kgm2))
+            self._speed_loops = [
+                _SpeedLoop(inertia, bench.motor.torque_limit_nm, period) for _ in range(2)
+            ]
+        target = step.speed_rpm / RPM_PER_RAD_S
+        speeds = (m.speed_rpm_left / RPM_PER_RAD_S, m.speed_rpm_right / RPM_PER_RAD_S)
+        c.motor_enable = True
+        c.pressure_mpa[:], c.retarder_percent[:] = [0.0, 0.0], [0.0, 0.0]
+        c.motor_torque_nm[:] = [
+            loop.step(target - w) for loop, w in zip(self._speed_loops, speeds, strict=True)
+        ]
+        settled = all(abs(w * RPM_PER_RAD_S - step.speed_rpm) <= step.tolerance_rpm for w in speeds)
+        self._settled_since = (self._settled_since or t) if settled else None
+        if self._settled_since is not None and t - self._settled_since >= step.settle_s:
+            self._speed_loops = []
+            return True
+        return False
+
+    def _brake(self, step: Step, m: Measurements, t: float) -> bool:
+        s, c = self.settings, self.commands
+        speeds = (m.speed_rpm_left / RPM_PER_RAD_S, m.speed_rpm_right / RPM_PER_RAD_S)
+        if self._pair is None:
+            initial = 0.5 * (speeds[0] + speeds[1])
+            self._pair = make_pair(
+                s.axle, s.vehicle, step.road, s.bench, s.variant, initial, s.period_s
+            )
+            self.stops.append(
+                StopWindow(
+                    self.step_index,
+                    step,
+                    self.recorder.samples,
+                    initial_speed_rpm=initial * RPM_PER_RAD_S,
+                )
+            )
+        pair = self._pair
+        u = pair.step(
+            -m.brake_torque_nm_left,
+            -m.brake_torque_nm_right,
+            speeds[0],
+            speeds[1],
+            m.chamber_torque_nm,
+        )
+        c.motor_enable, c.motor_torque_nm[:] = True, list(u)
+        targets = (pair.target_speed_left, pair.target_speed_right)
+        # the brakes blend by the emulated wheel's speed, as the vehicle's brake controller would
+        for i, w in enumerate(targets):
+            retarder_on, mechanical_on = brk.blending(s.brakes, w)
+            c.pressure_mpa[i] = step.pressure_mpa if mechanical_on else 0.0
+            c.retarder_percent[i] = 100.0 if retarder_on else 0.0
+        floor = max(step.until_rpm, STANDSTILL_RPM)
+        below = all(w * RPM_PER_RAD_S <= floor for w in (*speeds, *targets))
+        if below:
+            self._close_stop()
+        return below
+
+    def _wait(self, step: Step, m: Measurements, t: float) -> bool:
+        c = self.commands
+        c.motor_enable, c.motor_torque_nm[:] = False, [0.0, 0.0]
+        c.pressure_mpa[:] = [step.hold_pressure_mpa, step.hold_pressure_mpa]
+        c.retarder_percent[:] = [0.0, 0.0]
+        return t - self._step_started >= step.duration_s
+
+    def _close_stop(self) -> None:
+        if self.stops and self.stops[-1].last_sample < 0:
+            self.stops[-1].last_sample = self.recorder.samples
+
+    # -- recording ----------------------------------------------------------------------------
+    def _record(self, m: Measurements, t: float, loop_us: float) -> None:
+        pair, c = self._pair, self.commands
+        rpm = RPM_PER_RAD_S
+        model = (math.nan,) * 4  # target speeds, T_d, R: only while the load simulation runs
+        if pair is not None and self._safe_since is None:
+            model = (
+                pair.target_speed_left * rpm,
+                pair.target_speed_right * rpm,
+                pair.transfer_torque_nm,
+                pair.radius_m,
+            )
+        self.recorder.record(
+            (
+                t,
+                self.step_index,
+                m.speed_rpm_left,
+                m.speed_rpm_right,
+                model[0],
+                model[1],
+                m.brake_torque_nm_left,
+                m.brake_torque_nm_right,
+                m.chamber_torque_nm,
+                model[2],
+                model[3],
+                c.motor_torque_nm[0],
+                c.motor_torque_nm[1],
+                m.motor_torque_nm_left,
+                m.motor_torque_nm_right,
+                c.pressure_mpa[0],
+                c.pressure_mpa[1],
+                m.line_pressure_mpa_left,
+                m.line_pressure_mpa_right,
+                c.retarder_percent[0],
+                c.retarder_percent[1],
+                m.retarder_torque_nm_left,
+                m.retarder_torque_nm_right,
+                m.disc_temp_c_left,
+                m.disc_temp_c_right,
+                loop_us,
+            )
+        )

@@ -1,0 +1,109 @@
+"""Limits and alarms, in the manner of NI VeriStand's alarms: a level and a delay.
+
+Each `Limit` watches one channel of both sides against a warning and a critical level; a level
+counts only once the channel has stayed beyond it for the limit's delay (a spike shorter than the
+delay is no alarm), and it clears as soon as the channel is back. A critical alarm makes the
+worker go to its safe state. `AlarmMonitor.check` runs every period on floats and returns the
+alarms that changed, which the worker records as events.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from trackbench.loadsim.plant import Bench
+from trackbench.physics.parameters import ParameterError
+
+OK, WARNING, CRITICAL = 0, 1, 2
+NEVER = float("-inf")  # not beyond the level
+LEVEL_NAMES = ("ok", "warning", "critical")
+
+
+@dataclass(frozen=True)
+class Limit:
+    """`channel` beyond `warning` / `critical` for `delay_s` raises that level (upper limits)."""
+
+    name: str
+    channel: str  # a Measurements field prefix: "{channel}_left" and "{channel}_right"
+    warning: float
+    critical: float
+    delay_s: float
+    unit: str
+
+    def __post_init__(self) -> None:
+        if not self.warning < self.critical:
+            raise ParameterError(
+                f"{self.name}.warning", f"below critical ({self.critical})", self.warning
+            )
+        if self.delay_s < 0:
+            raise ParameterError(f"{self.name}.delay_s", "a delay ≥ 0 s", self.delay_s)
+
+
+def default_limits(bench: Bench) -> tuple[Limit, ...]:
+    """The bench's limits (assumptions, each against what it protects)."""
+    meter = bench.sensors.torque_full_scale_nm
+    drive = bench.motor.torque_limit_nm
+    return (
+        # the plans run at 1500 rpm; the loading motor is rated to 3000 rpm
+        Limit("overspeed", "speed_rpm", 1700.0, 1900.0, 0.05, "rpm"),
+        # the brake torque meters clip at their full scale
+        Limit("brake_over_torque", "brake_torque_nm", 0.9 * meter, 0.98 * meter, 0.02, "N·m"),
+        # organic pads fade above ~450 °C, discs crack above ~600 °C
+        Limit("disc_over_temperature", "disc_temp_c", 450.0, 600.0, 0.5, "°C"),
+        # the drive limits its command to its rating (spin-up runs there by design): feedback
+        # beyond it means the drive or its torque measurement has failed
+        Limit("motor_over_torque", "motor_torque_abs_nm", 1.03 * drive, 1.1 * drive, 0.05, "N·m"),
+    )
+
+
+@dataclass(frozen=True)
+class AlarmChange:
+    """An alarm that changed level: what, which side, the new level, the value that did it."""
+
+    limit: Limit
+    side: str
+    level: int
+    value: float
+
+    def describe(self) -> str:
+        lim = self.limit
+        bound = lim.critical if self.level == CRITICAL else lim.warning
+        if self.level == OK:
+            return f"{lim.name} {self.side}: back to normal ({self.value:.1f} {lim.unit})"
+        return (
+            f"{lim.name} {self.side}: {LEVEL_NAMES[self.level]}, {self.value:.1f} {lim.unit} "
+            f"beyond {bound:g} {lim.unit} for {lim.delay_s:g} s"
+        )
+
+
+class AlarmMonitor:
+    """Levels of every limit on both sides; `check(now, values)` once per period."""
+
+    def __init__(self, limits: tuple[Limit, ...]) -> None:
+        self.limits = limits
+        keys = [(lim, side) for lim in limits for side in ("left", "right")]
+        self._keys = [(lim, side, f"{lim.channel}_{side}") for lim, side in keys]
+        self.level = {key: OK for key in keys}
+        self._since = {key: (NEVER, NEVER) for key in keys}  # beyond (warning, critical) since
+        self.worst = OK
+
+    def check(self, now: float, source: object) -> list[AlarmChange]:
+        """New levels after their delays, reading `{channel}_{side}` attributes of `source`."""
+        changes: list[AlarmChange] = []
+        for lim, side, attribute in self._keys:
+            key = (lim, side)
+            value = getattr(source, attribute)
+            since_w, since_c = self._since[key]
+            since_w = (now if since_w == NEVER else since_w) if value > lim.warning else NEVER
+            since_c = (now if since_c == NEVER else since_c) if value > lim.critical else NEVER
+            self._since[key] = (since_w, since_c)
+            level = OK
+            if since_c != NEVER and now - since_c >= lim.delay_s:
+                level = CRITICAL
+            elif since_w != NEVER and now - since_w >= lim.delay_s:
+                level = WARNING
+            if level != self.level[key]:
+                self.level[key] = level
+                changes.append(AlarmChange(lim, side, level, value))
+        self.worst = max(self.level.values())
+        return changes

@@ -1,0 +1,161 @@
+"""The bench over CAN (issue 4): loop timing, E on Table 3, safety deadlines, dry run, bus load."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+
+from benchmarks.report import Figure
+from trackbench.bench.bus import BusConfig, open_bus
+from trackbench.bench.protocol import Protocol
+from trackbench.cli.run import analyse, embedded_twin
+from trackbench.worker.loop import LoopSettings
+from trackbench.worker.plan import paper_plan, parse_plan
+from trackbench.worker.run import BenchRun, dry_run
+
+SHORT = parse_plan(
+    {
+        "name": "short",
+        "steps": [
+            {"kind": "spin_up", "speed_rpm": 600, "settle_s": 0.2},
+            {"kind": "brake", "pressure_mpa": 1.0},
+        ],
+    }
+)
+
+
+def paper_over_can() -> Iterator[Figure]:
+    """The `paper` plan at 1 kHz against the twin process: timing, E on the nine cells, the bus."""
+    settings = LoopSettings()
+    with embedded_twin(settings.axle) as config:
+        result = BenchRun(paper_plan(), settings, config).collect()
+    pacing = result.pacing
+    assert pacing is not None
+    yield Figure(
+        "paper plan over CAN: period error p99",
+        pacing.period_error_p99_us,
+        "µs",
+        200,
+        note=f"{pacing.periods} periods, p50 {pacing.period_p50_us:g} µs",
+    )
+    misses = 100.0 * pacing.deadline_misses / max(pacing.periods, 1)
+    yield Figure(
+        "paper plan over CAN: deadline misses",
+        misses,
+        "%",
+        0.1,
+        note=f"{pacing.deadline_misses} of {pacing.periods}",
+    )
+    yield Figure(
+        "bus load measured (DBC worst case 47 %)",
+        100 * (result.bus_load or 0),
+        "%",
+        60,
+        note=f"{result.frames_per_s:.0f} frames/s",
+    )
+    stops = analyse(result, settings)
+    for channel in ("left_torque", "right_torque", "speed"):
+        worst = max((s.e_max[channel] or float("inf")) for s in stops) if stops else float("inf")
+        cells = " ".join(
+            f"{s.road[:3]}{s.pressure_mpa:g}:"
+            + (f"{s.e_max[channel] * 100:.2f}" if s.e_max[channel] is not None else "-")
+            for s in stops
+        )
+        yield Figure(
+            f"Table 3 E_max {channel}, worst of {len(stops)} stops",
+            100 * worst,
+            "%",
+            1.0,
+            note=cells,
+        )
+
+
+def link_loss() -> Figure:
+    """Twin silent mid-run: the age of the last bench frame when the loop went safe."""
+    settings = LoopSettings()
+    twin = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "trackbench",
+            "twin",
+            "--port",
+            "0",
+            "--fault",
+            "kind=silence,at=1.0",
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert twin.stdout is not None
+        config = BusConfig.parse(json.loads(twin.stdout.readline())["bus"])
+        result = BenchRun(SHORT, settings, config).collect()
+    finally:
+        twin.terminate()
+        twin.wait(10)
+    safe = [e for e in result.events if e.kind == "safe_state"]
+    age_ms = (
+        float(safe[0].detail.split()[3]) if safe and safe[0].cause == "link_lost" else float("inf")
+    )
+    return Figure("bench frames lost → safe state commanded", age_ms, "ms", 20)
+
+
+def worker_killed() -> Figure:
+    """Kill -9 the worker mid spin-up: time from its last command to the twin's safe torque off."""
+    protocol = Protocol()
+    with embedded_twin("rigid") as config:
+        observer = open_bus(config)
+        run = BenchRun(SHORT, LoopSettings(), config)
+        last = tripped = None
+        start = time.perf_counter()
+        killed = False
+        try:
+            while time.perf_counter() - start < 20 and tripped is None:
+                msg = observer.recv(0.01)
+                if msg is None:
+                    continue
+                frame, now = protocol.decode(msg), time.perf_counter()
+                if frame.name == "MOTOR_CMD" and not killed:
+                    last = now
+                    if now - start > 1.5:
+                        os.kill(run.process.pid, signal.SIGKILL)
+                        killed = True
+                elif killed and frame.name == "BENCH_STATUS" and frame.signals["BenchState"] == 3:
+                    tripped = now
+        finally:
+            observer.shutdown()
+            run.process.join(5)
+    latency = (tripped - last) * 1e3 if tripped and last else float("inf")
+    return Figure(
+        "worker killed → twin removes motor torque",
+        latency,
+        "ms",
+        50,
+        note="includes up to 10 ms until the next BENCH_STATUS",
+    )
+
+
+def dry_run_speed() -> Figure:
+    result = dry_run(paper_plan())
+    ratio = result.duration_s / result.wall_s
+    return Figure(
+        "dry run of the paper plan, faster than real time",
+        ratio,
+        "×",
+        50,
+        better="higher",
+        note=f"{result.duration_s:.0f} s in {result.wall_s:.1f} s",
+    )
+
+
+def figures() -> Iterator[Figure]:
+    yield dry_run_speed()
+    yield link_loss()
+    yield worker_killed()
+    yield from paper_over_can()

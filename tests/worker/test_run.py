@@ -1,0 +1,137 @@
+"""Running plans: the dry run, the e-stop, limits, and the worker and twin as separate processes."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import time
+
+import numpy as np
+import pytest
+
+from trackbench.bench.protocol import Protocol
+from trackbench.bench.twin_model import Axle, TwinModel, TwinParameters
+from trackbench.worker.link import DirectLink
+from trackbench.worker.loop import BenchLoop, LoopSettings
+from trackbench.worker.plan import parse_plan
+from trackbench.worker.recorder import COLUMN, Recorder
+from trackbench.worker.run import BenchRun, dry_run
+from trackbench.worker.safety import AlarmMonitor, Limit
+
+SHORT = parse_plan(
+    {
+        "name": "short",
+        "steps": [
+            {"kind": "spin_up", "speed_rpm": 600, "settle_s": 0.2},
+            {"kind": "brake", "pressure_mpa": 2.0},
+            {"kind": "wait", "duration_s": 0.2},
+        ],
+    }
+)
+
+
+def direct_loop(plan, **settings) -> tuple[BenchLoop, list]:
+    chunks: list = []
+    loop_settings = LoopSettings(**settings)
+    model = TwinModel(TwinParameters(axle=Axle(mode=loop_settings.axle)))
+    return BenchLoop(
+        plan, DirectLink(model), Recorder(lambda c: chunks.append(c.copy())), loop_settings
+    ), chunks
+
+
+def test_dry_run_of_a_short_plan_completes_through_the_safe_state():
+    result = dry_run(SHORT)
+    assert result.outcome == "completed"
+    kinds = [(e.kind, e.cause) for e in result.events]
+    assert kinds[:3] == [("step", "spin_up"), ("step", "brake"), ("step", "wait")]
+    assert ("safe_state", "end") in kinds and kinds[-1][0] == "end"
+    (stop,) = result.stops
+    assert 0 < stop.first_sample < stop.last_sample <= len(result.data)
+    assert stop.initial_speed_rpm == pytest.approx(600, abs=10)
+    speed = result.data[:, COLUMN["speed_rpm_left"]]
+    assert speed.max() > 590 and speed[-1] < 1.0
+    # the run is simulated faster than real time
+    assert result.duration_s > 5 * result.wall_s
+
+
+def test_operator_estop_goes_to_the_safe_state_and_brakes_to_rest():
+    loop, chunks = direct_loop(SHORT)
+    t = 0.0
+    while not loop.done:
+        if loop.step_index == 1 and t > 0 and not loop._safe_since:
+            loop.estop()
+        loop.period(t)
+        t += 0.001
+    loop.recorder.flush()
+    assert loop.outcome == "aborted"
+    safe = [e for e in loop.events if e.kind == "safe_state"]
+    assert [e.cause for e in safe] == ["operator"]
+    data = np.concatenate(chunks)
+    after = data[:, COLUMN["t_s"]] > safe[0].t_s + 0.002
+    assert np.all(data[after, COLUMN["motor_cmd_nm_left"]] == 0.0)
+    assert data[-1, COLUMN["speed_rpm_left"]] < 1.0
+
+
+def test_a_critical_limit_aborts_the_run():
+    loop, _ = direct_loop(SHORT)
+    loop.alarms = AlarmMonitor((Limit("overspeed", "speed_rpm", 300.0, 400.0, 0.02, "rpm"),))
+    t = 0.0
+    while not loop.done:
+        loop.period(t)
+        t += 0.001
+    assert loop.outcome == "aborted"
+    causes = [(e.kind, e.cause) for e in loop.events]
+    assert ("alarm", "overspeed") in causes and ("safe_state", "critical_limit") in causes
+
+
+def test_a_plan_runs_end_to_end_over_can_in_separate_processes(twin):
+    bench = twin()
+    result = BenchRun(SHORT, LoopSettings(), bench.config).collect()
+    assert result.outcome == "completed", result.events
+    assert result.pacing is not None and result.pacing.periods > 1000
+    assert 0.2 < result.bus_load < 0.6
+    assert result.rejected == {}
+    assert len(result.stops) == 1
+    stats = bench.stop()
+    assert stats["rejected"] == {}
+
+
+def test_lost_bench_frames_put_the_loop_in_the_safe_state_within_20_ms(twin):
+    bench = twin("--fault", "kind=silence,at=1.0")
+    result = BenchRun(SHORT, LoopSettings(), bench.config).collect()
+    assert result.outcome == "aborted"
+    (safe,) = [e for e in result.events if e.kind == "safe_state"]
+    assert safe.cause == "link_lost"
+    t = result.data[:, COLUMN["t_s"]]
+    assert safe.value is not None and safe.value <= 0.022  # 20 ms, at most one period later
+    assert t[-1] > safe.t_s
+
+
+def test_killing_the_worker_makes_the_twin_remove_motor_torque_within_50_ms(twin):
+    bench = twin()
+    observer = bench.bus()
+    protocol = Protocol()
+    run = BenchRun(SHORT, LoopSettings(), bench.config)
+    last_command = tripped = None
+    start = time.perf_counter()
+    killed = False
+    while time.perf_counter() - start < 20.0:
+        msg = observer.recv(0.01)
+        if msg is None:
+            continue
+        frame = protocol.decode(msg)
+        now = time.perf_counter()
+        if frame.name == "MOTOR_CMD" and not killed:
+            last_command = now
+            if now - start > 1.5:
+                os.kill(run.process.pid, signal.SIGKILL)
+                killed = True
+        if killed and frame.name == "BENCH_STATUS" and frame.signals["BenchState"] == 3:
+            tripped = now
+            break
+    run.process.join(5)
+    assert killed and tripped is not None
+    # 50 ms watchdog + one 10 ms status period + the loopback link
+    assert tripped - last_command <= 0.075
+    assert json.dumps(bench.stop()["watchdog_trips"]) == "1"

@@ -1,0 +1,55 @@
+"""Alarms: a level counts after its delay, clears at once, critical is reported as such."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import pytest
+
+from trackbench.physics.parameters import ParameterError
+from trackbench.worker.safety import CRITICAL, OK, WARNING, AlarmMonitor, Limit
+
+LIMIT = Limit("overspeed", "speed_rpm", 1700.0, 1900.0, 0.05, "rpm")
+
+
+@dataclass
+class Values:
+    speed_rpm_left: float = 1500.0
+    speed_rpm_right: float = 1500.0
+
+
+def run(monitor: AlarmMonitor, values: Values, start: float, seconds: float, dt: float = 0.001):
+    changes = []
+    for k in range(round(seconds / dt)):
+        changes += [(start + k * dt, c) for c in monitor.check(start + k * dt, values)]
+    return changes
+
+
+def test_a_level_counts_only_after_its_delay():
+    monitor = AlarmMonitor((LIMIT,))
+    changes = run(monitor, Values(speed_rpm_left=1800.0), 0.0, 0.2)
+    assert len(changes) == 1
+    t, change = changes[0]
+    assert change.level == WARNING and change.side == "left"
+    assert t == pytest.approx(0.05, abs=0.0015)
+    assert "1800.0 rpm beyond 1700 rpm for 0.05 s" in change.describe()
+
+
+def test_a_spike_shorter_than_the_delay_is_no_alarm():
+    monitor = AlarmMonitor((LIMIT,))
+    assert run(monitor, Values(speed_rpm_right=2500.0), 0.0, 0.03) == []
+    assert run(monitor, Values(), 0.03, 0.2) == []
+
+
+def test_critical_after_its_delay_and_back_to_normal_at_once():
+    monitor = AlarmMonitor((LIMIT,))
+    changes = run(monitor, Values(speed_rpm_left=2000.0), 0.0, 0.1)
+    assert [c.level for _, c in changes] == [CRITICAL]
+    assert monitor.worst == CRITICAL
+    back = run(monitor, Values(), 0.1, 0.01)
+    assert [c.level for _, c in back] == [OK] and monitor.worst == OK
+
+
+def test_limit_levels_are_validated():
+    with pytest.raises(ParameterError, match="warning"):
+        Limit("x", "speed_rpm", 2000.0, 1000.0, 0.1, "rpm")
