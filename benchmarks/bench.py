@@ -11,9 +11,10 @@ import time
 from collections.abc import Iterator
 
 from benchmarks.report import Figure
+from trackbench.analysis.stops import analyse_run
 from trackbench.bench.bus import BusConfig, open_bus
 from trackbench.bench.protocol import Protocol
-from trackbench.cli.run import analyse, embedded_twin
+from trackbench.cli.run import embedded_twin
 from trackbench.worker.loop import LoopSettings
 from trackbench.worker.plan import paper_plan, parse_plan
 from trackbench.worker.run import BenchRun, dry_run
@@ -58,7 +59,7 @@ def paper_over_can() -> Iterator[Figure]:
         60,
         note=f"{result.frames_per_s:.0f} frames/s",
     )
-    stops = analyse(result, settings)
+    stops = analyse_run(result.data, result.stops, settings)
     for channel in ("left_torque", "right_torque", "speed"):
         worst = max((s.e_max[channel] or float("inf")) for s in stops) if stops else float("inf")
         cells = " ".join(
@@ -99,10 +100,8 @@ def link_loss() -> Figure:
     finally:
         twin.terminate()
         twin.wait(10)
-    safe = [e for e in result.events if e.kind == "safe_state"]
-    age_ms = (
-        float(safe[0].detail.split()[3]) if safe and safe[0].cause == "link_lost" else float("inf")
-    )
+    lost = [e for e in result.events if e.cause == "link_lost" and e.value is not None]
+    age_ms = 1e3 * lost[0].value if lost and lost[0].value is not None else float("inf")
     return Figure("bench frames lost → safe state commanded", age_ms, "ms", 20)
 
 

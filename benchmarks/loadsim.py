@@ -107,13 +107,16 @@ def figures() -> Iterator[Figure]:
     target = WheelTarget.of(stop.vehicle, stop.road, stop.side)
     j = choose_flywheels(stop, target).inertia_kgm2
     for variant in VARIANTS:
+        # the issue asks for each variant's bandwidth; only (d), the one the worker runs, has a
+        # target (E's 20 Hz cut-off); (a)–(c) are the paper's steps towards it, for comparison
+        chosen = variant == "d"
         yield Figure(
             f"bandwidth ±5 %/±5°, variant ({variant})",
             bandwidth_hz(design(stop.bench, j), target.inertia_kgm2, variant),
             "Hz",
-            BANDWIDTH_HZ,
+            BANDWIDTH_HZ if chosen else 0.0,
             "higher",
-            note=f"J = {j:g} kg·m² (1 MPa stop's flywheels)",
+            note=f"J = {j:g} kg·m²" + ("" if chosen else "; for comparison, no target"),
         )
 
     for pressure in (1.0, 2.0, 3.0):  # side 2 on a single spindle: it never saturates

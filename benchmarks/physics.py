@@ -43,14 +43,14 @@ def quasi_static() -> Figure:
 
 
 def stop_speed() -> Figure:
-    """A 15–16 s stop: 2250 rpm (≈ 69 km/h), 0.6 MPa, 3° downhill."""
+    """A stop of about 15 s: 2100 rpm (≈ 65 km/h), 0.5 MPa, horizontal road."""
     vehicle = Vehicle()
     args = (
         vehicle,
-        Road(alpha_deg=-3.0),
+        Road(),
         BrakeSystem(),
-        PressureProfile.constant(0.6),
-        speed_from_spindle_rpm(vehicle, 2250.0),
+        PressureProfile.constant(0.5),
+        speed_from_spindle_rpm(vehicle, 2100.0),
     )
     duration = simulate_stop(*args).t_s[-1]
     seconds = median_seconds(lambda: simulate_stop(*args))

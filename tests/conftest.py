@@ -90,3 +90,13 @@ def no_leaked_threads() -> Iterator[None]:
     for thread in leaked:
         thread.join(2.0)
     assert not [t for t in leaked if t.is_alive()], leaked
+
+
+@pytest.fixture(autouse=True)
+def no_leaked_processes() -> Iterator[None]:
+    """Tests fail on a worker process left running."""
+    import multiprocessing
+
+    yield
+    children = multiprocessing.active_children()  # also reaps the finished ones
+    assert not children, children

@@ -7,9 +7,11 @@ import os
 import signal
 import time
 
+import can
 import numpy as np
 import pytest
 
+from trackbench.bench.errors import BenchError
 from trackbench.bench.protocol import Protocol
 from trackbench.bench.twin_model import Axle, TwinModel, TwinParameters
 from trackbench.worker.link import DirectLink
@@ -135,3 +137,74 @@ def test_killing_the_worker_makes_the_twin_remove_motor_torque_within_50_ms(twin
     # 50 ms watchdog + one 10 ms status period + the loopback link
     assert tripped - last_command <= 0.075
     assert json.dumps(bench.stop()["watchdog_trips"]) == "1"
+
+
+def test_the_bench_estop_frame_ends_the_run_in_the_safe_state(twin):
+    bench = twin("--fault", "kind=estop,at=1.0")
+    result = BenchRun(SHORT, LoopSettings(), bench.config).collect()
+    assert result.outcome == "aborted"
+    assert [e.cause for e in result.events if e.kind == "safe_state"] == ["bench_estop"]
+    assert result.data[-1, COLUMN["speed_rpm_left"]] < 1.0
+
+
+def test_a_frozen_speed_sensor_is_caught_and_ends_in_the_safe_state(twin):
+    bench = twin("--fault", "kind=freeze,target=SpindleSpeedLeft,at=1.0")
+    result = BenchRun(SHORT, LoopSettings(), bench.config).collect()
+    (safe,) = [e for e in result.events if e.kind == "safe_state"]
+    assert safe.cause == "sensor_stuck" and "speed_rpm_left" in safe.detail
+    assert 1.0 + 0.05 <= safe.t_s <= 1.0 + 0.2
+
+
+def test_a_short_torque_spike_is_no_alarm_and_bad_frames_are_counted(twin):
+    bench = twin("--fault", "kind=spike,target=BrakeTorqueLeft,at=1.0,duration=0.005,value=9900")
+    intruder = bench.bus()
+    run = BenchRun(SHORT, LoopSettings(), bench.config)
+    time.sleep(1.5)
+    for arbitration_id, data in ((0x555, b"\x00" * 8), (0x110, b"\x00")):
+        intruder.send(can.Message(arbitration_id=arbitration_id, data=data, is_extended_id=False))
+    result = run.collect()
+    assert result.outcome == "completed"
+    assert not [e for e in result.events if e.kind == "alarm"]
+    assert result.rejected == {"unknown_id": 1, "wrong_dlc": 1}
+
+
+def test_a_brake_step_needs_its_entry_speed():
+    plan = parse_plan({"steps": [{"kind": "brake", "pressure_mpa": 1.0}]})
+    result = dry_run(plan)
+    assert result.outcome == "aborted"
+    (safe,) = [e for e in result.events if e.kind == "safe_state"]
+    assert "entry needs the spindles above 0 rpm" in safe.detail
+
+
+@pytest.mark.parametrize("period_s", [5e-5, 0.02])
+def test_the_period_is_bounded(period_s):
+    with pytest.raises(ValueError, match="period_s"):
+        LoopSettings(period_s=period_s)
+
+
+class _BrokenLink(DirectLink):
+    """A link whose bus fails after `after` periods."""
+
+    def __init__(self, model: TwinModel, after: int) -> None:
+        super().__init__(model)
+        self.after = after
+
+    def read(self, now: float):
+        self.after -= 1
+        if self.after < 0:
+            raise BenchError("the bus failed: connection reset")
+        return super().read(now)
+
+
+def test_a_failing_bus_ends_the_loop_with_the_cause_recorded_not_a_crash():
+    chunks: list = []
+    loop = BenchLoop(SHORT, _BrokenLink(TwinModel(), 500), Recorder(chunks.append), LoopSettings())
+    t = 0.0
+    while not loop.done:
+        loop.period(t)
+        t += 0.001
+    assert loop.outcome == "aborted"
+    assert [(e.kind, e.cause) for e in loop.events[-2:]] == [
+        ("safe_state", "link_failed"),
+        ("end", "link_failed"),
+    ]

@@ -37,7 +37,7 @@ class BenchClient:
         """Take in every frame that has arrived; returns how many."""
         now = time.perf_counter() if now is None else now
         count = 0
-        while (msg := self.bus.recv(0.0)) is not None:
+        while (msg := self._recv()) is not None:
             count += 1
             self.frames += 1
             self.bits += frame_bits(msg.dlc, msg.is_extended_id)
@@ -50,6 +50,12 @@ class BenchClient:
             self.seen[frame.name] = now
             self.received[frame.name] += 1
         return count
+
+    def _recv(self) -> can.Message | None:
+        try:
+            return self.bus.recv(0.0)
+        except (can.CanError, OSError) as exc:
+            raise BenchError(f"the bus failed: {exc}") from exc
 
     def age(self, name: str, now: float) -> float:
         """Seconds since frame `name` last arrived (inf if never)."""

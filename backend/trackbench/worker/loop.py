@@ -15,20 +15,22 @@ import time
 from dataclasses import dataclass, field
 from typing import Literal
 
+from trackbench.bench.errors import BenchError
 from trackbench.loadsim.controllers import Variant
 from trackbench.loadsim.coupled import AxleLayout, Pair, make_pair
 from trackbench.loadsim.plant import Bench
 from trackbench.physics import brakes as brk
 from trackbench.physics.brakes import RPM_PER_RAD_S, BrakeSystem
-from trackbench.physics.parameters import Vehicle
+from trackbench.physics.parameters import ParameterError, Vehicle
 from trackbench.worker.link import Commands, Link, Measurements
 from trackbench.worker.plan import STANDSTILL_RPM, Plan, Step
 from trackbench.worker.recorder import Recorder
-from trackbench.worker.safety import CRITICAL, AlarmMonitor, default_limits
+from trackbench.worker.safety import CRITICAL, AlarmMonitor, StuckSensor, default_limits
 
 LINK_TIMEOUT_S = 0.020  # issue 4: bench frames missing for 20 ms → safe state
 SAFE_PRESSURE_MPA = 2.0  # assumption: brakes the spindles to rest in seconds without locking
 SAFE_REST_S = 0.5  # both spindles below STANDSTILL_RPM this long: the safe state is reached
+SAFE_STATE_MAX_S = 30.0  # assumption: 2 MPa stops 3000 rpm in < 15 s; beyond, rest is unconfirmed
 SPEED_LOOP_BANDWIDTH_RAD_S = 5.0  # assumption: spin-up speed loop, slow against the motor lag
 
 Outcome = Literal["completed", "aborted"]
@@ -55,7 +57,11 @@ class LoopSettings:
     brakes: BrakeSystem = field(default_factory=BrakeSystem)
     variant: Variant = "d"
     axle: AxleLayout = "rigid"
-    period_s: float = 0.001
+    period_s: float = 0.001  # issue 4: 1 ms by default, 100 µs to 10 ms allowed
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.period_s, float) and 1e-4 <= self.period_s <= 1e-2):
+            raise ParameterError("period_s", "a control period in [0.0001, 0.01] s", self.period_s)
 
 
 @dataclass
@@ -92,6 +98,18 @@ class BenchLoop:
         self.plan, self.link, self.recorder, self.settings = plan, link, recorder, settings
         self.commands = Commands()
         self.alarms = AlarmMonitor(default_limits(settings.bench))
+        # (sensor, Measurements field, live while turning (speed) or while braking (torque))
+        self._stuck = [
+            (StuckSensor(name), name, name.startswith("speed"))
+            for name in (
+                "speed_rpm_left",
+                "speed_rpm_right",
+                "brake_torque_nm_left",
+                "brake_torque_nm_right",
+            )
+        ]
+        self._steps = {"spin_up": self._spin_up, "brake": self._brake, "wait": self._wait}
+        self._stuck_names: set[str] = set()
         self.events: list[Event] = []
         self.stops: list[StopWindow] = []
         self.step_index = -1
@@ -121,7 +139,11 @@ class BenchLoop:
             self._enter_step(0, now)
         t = now - self._t0
         started = time.perf_counter()
-        m = self.link.read(now)
+        try:
+            m = self.link.read(now)
+        except BenchError as exc:  # the bus itself failed: nothing more can be commanded
+            self._link_failed(t, exc)
+            return
         self._check_safety(m, t)
         if self._safe_since is None:
             try:
@@ -130,8 +152,17 @@ class BenchLoop:
                 self._go_safe(t, "worker_fault", f"{type(exc).__name__}: {exc}")
         if self._safe_since is not None:
             self._safe_state(m, t)
-        self.link.write(self.commands, now)
+        try:
+            self.link.write(self.commands, now)
+        except BenchError as exc:
+            self._link_failed(t, exc)
+            return
         self._record(m, t, (time.perf_counter() - started) * 1e6)
+
+    def _link_failed(self, t: float, exc: BenchError) -> None:
+        """The bus is gone: record it; the bench's own watchdog removes torque within 50 ms."""
+        self._go_safe(t, "link_failed", str(exc))
+        self._end(t, "the bus failed; the bench's watchdog removes motor torque")
 
     # -- safety -----------------------------------------------------------------------------
     def _check_safety(self, m: Measurements, t: float) -> None:
@@ -141,6 +172,12 @@ class BenchLoop:
             )
             if change.level == CRITICAL:
                 self._go_safe(t, "critical_limit", change.describe())
+        turning = max(m.speed_rpm_left, m.speed_rpm_right) > 10 * STANDSTILL_RPM
+        braking = turning and max(self.commands.pressure_mpa) > 0.0
+        for sensor, name, is_speed in self._stuck:
+            if sensor.check(t, getattr(m, name), turning if is_speed else braking):
+                self._stuck_names.add(name)
+                self._go_safe(t, "sensor_stuck", f"{name} has not changed for 50 ms")
         if m.fast_age_s > LINK_TIMEOUT_S and t > LINK_TIMEOUT_S:
             age = m.fast_age_s
             self._go_safe(t, "link_lost", f"no bench measurement for {age * 1e3:.0f} ms", age)
@@ -166,22 +203,26 @@ class BenchLoop:
         abnormal = self._safe_cause not in ("end",)
         c.estop = abnormal
         c.estop_cause = ESTOP_CAUSES.get(self._safe_cause, ESTOP_CAUSES["worker_fault"])
-        at_rest = max(m.speed_rpm_left, m.speed_rpm_right) < STANDSTILL_RPM
+        # a stuck speed sensor cannot tell rest: trust the other one, or the time bound
+        speeds = [
+            getattr(m, name)
+            for name in ("speed_rpm_left", "speed_rpm_right")
+            if name not in self._stuck_names
+        ]
+        at_rest = bool(speeds) and max(speeds) < STANDSTILL_RPM
         self._rest_since = (self._rest_since or t) if at_rest else None
-        link_dead = self._safe_cause == "link_lost" and m.fast_age_s > 1.0
-        if (self._rest_since is not None and t - self._rest_since >= SAFE_REST_S) or link_dead:
-            if not self.done:
-                self.events.append(
-                    Event(
-                        t,
-                        "end",
-                        self._safe_cause,
-                        "spindles at rest, motor torque off"
-                        if not link_dead
-                        else "bench silent for 1 s: torque off by its watchdog",
-                    )
-                )
-            self.done = True
+        assert self._safe_since is not None
+        if self._rest_since is not None and t - self._rest_since >= SAFE_REST_S:
+            self._end(t, "spindles at rest, motor torque off")
+        elif self._safe_cause == "link_lost" and m.fast_age_s > 1.0:
+            self._end(t, "bench silent for 1 s: torque off by its watchdog")
+        elif t - self._safe_since >= SAFE_STATE_MAX_S:
+            self._end(t, f"rest not confirmed after {SAFE_STATE_MAX_S:g} s (brakes held)")
+
+    def _end(self, t: float, detail: str) -> None:
+        if not self.done:
+            self.events.append(Event(t, "end", self._safe_cause, detail))
+        self.done = True
 
     # -- plan steps -------------------------------------------------------------------------
     def _enter_step(self, index: int, t: float) -> None:
@@ -207,9 +248,7 @@ class BenchLoop:
                 t, "worker_fault", f"{step.describe()}: timed out after {step.timeout_s:g} s"
             )
             return
-        finished = {"spin_up": self._spin_up, "brake": self._brake, "wait": self._wait}[step.kind](
-            step, m, t
-        )
+        finished = self._steps[step.kind](step, m, t)
         if finished:
             self._enter_step(self.step_index + 1, t)
 
@@ -240,6 +279,15 @@ class BenchLoop:
         speeds = (m.speed_rpm_left / RPM_PER_RAD_S, m.speed_rpm_right / RPM_PER_RAD_S)
         if self._pair is None:
             initial = 0.5 * (speeds[0] + speeds[1])
+            if initial * RPM_PER_RAD_S <= max(step.until_rpm, STANDSTILL_RPM):
+                self._go_safe(
+                    t,
+                    "worker_fault",
+                    f"{step.describe()}: entry needs the spindles "
+                    f"above {step.until_rpm:g} rpm, they turn at "
+                    f"{initial * RPM_PER_RAD_S:.0f} rpm",
+                )
+                return False
             self._pair = make_pair(
                 s.axle, s.vehicle, step.road, s.bench, s.variant, initial, s.period_s
             )

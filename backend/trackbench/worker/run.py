@@ -12,6 +12,8 @@ from __future__ import annotations
 import gc
 import multiprocessing as mp
 import queue
+import signal
+import threading
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -63,6 +65,8 @@ def execute(
     recorder = Recorder(sink)
     loop = BenchLoop(plan, link, recorder, settings)
     budget = _loop_budget_s(plan)
+    # SIGTERM / Ctrl-C are an operator's e-stop: the loop ends through its safe state
+    previous = _on_signals(lambda *_: loop.estop())
     gc.collect()
     gc.freeze()
     gc.disable()
@@ -87,7 +91,24 @@ def execute(
         recorder.flush()
         gc.enable()
         gc.unfreeze()
+        _on_signals(previous)
     return loop, (pacer.report() if pacer else None)
+
+
+_SIGNALS = (signal.SIGTERM, signal.SIGINT)
+
+
+def _on_signals(handlers: Any) -> dict[int, Any]:
+    """Install `handlers` (one callable, or {signal: handler}) for SIGTERM and SIGINT in the
+    main thread; returns the handlers they replace, to put back."""
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    previous = {signum: signal.getsignal(signum) for signum in _SIGNALS}
+    for signum in _SIGNALS:
+        handler = handlers.get(signum) if isinstance(handlers, dict) else handlers
+        if handler is not None:
+            signal.signal(signum, handler)
+    return previous
 
 
 def dry_run(plan: Plan, settings: LoopSettings | None = None, seed: int = 0) -> RunResult:

@@ -76,34 +76,75 @@ class AlarmChange:
         )
 
 
+class _Watch:
+    """One limit on one side: its level and since when the channel is beyond each level."""
+
+    __slots__ = ("attribute", "level", "limit", "side", "since_critical", "since_warning")
+
+    def __init__(self, limit: Limit, side: str) -> None:
+        self.limit, self.side, self.attribute = limit, side, f"{limit.channel}_{side}"
+        self.level = OK
+        self.since_warning = self.since_critical = NEVER
+
+
 class AlarmMonitor:
-    """Levels of every limit on both sides; `check(now, values)` once per period."""
+    """Levels of every limit on both sides; `check(now, source)` once per period."""
 
     def __init__(self, limits: tuple[Limit, ...]) -> None:
         self.limits = limits
-        keys = [(lim, side) for lim in limits for side in ("left", "right")]
-        self._keys = [(lim, side, f"{lim.channel}_{side}") for lim, side in keys]
-        self.level = {key: OK for key in keys}
-        self._since = {key: (NEVER, NEVER) for key in keys}  # beyond (warning, critical) since
+        self._watches = [_Watch(lim, side) for lim in limits for side in ("left", "right")]
         self.worst = OK
+
+    @property
+    def level(self) -> dict[tuple[Limit, str], int]:
+        return {(w.limit, w.side): w.level for w in self._watches}
 
     def check(self, now: float, source: object) -> list[AlarmChange]:
         """New levels after their delays, reading `{channel}_{side}` attributes of `source`."""
         changes: list[AlarmChange] = []
-        for lim, side, attribute in self._keys:
-            key = (lim, side)
-            value = getattr(source, attribute)
-            since_w, since_c = self._since[key]
-            since_w = (now if since_w == NEVER else since_w) if value > lim.warning else NEVER
-            since_c = (now if since_c == NEVER else since_c) if value > lim.critical else NEVER
-            self._since[key] = (since_w, since_c)
+        worst = OK
+        for w in self._watches:
+            lim, value = w.limit, getattr(source, w.attribute)
+            if value > lim.warning:
+                if w.since_warning == NEVER:
+                    w.since_warning = now
+            else:
+                w.since_warning = NEVER
+            if value > lim.critical:
+                if w.since_critical == NEVER:
+                    w.since_critical = now
+            else:
+                w.since_critical = NEVER
             level = OK
-            if since_c != NEVER and now - since_c >= lim.delay_s:
+            if w.since_critical != NEVER and now - w.since_critical >= lim.delay_s:
                 level = CRITICAL
-            elif since_w != NEVER and now - since_w >= lim.delay_s:
+            elif w.since_warning != NEVER and now - w.since_warning >= lim.delay_s:
                 level = WARNING
-            if level != self.level[key]:
-                self.level[key] = level
-                changes.append(AlarmChange(lim, side, level, value))
-        self.worst = max(self.level.values())
+            if level != w.level:
+                w.level = level
+                changes.append(AlarmChange(lim, w.side, level, value))
+            worst = max(worst, level)
+        self.worst = worst
         return changes
+
+
+STUCK_S = 0.05  # assumption: 50 identical readings at 1 kHz; a live sensor's noise (0.1 rpm RMS
+# over a 0.01 rpm step, 5 N·m over 0.3 N·m) changes its reading almost every sample
+
+
+class StuckSensor:
+    """A sensor whose reading has not changed for `STUCK_S` while it should be moving."""
+
+    __slots__ = ("_last", "_since", "name")
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self._last = float("nan")
+        self._since = NEVER
+
+    def check(self, now: float, value: float, live: bool) -> bool:
+        """True once `value` has stayed identical for STUCK_S while `live` (e.g. turning)."""
+        if value != self._last or not live:
+            self._last, self._since = value, now
+            return False
+        return now - self._since >= STUCK_S
