@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import multiprocessing
 import subprocess
 import sys
 import threading
@@ -95,8 +96,6 @@ def no_leaked_threads() -> Iterator[None]:
 @pytest.fixture(autouse=True)
 def no_leaked_processes() -> Iterator[None]:
     """Tests fail on a worker process left running."""
-    import multiprocessing
-
     yield
     children = multiprocessing.active_children()  # also reaps the finished ones
     assert not children, children
