@@ -1,17 +1,22 @@
 """Periodic pacing that measures itself: period and latency histograms, deadline misses.
 
 `Pacer.wait()` returns at the start of each period: it sleeps until shortly before the deadline
-and spins the rest (time.sleep alone wakes 50–100 µs late on Linux). Histograms are fixed arrays
-of 10 µs bins, so measuring allocates nothing in the loop.
+and spins the rest (time.sleep alone wakes 50–100 µs late on Linux). Deadlines stay on one grid:
+a period that starts late is counted as a miss and the next ones follow at once until the loop
+has caught up, so that a model stepped once per period keeps the wall clock's time (only beyond
+RESYNC_PERIODS behind does the grid restart). Histograms are fixed arrays of 10 µs bins, so
+measuring allocates nothing in the loop.
 """
 
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import dataclass
 
 BIN_US = 10
 BINS = 2000  # 0–20 ms; later values land in the last bin
+RESYNC_PERIODS = 20  # behind by more than this, catching up would only burst: restart the grid
 
 
 class Histogram:
@@ -62,6 +67,7 @@ class Pacer:
         self.error = Histogram()  # |actual period − nominal|
         self.latency = Histogram()  # wake-up time after the deadline
         self.misses = 0
+        self.resyncs = 0
         self._deadline = 0.0
         self._last = 0.0
 
@@ -84,8 +90,10 @@ class Pacer:
         self.period.add(actual)
         self.error.add(abs(actual - self.period_s))
         self._last = now
-        if late > self.period_s:  # a whole period lost: count it and do not try to catch up
+        if late > self.period_s:  # this period began after the next one was due
             self.misses += 1
+        if late > RESYNC_PERIODS * self.period_s:
+            self.resyncs += 1
             self._deadline = now + self.period_s
         else:
             self._deadline = deadline + self.period_s
@@ -100,3 +108,16 @@ class Pacer:
             latency_p99_us=self.latency.percentile_us(0.99),
             deadline_misses=self.misses,
         )
+
+
+def prefer_realtime(priority: int) -> str:
+    """Ask the OS for real-time scheduling (SCHED_FIFO at `priority`) for this process.
+
+    A control loop that sleeps most of its period may run FIFO without starving the machine; as
+    an ordinary user this is refused, and the loop keeps the normal scheduler. Returns which.
+    """
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except (AttributeError, OSError):
+        return "normal"
+    return f"fifo:{priority}"

@@ -41,17 +41,31 @@ BRAKE_COMMANDS = (  # the recorded brake commands that drive the reference
 )
 
 
-def command_lag(bench: np.ndarray, reference: np.ndarray, max_lag: int = MAX_LAG_SAMPLES) -> int:
-    """Samples by which `bench` trails `reference`: the best match of their edges (differences).
+def command_lag(bench: np.ndarray, reference: np.ndarray, max_lag: int = MAX_LAG_SAMPLES) -> float:
+    """Samples (fractional) by which `bench` trails `reference`: the best match of their edges.
 
     The bench measures a command one or more periods after the loop gave it (link and sensor
-    latency); the reference has none. Aligning on the brake torque's edges puts both on one time
-    axis before E is taken ("aligned in time", physics.md §5).
+    latency, and over CAN the phase between the worker's and the bench's periods); the reference
+    has none. The cross-correlation of the two series' differences peaks at the lag; a parabola
+    through the peak and its neighbours gives the fraction of a sample. Aligning on the brake
+    torque's edges puts both on one time axis before E is taken ("aligned in time", §5).
     """
     n = min(len(bench), len(reference))
     db, dr = np.diff(bench[:n]), np.diff(reference[:n])
     scores = [float(np.dot(db[lag:], dr[: len(dr) - lag])) for lag in range(max_lag + 1)]
-    return int(np.argmax(scores))
+    k = int(np.argmax(scores))
+    if 0 < k < max_lag:
+        left, peak, right = scores[k - 1], scores[k], scores[k + 1]
+        curvature = left - 2.0 * peak + right
+        if curvature < 0.0:
+            return k + 0.5 * (left - right) / curvature
+    return float(k)
+
+
+def shifted(x: np.ndarray, lag: float) -> np.ndarray:
+    """x read `lag` samples later (linear interpolation): x_shifted[i] = x(i + lag)."""
+    positions = np.arange(len(x) - math.ceil(lag), dtype=np.float64) + lag
+    return np.interp(positions, np.arange(len(x), dtype=np.float64), x)
 
 
 @dataclass(frozen=True)
@@ -111,7 +125,7 @@ def compare_stop(
     )
 
     def col(name: str) -> np.ndarray:
-        return rows[lag:, COLUMN[name]]
+        return shifted(rows[:, COLUMN[name]], lag)
 
     speed = [
         _channel(col(f"speed_rpm_{side}"), getattr(reference, f"speed_rpm_{side}"), rate, "speed")

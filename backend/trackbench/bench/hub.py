@@ -20,9 +20,11 @@ import time
 from dataclasses import dataclass, field
 
 from trackbench.bench.errors import BusConfigError
+from trackbench.pacing import prefer_realtime
 
 RAW_MODE_GRACE_S = 0.02  # python-can's client reads "< ok >" alone: no frame may share its segment
 MAX_CLIENT_BACKLOG = 1 << 20  # bytes queued for one client before it is dropped (bus-off)
+HUB_PRIORITY = 15  # SCHED_FIFO where allowed: the bus must not stall behind the nodes it serves
 
 
 @dataclass
@@ -187,6 +189,7 @@ class HubThread:
         self.stop()
 
     def _run(self) -> None:
+        prefer_realtime(HUB_PRIORITY)
         asyncio.set_event_loop(self._loop)
         self._loop.run_until_complete(self.hub.serve())
         self._ready.set()

@@ -13,6 +13,7 @@ freeze or spike a sensor signal, stop answering, press the e-stop button.
 from __future__ import annotations
 
 import collections
+import gc
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -23,12 +24,17 @@ import can
 from trackbench.bench.errors import BenchError, ProtocolError
 from trackbench.bench.protocol import Decoded, Protocol
 from trackbench.bench.twin_model import TwinModel
-from trackbench.pacing import Pacer
+from trackbench.pacing import Pacer, prefer_realtime
 from trackbench.physics.brakes import RPM_PER_RAD_S
 
 WATCHDOG_S = 0.05  # issue 4: without commands or heartbeat for 50 ms the drive removes torque
+# it trips that much earlier, so that its own 1 ms period and pacing jitter keep it within 50 ms
+WATCHDOG_MARGIN_S = 0.002
 ESTOP_PRESSURE_PA = 3e6  # assumption: the bench's emergency brake pressure, top of the test range
 
+GC_EVERY_TICKS = 1000  # one young-generation collection a second
+TWIN_PRIORITY = 10  # SCHED_FIFO where allowed, below the hub's and the worker's
+ON_CHANGE = ("BENCH_STATUS", "ESTOP_BENCH")  # cyclic, and at once when a value changes
 FaultKind = Literal["drop", "delay", "freeze", "spike", "silence", "estop"]
 FAULT_KINDS: tuple[FaultKind, ...] = ("drop", "delay", "freeze", "spike", "silence", "estop")
 STATE = {"init": 0, "ready": 1, "running": 2, "safe_torque_off": 3, "fault": 4}
@@ -107,6 +113,7 @@ class TwinNode:
         self._estop_worker = False
         self._frozen: dict[str, float] = {}
         self._delayed: collections.deque[tuple[float, can.Message]] = collections.deque()
+        self._last_sent: dict[str, dict[str, float]] = {}
         self.pacer = Pacer(self.period_s, spin_s=0.0)
 
     # -- receiving --------------------------------------------------------------------------
@@ -155,7 +162,8 @@ class TwinNode:
         return self._estop_worker or self._fault("estop", now) is not None
 
     def _safety(self, now: float) -> None:
-        starved = self._first_command is not None and now - self._last_command > WATCHDOG_S
+        silent = now - self._last_command
+        starved = self._first_command is not None and silent >= WATCHDOG_S - WATCHDOG_MARGIN_S
         if starved and not self._sto:
             self.stats.watchdog_trips += 1
         if self._estop_active(now) and not self._sto:
@@ -233,8 +241,11 @@ class TwinNode:
         if self._fault("silence", now):
             return
         for name, values in self._measurements(now).items():
-            if self._tick % self._every[name]:
+            changed = name in ON_CHANGE and values != self._last_sent.get(name)
+            if self._tick % self._every[name] and not changed:
                 continue
+            if name in ON_CHANGE:
+                self._last_sent[name] = dict(values)
             if self._fault("drop", now, name):
                 continue
             self._with_faults(values, now)
@@ -273,7 +284,21 @@ class TwinNode:
         self.run_until(lambda: stop() or time.perf_counter() >= end)
 
     def run_until(self, stop: Callable[[], bool]) -> None:
-        """Paced periods until `stop()` is true."""
+        """Paced periods until `stop()` is true.
+
+        The collector is frozen and runs only its youngest generation, once a second at a
+        known point: a full collection can stall a process for tens of milliseconds, longer
+        than the worker's 20 ms link watchdog.
+        """
+        prefer_realtime(TWIN_PRIORITY)
+        gc.collect()
+        gc.freeze()
+        gc.disable()
         self.pacer.start()
-        while not stop():
-            self.step(self.pacer.wait())
+        try:
+            while not stop():
+                self.step(self.pacer.wait())
+                if self._tick % GC_EVERY_TICKS == 0:
+                    gc.collect(0)
+        finally:
+            gc.enable()

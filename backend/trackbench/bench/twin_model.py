@@ -126,8 +126,14 @@ class TwinModel:
         return True
 
     def step(self, safe_torque_off: bool = False) -> None:
-        """Advance one period under `commands`; sensors are sampled at the start of the period."""
+        """Advance one period under `commands`; sensors are sampled at the start of the period.
+
+        Safe torque off cuts the motor torque at once, not through the drive's lag.
+        """
         cmd, brakes, dt = self.commands, self.params.brakes, self.period_s
+        if safe_torque_off:
+            for side in self.sides:
+                side.plant.cut_torque()
         disc = self.params.disc
         left, right = self.sides
         for i, side in enumerate(self.sides):

@@ -11,6 +11,7 @@ import json
 import math
 import subprocess
 import sys
+import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
@@ -56,29 +57,30 @@ def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
 @contextmanager
 def embedded_twin(axle: str) -> Iterator[BusConfig]:
     """`trackbench twin` on a free loopback port for the length of the run."""
-    twin = subprocess.Popen(
-        [sys.executable, "-m", "trackbench", "twin", "--port", "0", "--axle", axle],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    try:
-        assert twin.stdout is not None
-        line = twin.stdout.readline()
+    # stderr into a file: a pipe nobody reads during the run could fill and stall the twin
+    with tempfile.TemporaryFile("w+") as errors:
+        twin = subprocess.Popen(
+            [sys.executable, "-m", "trackbench", "twin", "--port", "0", "--axle", axle],
+            stdout=subprocess.PIPE,
+            stderr=errors,
+            text=True,
+        )
         try:
-            ready = json.loads(line)
-        except json.JSONDecodeError:
-            raise BenchError(
-                f"the twin did not start: {twin.stderr.read() if twin.stderr else ''}"
-            ) from None
-        yield BusConfig.parse(ready["bus"])
-    finally:
-        twin.terminate()
-        try:
-            twin.communicate(timeout=10)
-        except subprocess.TimeoutExpired:
-            twin.kill()
-            twin.communicate()
+            assert twin.stdout is not None
+            try:
+                ready = json.loads(twin.stdout.readline())
+            except json.JSONDecodeError:
+                twin.wait(10)
+                errors.seek(0)
+                raise BenchError(f"the twin did not start: {errors.read()[-500:]}") from None
+            yield BusConfig.parse(ready["bus"])
+        finally:
+            twin.terminate()
+            try:
+                twin.communicate(timeout=10)
+            except subprocess.TimeoutExpired:
+                twin.kill()
+                twin.communicate()
 
 
 def _run(args: argparse.Namespace, settings: LoopSettings) -> RunResult:

@@ -218,6 +218,11 @@ class BenchPlant:
         self.measured_speed = w
         self.measured_torque = fs if t > fs else (-fs if t < -fs else t)
 
+    def cut_torque(self) -> None:
+        """Safe torque off: the drive's gates open, its torque and the queued command are gone."""
+        self.motor_torque = 0.0
+        self._delayed = 0.0
+
     def step(self, command_nm: float, test_torque_nm: float) -> float:
         """Advance one period under the motor command u and test torque T; returns the new ω.
 

@@ -178,7 +178,9 @@ class BenchLoop:
             if sensor.check(t, getattr(m, name), turning if is_speed else braking):
                 self._stuck_names.add(name)
                 self._go_safe(t, "sensor_stuck", f"{name} has not changed for 50 ms")
-        if m.fast_age_s > LINK_TIMEOUT_S and t > LINK_TIMEOUT_S:
+        # trip in the last period that still commands the safe state within 20 ms of the frame
+        period = self.settings.period_s
+        if m.fast_age_s + period > LINK_TIMEOUT_S and t > LINK_TIMEOUT_S:
             age = m.fast_age_s
             self._go_safe(t, "link_lost", f"no bench measurement for {age * 1e3:.0f} ms", age)
         if m.estop_pressed:

@@ -25,13 +25,14 @@ from trackbench.bench.client import BenchClient
 from trackbench.bench.errors import BenchError
 from trackbench.bench.protocol import CLASSIC_CAN_BITRATE
 from trackbench.bench.twin_model import Axle, TwinModel, TwinParameters
-from trackbench.pacing import Pacer, PacingReport
+from trackbench.pacing import Pacer, PacingReport, prefer_realtime
 from trackbench.worker.link import CanLink, DirectLink, Link
 from trackbench.worker.loop import BenchLoop, Event, LoopSettings, StopWindow
 from trackbench.worker.plan import Plan
 from trackbench.worker.recorder import CHANNELS, Chunk, Recorder
 
 SPIN_S = 0.0002  # the pacer spins the last 200 µs of each period (sleep alone wakes late)
+WORKER_PRIORITY = 20  # SCHED_FIFO, above the twin's: the loop's deadline matters most
 
 
 @dataclass
@@ -135,6 +136,7 @@ def _stack(chunks: list[Chunk]) -> np.ndarray:
 
 def _worker_main(plan: Plan, settings: LoopSettings, config: BusConfig, out: Any) -> None:
     """The worker process: open the bus, run the paced loop, report through `out`."""
+    prefer_realtime(WORKER_PRIORITY)
     try:
         bus = open_bus(config)
     except BenchError as exc:
