@@ -159,7 +159,9 @@ def test_a_short_torque_spike_is_no_alarm_and_bad_frames_are_counted(twin):
     bench = twin("--fault", "kind=spike,target=BrakeTorqueLeft,at=1.0,duration=0.005,value=9900")
     intruder = bench.bus()
     run = BenchRun(SHORT, LoopSettings(), bench.config)
-    time.sleep(1.5)
+    protocol = Protocol()
+    while (msg := intruder.recv(10.0)) is not None and protocol.decode(msg).name != "MOTOR_CMD":
+        pass  # until the worker is on the bus
     for arbitration_id, data in ((0x555, b"\x00" * 8), (0x110, b"\x00")):
         intruder.send(can.Message(arbitration_id=arbitration_id, data=data, is_extended_id=False))
     result = run.collect()

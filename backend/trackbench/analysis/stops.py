@@ -65,7 +65,7 @@ def command_lag(bench: np.ndarray, reference: np.ndarray, max_lag: int = MAX_LAG
 def shifted(x: np.ndarray, lag: float) -> np.ndarray:
     """x read `lag` samples later (linear interpolation): x_shifted[i] = x(i + lag)."""
     positions = np.arange(len(x) - math.ceil(lag), dtype=np.float64) + lag
-    return np.interp(positions, np.arange(len(x), dtype=np.float64), x)
+    return np.asarray(np.interp(positions, np.arange(len(x), dtype=np.float64), x))
 
 
 @dataclass(frozen=True)
