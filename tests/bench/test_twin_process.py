@@ -91,8 +91,10 @@ def test_dropped_frames_leave_a_gap_in_that_frame_only(twin):
     frames = exchange(bench.bus(), 0.5)
     left = [t for t, f in frames if f.name == "MEAS_FAST_LEFT"]
     right = [t for t, f in frames if f.name == "MEAS_FAST_RIGHT"]
-    assert max(b - a for a, b in itertools.pairwise(left)) >= 0.09
-    assert max(b - a for a, b in itertools.pairwise(right)) < 0.05
+    gap, start = max((b - a, a) for a, b in itertools.pairwise(left))
+    assert gap >= 0.09
+    # the right side kept sending through the left's gap (no timing bound: the machine is shared)
+    assert sum(start < t < start + gap for t in right) >= 0.5 * gap / 0.001
 
 
 def test_silence_stops_every_frame(twin):

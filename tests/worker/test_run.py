@@ -11,6 +11,8 @@ import can
 import numpy as np
 import pytest
 
+from trackbench.analysis.reference import load_measurement, reference_stop
+from trackbench.analysis.stops import BRAKE_COMMANDS, analyse_run
 from trackbench.bench.errors import BenchError
 from trackbench.bench.protocol import Protocol
 from trackbench.bench.twin_model import Axle, TwinModel, TwinParameters
@@ -210,3 +212,69 @@ def test_a_failing_bus_ends_the_loop_with_the_cause_recorded_not_a_crash():
         ("safe_state", "link_failed"),
         ("end", "link_failed"),
     ]
+
+
+def test_trackbench_run_dry_run_json_and_bad_input(trackbench, tmp_path):
+    plan = tmp_path / "short.json"
+    plan.write_text(
+        json.dumps(
+            {
+                "name": "short",
+                "steps": [
+                    {"kind": "spin_up", "speed_rpm": 600, "settle_s": 0.2},
+                    {"kind": "brake"},
+                ],
+            }
+        )
+    )
+    done = trackbench("run", "--plan", str(plan), "--dry-run", "--json")
+    assert done.returncode == 0, done.stderr
+    out = json.loads(done.stdout)
+    assert out["outcome"] == "completed" and len(out["stops"]) == 1
+    stop = out["stops"][0]
+    assert set(stop["e_max"]) == {"left_torque", "right_torque", "speed", "chamber_torque"}
+    assert stop["verdict"] == "pass" and stop["e_max"]["speed"] < 0.01
+    assert set(out["loop"]) >= {"period_p50_us", "period_p99_us", "deadline_misses"}
+    assert set(out["bus"]) >= {"load", "frames_per_s"}
+    for args, word in (
+        (["--plan", "nope"], "--plan"),
+        (["--plan", "paper", "--bus", "bitrate=1"], "--bus"),
+        (["--plan", str(plan), "--reference", str(tmp_path / "none.csv")], "--reference"),
+    ):
+        bad = trackbench("run", *args, "--dry-run")
+        assert bad.returncode == 2 and word in bad.stderr and bad.stdout == "", (args, bad.stderr)
+
+
+def test_an_imported_vehicle_measurement_is_the_reference(tmp_path):
+    result = dry_run(SHORT)
+    (window,) = result.stops
+    rows = result.data[window.first_sample : window.last_sample]
+    settings = LoopSettings()
+    simulated = reference_stop(
+        settings,
+        window.step.road,
+        2.0,
+        window.initial_speed_rpm,
+        rows[:, [COLUMN[n] for n in BRAKE_COMMANDS]],
+    )
+    path = tmp_path / "vehicle.csv"
+    lines = ["stop,t_s,speed_rpm_left,speed_rpm_right,brake_torque_nm_left,brake_torque_nm_right"]
+    lines += [
+        f"1,{k * 0.001},{a},{b},{c},{d}"
+        for k, (a, b, c, d) in enumerate(
+            zip(
+                simulated.speed_rpm_left,
+                simulated.speed_rpm_right,
+                simulated.brake_torque_nm_left,
+                simulated.brake_torque_nm_right,
+                strict=True,
+            )
+        )
+    ]
+    path.write_text("\n".join(lines))
+    measured = load_measurement(str(path), {1: (window.step.road, 2.0)}, 0.001)
+    imported = analyse_run(result.data, result.stops, settings, measured)[0]
+    own = analyse_run(result.data, result.stops, settings)[0]
+    for channel in ("left_torque", "right_torque", "speed"):
+        assert imported.e_max[channel] == pytest.approx(own.e_max[channel], rel=0.05, abs=2e-4)
+    assert imported.e_max["chamber_torque"] is None  # no T_d column: no chamber comparison

@@ -13,6 +13,7 @@ until the reference vehicle stops too.
 
 from __future__ import annotations
 
+import csv
 import random
 from dataclasses import dataclass
 
@@ -144,3 +145,72 @@ def reference_stop(
         brake_torque_nm_right=_measured(list(cols[3]), *torque_args, rng),
         transfer_torque_nm=_measured(list(cols[4]), sensors.torque_noise_nm, 0.0, rng),
     )
+
+
+#: Columns of an imported vehicle measurement: one row per sample, `stop` numbers the plan's
+#: stops from 1, `t_s` runs from that stop's brake start; `transfer_torque_nm` is optional.
+MEASURED_COLUMNS = (
+    "stop",
+    "t_s",
+    "speed_rpm_left",
+    "speed_rpm_right",
+    "brake_torque_nm_left",
+    "brake_torque_nm_right",
+)
+
+
+class MeasurementError(ValueError):
+    """An imported measurement that cannot serve as a reference; says which row or column."""
+
+
+def load_measurement(
+    path: str, road_of: dict[int, tuple[Road, float]], period_s: float
+) -> dict[int, ReferenceStop]:
+    """Vehicle measurements from a CSV file, resampled onto the loop's period, per stop number.
+
+    `road_of` gives each stop number its road and pressure (from the plan). Alignment in time
+    to the bench's series happens in `stops.compare_stop`, as for the simulated reference.
+    """
+    try:
+        with open(path, encoding="utf-8", newline="") as handle:
+            rows = list(csv.DictReader(handle))
+    except OSError as exc:
+        raise MeasurementError(f"cannot read {path!r}: {exc.strerror}") from None
+    if not rows:
+        raise MeasurementError(f"{path}: no rows")
+    missing = [c for c in MEASURED_COLUMNS if c not in rows[0]]
+    if missing:
+        raise MeasurementError(
+            f"{path}: expected the columns {', '.join(MEASURED_COLUMNS)}; "
+            f"missing {', '.join(missing)}"
+        )
+    columns = [
+        *MEASURED_COLUMNS,
+        *(["transfer_torque_nm"] if "transfer_torque_nm" in rows[0] else []),
+    ]
+    by_stop: dict[int, list[list[float]]] = {}
+    for line, row in enumerate(rows, start=2):
+        try:
+            values = [float(row[c]) for c in columns]
+        except (TypeError, ValueError):
+            raise MeasurementError(
+                f"{path}, line {line}: expected numbers in {', '.join(columns)}"
+            ) from None
+        by_stop.setdefault(int(values[0]), []).append(values[1:])
+    out: dict[int, ReferenceStop] = {}
+    for stop, samples in by_stop.items():
+        if stop not in road_of:
+            raise MeasurementError(
+                f"{path}: stop {stop} is not a stop of the plan (1–{len(road_of)})"
+            )
+        data = np.asarray(samples)
+        t = data[:, 0]
+        if np.any(np.diff(t) <= 0):
+            raise MeasurementError(f"{path}: stop {stop}: t_s must increase")
+        grid = np.arange(0.0, t[-1], period_s)
+        series = [np.interp(grid, t, data[:, k]) for k in range(1, data.shape[1])]
+        if len(series) == 4:
+            series.append(np.zeros_like(grid))  # no T_d measured: that channel reads as absent
+        road, pressure = road_of[stop]
+        out[stop] = ReferenceStop(road, pressure, *series)
+    return out

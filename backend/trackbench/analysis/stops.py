@@ -150,12 +150,28 @@ def compare_stop(
 
 
 def analyse_run(
-    data: np.ndarray, stops: list[StopWindow], settings: LoopSettings
+    data: np.ndarray,
+    stops: list[StopWindow],
+    settings: LoopSettings,
+    measured: dict[int, ReferenceStop] | None = None,
 ) -> list[StopResult]:
-    """E per channel for every stop that ran to its end."""
+    """E per channel for every stop that ran to its end, against the simulated reference, or
+    against an imported vehicle measurement where `measured` has that stop (numbered from 1)."""
     results = []
-    for window in stops:
+    for number, window in enumerate(stops, start=1):
         if window.last_sample <= window.first_sample:
+            continue
+        if measured and number in measured:
+            results.append(
+                compare_stop(
+                    data,
+                    window.first_sample,
+                    window.last_sample,
+                    measured[number],
+                    settings.period_s,
+                    settings.axle,
+                )
+            )
             continue
         rows = data[window.first_sample : window.last_sample]
         commands = rows[:, [COLUMN[name] for name in BRAKE_COMMANDS]]

@@ -16,12 +16,13 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
 
+from trackbench.analysis.reference import MeasurementError, load_measurement
 from trackbench.analysis.stops import ACCEPTANCE_LIMIT, TABLE3, StopResult, analyse_run
 from trackbench.bench.bus import BusConfig
 from trackbench.bench.errors import BenchError, BusConfigError
 from trackbench.cli.errors import UsageError
 from trackbench.worker.loop import LoopSettings
-from trackbench.worker.plan import PlanError, load_plan
+from trackbench.worker.plan import Plan, PlanError, load_plan
 from trackbench.worker.run import BenchRun, RunResult, dry_run
 
 EXIT_ABORTED = 1
@@ -49,6 +50,12 @@ def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
         choices=("rigid", "independent"),
         default="rigid",
         help="the bench's sides: joined by the hard axle (default) or independent",
+    )
+    run.add_argument(
+        "--reference",
+        metavar="FILE.csv",
+        help="a vehicle measurement to compare with instead of the simulated vehicle "
+        "(columns stop, t_s, speed_rpm_left/right, brake_torque_nm_left/right)",
     )
     run.add_argument("--json", action="store_true", help="print one JSON object")
     run.set_defaults(func=run_plan, prog=run.prog)
@@ -83,12 +90,13 @@ def embedded_twin(axle: str) -> Iterator[BusConfig]:
                 twin.communicate()
 
 
-def _run(args: argparse.Namespace, settings: LoopSettings) -> RunResult:
-    plan = load_plan(args.plan)
+def _run(
+    args: argparse.Namespace, plan: Plan, settings: LoopSettings, bus: BusConfig | None
+) -> RunResult:
     if args.dry_run:
         return dry_run(plan, settings)
-    if args.bus:
-        return BenchRun(plan, settings, BusConfig.parse(args.bus)).collect()
+    if bus is not None:
+        return BenchRun(plan, settings, bus).collect()
     with embedded_twin(args.axle) as config:
         return BenchRun(plan, settings, config).collect()
 
@@ -164,14 +172,27 @@ def _table(data: dict[str, Any]) -> str:
 def run_plan(args: argparse.Namespace) -> int:
     settings = LoopSettings(variant=args.variant, axle=args.axle)
     try:
-        result = _run(args, settings)
+        plan = load_plan(args.plan)
     except PlanError as exc:
         raise UsageError(f"--plan: {exc}") from None
+    try:
+        bus = BusConfig.parse(args.bus) if args.bus else None
+    except BusConfigError as exc:
+        raise UsageError(f"--bus: {exc}") from None
+    measured = None
+    if args.reference:  # checked before the bench turns, not after
+        roads = {k: (step.road, step.pressure_mpa) for k, step in enumerate(plan.stops, start=1)}
+        try:
+            measured = load_measurement(args.reference, roads, settings.period_s)
+        except MeasurementError as exc:
+            raise UsageError(f"--reference: {exc}") from None
+    try:
+        result = _run(args, plan, settings, bus)
     except BusConfigError as exc:
         raise UsageError(f"--bus: {exc}") from None
     except BenchError as exc:
         print(f"{args.prog}: {exc}", file=sys.stderr)
         return EXIT_ABORTED
-    data = summary(result, analyse_run(result.data, result.stops, settings))
+    data = summary(result, analyse_run(result.data, result.stops, settings, measured))
     print(json.dumps(data, allow_nan=False) if args.json else _table(data))
     return 0 if result.outcome == "completed" else EXIT_ABORTED
