@@ -21,6 +21,7 @@ from trackbench.analysis.stops import ACCEPTANCE_LIMIT, TABLE3, StopResult, anal
 from trackbench.bench.bus import BusConfig
 from trackbench.bench.errors import BenchError, BusConfigError
 from trackbench.cli.errors import UsageError
+from trackbench.physics.parameters import ParameterError
 from trackbench.worker.loop import LoopSettings
 from trackbench.worker.plan import Plan, PlanError, load_plan
 from trackbench.worker.run import BenchRun, RunResult, dry_run
@@ -56,6 +57,12 @@ def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
         metavar="FILE.csv",
         help="a vehicle measurement to compare with instead of the simulated vehicle "
         "(columns stop, t_s, speed_rpm_left/right, brake_torque_nm_left/right)",
+    )
+    run.add_argument(
+        "--period-s",
+        type=float,
+        default=0.001,
+        help="control period, 0.0001 to 0.01 s (default 0.001)",
     )
     run.add_argument("--json", action="store_true", help="print one JSON object")
     run.set_defaults(func=run_plan, prog=run.prog)
@@ -170,7 +177,10 @@ def _table(data: dict[str, Any]) -> str:
 
 
 def run_plan(args: argparse.Namespace) -> int:
-    settings = LoopSettings(variant=args.variant, axle=args.axle)
+    try:
+        settings = LoopSettings(variant=args.variant, axle=args.axle, period_s=args.period_s)
+    except ParameterError as exc:
+        raise UsageError(f"--period-s: expected {exc.expected}, got {exc.got!r}") from None
     try:
         plan = load_plan(args.plan)
     except PlanError as exc:
