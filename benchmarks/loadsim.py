@@ -157,6 +157,6 @@ def figures() -> Iterator[Figure]:
                 s["chamber_torque_e_max"],
                 "",
                 ACCEPTANCE,
-                note=f"peak T_d/i_r {s['peak_transfer_torque_nm']:.0f} N·m, motors "
+                note=f"to standstill; peak T_d/i_r {s['peak_transfer_torque_nm']:.0f} N·m, motors "
                 f"{peak['left']:.0f} / {peak['right']:.0f} N·m",
             )

@@ -33,19 +33,33 @@ pair.
 **Controller `AxleLoop`** (hard-axle bench). Common mode: one of the four variants, designed for
 the summed bench (J_L + J_R, both frictions, both motors), makes the mean spindle speed
 (ω_L + ω_R)/2 follow ω_em from the summed measured torque T_L + T_R; it returns the summed
-command u. Differential mode: for a rigid shaft between equal inertias (J_L = J_R = J) the
-spindle balances
+command u. Differential mode: with u_L = u/2 + Δ, u_R = u/2 − Δ and equal inertias J the two
+spindle balances give, for the twist φ and the shaft torque T_s = k·φ + c·φ̇,
 
-    J·ω̇ = T_L + M0_L + u_L − T_s,    J·ω̇ = T_R + M0_R + u_R + T_s
+    J_red·φ̈ = D − T_s,   D = (b_R − b_L)/2 + Δ + (M0_L − M0_R)/2,   J_red = J/2
 
-give T_s = (T_L − T_R)/2 + (u_L − u_R)/2 + (M0_L − M0_R)/2 = (b_R − b_L)/2 + Δ + (M0_L − M0_R)/2
-with u_L = u/2 + Δ, u_R = u/2 − Δ. So the shaft carries the model's T_d/i_r when
+(a rigid shaft would carry T_s = D; the real one is a ~10 Hz mode with ζ = 0.3 behind the
+motors' 3.5 ms, and its ringing and lag were the chamber error). Per period, with r the model's
+T_d/i_r one period ahead:
 
-    Δ = T_d/i_r − (b_R − b_L)/2 + Δ_I,   Δ_I[k+1] = Δ_I[k] + K_s·Ts·(T_d/i_r − T_s,measured)
+1. Prediction: each brake's trend ḃ (its backward difference through a 3 ms first-order
+   filter) gives b̂ = b + H·ḃ, and r = T_d/i_r of min(b̂_i, T_φi) (`Turning`, so the kink at
+   the onset of saturation is predicted as well), H = Ts; ṙ from r at H + Ts.
+2. Shaft inversion: the reference twist φ_r with k·φ_r + c·φ̇_r = r (φ̇_r = (r − k·φ_r)/c) is
+   the twist that carries r exactly; its differential torque is D_r = r + J_red·φ̈_r =
+   r + (J_red/c)·(ṙ − k·φ̇_r).
+3. Active damping: D = D_r − K_v·((ω_L − ω_R) − φ̇_r) from the measured speeds. The twist rate
+   under D is the integrator 1/(J_red·s) behind the motor's latency, the loop of variant (d)'s
+   model gain: the total damping J_red·K_d (K_d = (π/6)/(2.5·Ts), 60° of margin), so
+   K_v = J_red·K_d − c (8.3 kN·m/(rad/s) at the defaults, ζ 0.3 → 1.6).
+4. Δ = D − (b_R − b_L)/2 + Δ_I,   Δ_I[k+1] = Δ_I[k] + K_s·Ts·(T_d/i_r − T_s,measured):
+   the slow integral takes out what the rule does not know (the friction difference, unequal
+   flywheels).
 
-where the slow integral Δ_I takes out what the rule does not know (the friction difference,
-unequal flywheels). Speed has priority over the chamber torque: when a side's drive limits its
-command, Δ is cut so that u_L + u_R = u still holds where the other side can take it.
+k and ζ are those of the twin's default `Axle` (the loop's model of the shaft, as `Bench` is
+of the spindle), c = 2·ζ·sqrt(k·J_red). Speed has priority over the chamber torque: when a
+side's drive limits its command, Δ is cut so that u_L + u_R = u still holds where the other side
+can take it.
 
 **`IndependentPair`**: the same interface around two `SideLoop`s, for a bench whose sides turn
 on their own (the twin's `--axle independent`): each side is a `VehicleWheel` (locks on its own)
@@ -58,6 +72,7 @@ import math
 from dataclasses import replace
 from typing import Literal, Protocol
 
+from trackbench.loadsim.axle import Axle
 from trackbench.loadsim.controllers import Controller, Variant, make_controller
 from trackbench.loadsim.loop import SideLoop
 from trackbench.loadsim.plant import Bench, Motor
@@ -74,6 +89,16 @@ AXLE_LAYOUTS: tuple[AxleLayout, ...] = ("rigid", "independent")
 # the shaft's torsional mode, ω_n = sqrt(k/J_red) = 64 rad/s with the twin's default axle and all
 # flywheels: K_s = 10 s⁻¹ is a crossover of 10 rad/s, a 0.1 s time constant.
 SHAFT_TRIM_GAIN_PER_S = 10.0
+# the loop's model of the shaft: the twin's default axle (k = 200 kN·m/rad, ζ = 0.3); the
+# constructor keeps its signature, as the worker builds it, so the model is this one
+SHAFT_MODEL = Axle()
+# assumption: T_d is predicted one period ahead. The inversion and the damping leave about one
+# period of the 3.5 ms latency uncompensated (on the 3 MPa axle stop H = 0, 1, 2 periods give a
+# chamber E_max of 8.2 %, 3.6 % and 9.7 %: two periods already lead)
+PREDICTION_PERIODS = 1
+# assumption: the brakes' trend ḃ through a first-order filter of 3 ms: long enough that the
+# torque meters' 5 N·m noise adds < 2 N·m to r, short enough to follow the pressure lag
+BRAKE_TREND_FILTER_S = 0.003
 
 
 class Turning:
@@ -267,10 +292,23 @@ class AxleLoop:
     """Loop body of the hard-axle bench: common speed from the variant, shaft torque from Δ."""
 
     __slots__ = (
+        "_ahead",
+        "_ahead_s",
+        "_brake_left",
+        "_brake_right",
+        "_damping",
+        "_damping_gain",
         "_limit",
         "_period",
+        "_primed",
+        "_reduced",
+        "_stiffness",
+        "_trend_gain",
+        "_trend_left",
+        "_trend_right",
         "_trim",
         "_trim_gain",
+        "_twist",
         "command_left",
         "command_right",
         "controller",
@@ -305,6 +343,19 @@ class AxleLoop:
         self._period = period_s
         self._trim_gain = trim_gain_per_s
         self._trim = 0.0
+        # the differential mode's model: J_red = J/2, the shaft's k and c (module docstring)
+        self._reduced = 0.5 * j
+        self._stiffness = SHAFT_MODEL.stiffness_nm_rad
+        self._damping = 2.0 * SHAFT_MODEL.damping_ratio * math.sqrt(self._stiffness * self._reduced)
+        model_gain = design(bench, j).model_gain_per_s  # K_d of variant (d), the same loop
+        self._damping_gain = max(self._reduced * model_gain - self._damping, 0.0)
+        self._ahead = Turning(vehicle, road)  # T_d of the predicted brakes (own state)
+        self._ahead_s = PREDICTION_PERIODS * period_s
+        self._trend_gain = period_s / (BRAKE_TREND_FILTER_S + period_s)
+        self._brake_left = self._brake_right = 0.0
+        self._trend_left = self._trend_right = 0.0
+        self._primed = False
+        self._twist = 0.0  # φ_r, the twist that carries the reference r
         self.target_speed_left = self.target_speed_right = speed_rad_s
         self.transfer_torque_nm = 0.0
         self.radius_m = math.inf
@@ -334,8 +385,30 @@ class AxleLoop:
             0.5 * (speed_left_rad_s + speed_right_rad_s),
             torque_left_nm + torque_right_nm,
         )
-        # Δ = T_d/i_r − (b_R − b_L)/2 + Δ_I, with b = −T: (b_R − b_L)/2 = (T_L − T_R)/2
-        delta = wanted - 0.5 * (torque_left_nm - torque_right_nm) + self._trim
+        b_l, b_r = -torque_left_nm, -torque_right_nm
+        h = self._period
+        if not self._primed:
+            self._brake_left, self._brake_right, self._primed = b_l, b_r, True
+        gain = self._trend_gain
+        self._trend_left += gain * ((b_l - self._brake_left) / h - self._trend_left)
+        self._trend_right += gain * ((b_r - self._brake_right) / h - self._trend_right)
+        self._brake_left, self._brake_right = b_l, b_r
+        if target.pair_locked or speed == 0.0:  # nothing rolls: no trend to follow
+            ref, ref_rate = wanted, 0.0
+        else:
+            ahead = self._ahead_s
+            ref = self._predicted(b_l, b_r, ahead)
+            ref_rate = (self._predicted(b_l, b_r, ahead + h) - ref) / h
+        k, c = self._stiffness, self._damping
+        twist_rate = (ref - k * self._twist) / c  # φ̇_r: k·φ_r + c·φ̇_r = r
+        self._twist += h * twist_rate
+        shaft = (
+            ref
+            + self._reduced / c * (ref_rate - k * twist_rate)
+            - self._damping_gain * (speed_left_rad_s - speed_right_rad_s - twist_rate)
+        )
+        # Δ = D − (b_R − b_L)/2 + Δ_I, with b = −T: (b_R − b_L)/2 = (T_L − T_R)/2
+        delta = shaft - 0.5 * (torque_left_nm - torque_right_nm) + self._trim
         limit = self._limit
         asked = 0.5 * u + delta
         left = limit(asked, speed_left_rad_s)
@@ -345,9 +418,21 @@ class AxleLoop:
             left = limit(u - right, speed_left_rad_s)
             delivered = False
         if delivered:  # anti-windup: the trim integrates only while Δ reaches the shaft
-            self._trim += self._trim_gain * self._period * (wanted - chamber_torque_nm)
+            self._trim += self._trim_gain * h * (wanted - chamber_torque_nm)
         self.command_left, self.command_right = left, right
         return left, right
+
+    def _predicted(self, brake_left_nm: float, brake_right_nm: float, ahead_s: float) -> float:
+        """T_d/i_r of the brakes extrapolated by their trend `ahead_s` on, saturation included."""
+        target = self.target
+        left = brake_left_nm + ahead_s * self._trend_left
+        right = brake_right_nm + ahead_s * self._trend_right
+        limit_l, limit_r = target.left.adhesion_torque_nm, target.right.adhesion_torque_nm
+        return self._ahead.update(
+            limit_l if left > limit_l else left,
+            limit_r if right > limit_r else right,
+            target.wheel.track_speed,
+        )
 
 
 class IndependentPair:

@@ -339,8 +339,10 @@ def axle_summary(run: AxleRun) -> dict[str, Any]:
     The inertia the bench presents is fitted per side against what drives the model,
     J·(ω_k − ω_0) = ∫(−(g_L + g_R) + R_L + R_R)/2 dt with g_i = min(b_i, T_φi) of the measured
     torques, up to the E floor or a pair lock. The chamber error is E of the measured shaft
-    torque against T_d/i_r; it is None when no side saturated (T_d is then the torque meters'
-    noise and E has no meaning).
+    torque against T_d/i_r while the vehicle rolls, up to its standstill (physics.md §5: E is
+    undefined at standstill; a shaft at rest keeps the twist it stopped with while the model's
+    brakes, with nothing to oppose, give T_d = 0 or chatter with the spindles); it is None when
+    no side saturated (T_d is then the torque meters' noise and E has no meaning).
     """
     fs = 1.0 / run.config.bench.period_s
     speed = relative_error(run.omega_bench_rad_s, run.omega_vehicle_rad_s, fs)
@@ -359,8 +361,12 @@ def axle_summary(run: AxleRun) -> dict[str, Any]:
         for name, flags in (("left", run.saturated_left), ("right", run.saturated_right))
         if flags.any()
     ]
+    at_rest = w_v == 0.0
+    rolling = slice(0, int(np.argmax(at_rest)) if at_rest.any() else w_v.size)
     chamber = (
-        relative_error(run.chamber_torque_nm, run.transfer_torque_nm, fs) if saturated else None
+        relative_error(run.chamber_torque_nm[rolling], run.transfer_torque_nm[rolling], fs)
+        if saturated
+        else None
     )
     cfg = run.config
     return {
