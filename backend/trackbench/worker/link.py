@@ -7,16 +7,16 @@ the dry run, which predicts torques and limit hits as fast as the CPU allows.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Protocol
 
 from trackbench.bench.client import BenchClient
 from trackbench.bench.twin import ESTOP_PRESSURE_PA
+from trackbench.bench.twin_model import Commands as BenchCommands
 from trackbench.bench.twin_model import TwinModel
 from trackbench.physics.brakes import RPM_PER_RAD_S
 
 PA_PER_MPA = 1e6
-ALL_FLYWHEELS = 0b111  # bit mask: the twin's three flywheels
 
 
 @dataclass(slots=True)
@@ -51,14 +51,9 @@ class Measurements:
 
 
 @dataclass(slots=True)
-class Commands:
-    """What the worker asks of the bench this period."""
+class Commands(BenchCommands):
+    """What the worker asks of the bench this period: the bench's commands (SI) and the e-stop."""
 
-    motor_torque_nm: list[float] = field(default_factory=lambda: [0.0, 0.0])
-    motor_enable: bool = False
-    pressure_mpa: list[float] = field(default_factory=lambda: [0.0, 0.0])
-    retarder_percent: list[float] = field(default_factory=lambda: [0.0, 0.0])
-    flywheels: list[int] = field(default_factory=lambda: [ALL_FLYWHEELS, ALL_FLYWHEELS])
     estop: bool = False
     estop_cause: int = 0
 
@@ -129,16 +124,16 @@ class CanLink:
                 "MotorEnable": c.motor_enable,
             },
         )
-        brakes = (*c.pressure_mpa, *c.retarder_percent)
+        brakes = (*c.pressure_pa, *c.retarder_excitation)
         if due["BRAKE_CMD"] or brakes != self._brakes_sent:  # cyclic, and at once on a change
             self._brakes_sent = brakes
             send(
                 "BRAKE_CMD",
                 {
-                    "PressureCmdLeft": c.pressure_mpa[0],
-                    "PressureCmdRight": c.pressure_mpa[1],
-                    "RetarderCmdLeft": c.retarder_percent[0],
-                    "RetarderCmdRight": c.retarder_percent[1],
+                    "PressureCmdLeft": c.pressure_pa[0] / PA_PER_MPA,
+                    "PressureCmdRight": c.pressure_pa[1] / PA_PER_MPA,
+                    "RetarderCmdLeft": 100.0 * c.retarder_excitation[0],
+                    "RetarderCmdRight": 100.0 * c.retarder_excitation[1],
                 },
             )
         if due["BENCH_CMD"]:
@@ -187,7 +182,6 @@ class DirectLink:
             self.model.engage_flywheels(list(c.flywheels))
         target.motor_torque_nm[:] = c.motor_torque_nm
         target.motor_enable = c.motor_enable and not c.estop
-        pressure = [ESTOP_PRESSURE_PA] * 2 if c.estop else [p * PA_PER_MPA for p in c.pressure_mpa]
-        target.pressure_pa[:] = pressure
-        target.retarder_excitation[:] = [r / 100.0 for r in c.retarder_percent]
+        target.pressure_pa[:] = [ESTOP_PRESSURE_PA] * 2 if c.estop else c.pressure_pa
+        target.retarder_excitation[:] = c.retarder_excitation
         self.model.step(safe_torque_off=c.estop)

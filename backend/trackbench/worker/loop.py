@@ -1,11 +1,12 @@
 """The real-time loop body: read the bench, run the plan's step, check safety, command, record.
 
 One `BenchLoop.period(now)` per control period. The plan's steps run in order (plan.py); during
-a brake step the load simulation (loadsim) drives the motors and the brakes blend by spindle
-speed. Safety overrides everything: the bench link silent for 20 ms, a critical limit, the
-bench's e-stop or the operator's all lead to the one safe-state teardown — motor torque off, the
-brakes applied until both spindles stand still — which also ends every normal run. Every event is
-kept with its time and cause.
+a brake step the load simulation (loadsim) drives the motors and the brakes blend by the
+emulated wheel's speed. Safety overrides everything: the bench link silent for 20 ms, a critical
+limit, a stuck sensor, the bench's e-stop or the operator's, an exception in a step, a failing
+bus — all lead to the one safe-state teardown (motor torque off, the brakes applied until both
+spindles stand still), which also ends every normal run. Every event is kept with its time and
+cause.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from trackbench.loadsim.plant import Bench
 from trackbench.physics import brakes as brk
 from trackbench.physics.brakes import RPM_PER_RAD_S, BrakeSystem
 from trackbench.physics.parameters import ParameterError, Vehicle
-from trackbench.worker.link import Commands, Link, Measurements
+from trackbench.worker.link import PA_PER_MPA, Commands, Link, Measurements
 from trackbench.worker.plan import STANDSTILL_RPM, Plan, Step
 from trackbench.worker.recorder import Recorder
 from trackbench.worker.safety import CRITICAL, AlarmMonitor, StuckSensor, default_limits
@@ -34,7 +35,9 @@ SAFE_STATE_MAX_S = 30.0  # assumption: 2 MPa stops 3000 rpm in < 15 s; beyond, r
 SPEED_LOOP_BANDWIDTH_RAD_S = 5.0  # assumption: spin-up speed loop, slow against the motor lag
 
 Outcome = Literal["completed", "aborted"]
-ESTOP_CAUSES = {"operator": 1, "link_lost": 2, "critical_limit": 3, "worker_fault": 4, "end": 5}
+#: ESTOP_WORKER's EStopCause (the DBC's value table); any other cause is a worker fault (4)
+ESTOP_CAUSES = {"operator": 1, "bench_estop": 1, "link_lost": 2, "critical_limit": 3, "end": 5}
+WORKER_FAULT = 4
 
 
 @dataclass(frozen=True)
@@ -173,7 +176,7 @@ class BenchLoop:
             if change.level == CRITICAL:
                 self._go_safe(t, "critical_limit", change.describe())
         turning = max(m.speed_rpm_left, m.speed_rpm_right) > 10 * STANDSTILL_RPM
-        braking = turning and max(self.commands.pressure_mpa) > 0.0
+        braking = turning and max(self.commands.pressure_pa) > 0.0
         for sensor, name, is_speed in self._stuck:
             if sensor.check(t, getattr(m, name), turning if is_speed else braking):
                 self._stuck_names.add(name)
@@ -200,11 +203,11 @@ class BenchLoop:
         """The one teardown: no motor torque, brakes on until both spindles rest, then done."""
         c = self.commands
         c.motor_enable, c.motor_torque_nm[:] = False, [0.0, 0.0]
-        c.pressure_mpa[:] = [SAFE_PRESSURE_MPA, SAFE_PRESSURE_MPA]
-        c.retarder_percent[:] = [0.0, 0.0]
+        c.pressure_pa[:] = [SAFE_PRESSURE_MPA * PA_PER_MPA] * 2
+        c.retarder_excitation[:] = [0.0, 0.0]
         abnormal = self._safe_cause not in ("end",)
         c.estop = abnormal
-        c.estop_cause = ESTOP_CAUSES.get(self._safe_cause, ESTOP_CAUSES["worker_fault"])
+        c.estop_cause = ESTOP_CAUSES.get(self._safe_cause, WORKER_FAULT)
         # a stuck speed sensor cannot tell rest: trust the other one, or the time bound
         speeds = [
             getattr(m, name)
@@ -265,7 +268,7 @@ class BenchLoop:
         target = step.speed_rpm / RPM_PER_RAD_S
         speeds = (m.speed_rpm_left / RPM_PER_RAD_S, m.speed_rpm_right / RPM_PER_RAD_S)
         c.motor_enable = True
-        c.pressure_mpa[:], c.retarder_percent[:] = [0.0, 0.0], [0.0, 0.0]
+        c.pressure_pa[:], c.retarder_excitation[:] = [0.0, 0.0], [0.0, 0.0]
         c.motor_torque_nm[:] = [
             loop.step(target - w) for loop, w in zip(self._speed_loops, speeds, strict=True)
         ]
@@ -314,8 +317,8 @@ class BenchLoop:
         # the brakes blend by the emulated wheel's speed, as the vehicle's brake controller would
         for i, w in enumerate(targets):
             retarder_on, mechanical_on = brk.blending(s.brakes, w)
-            c.pressure_mpa[i] = step.pressure_mpa if mechanical_on else 0.0
-            c.retarder_percent[i] = 100.0 if retarder_on else 0.0
+            c.pressure_pa[i] = step.pressure_mpa * PA_PER_MPA if mechanical_on else 0.0
+            c.retarder_excitation[i] = 1.0 if retarder_on else 0.0
         floor = max(step.until_rpm, STANDSTILL_RPM)
         below = all(w * RPM_PER_RAD_S <= floor for w in (*speeds, *targets))
         if below:
@@ -325,8 +328,8 @@ class BenchLoop:
     def _wait(self, step: Step, m: Measurements, t: float) -> bool:
         c = self.commands
         c.motor_enable, c.motor_torque_nm[:] = False, [0.0, 0.0]
-        c.pressure_mpa[:] = [step.hold_pressure_mpa, step.hold_pressure_mpa]
-        c.retarder_percent[:] = [0.0, 0.0]
+        c.pressure_pa[:] = [step.hold_pressure_mpa * PA_PER_MPA] * 2
+        c.retarder_excitation[:] = [0.0, 0.0]
         return t - self._step_started >= step.duration_s
 
     def _close_stop(self) -> None:
@@ -362,12 +365,12 @@ class BenchLoop:
                 c.motor_torque_nm[1],
                 m.motor_torque_nm_left,
                 m.motor_torque_nm_right,
-                c.pressure_mpa[0],
-                c.pressure_mpa[1],
+                c.pressure_pa[0] / PA_PER_MPA,
+                c.pressure_pa[1] / PA_PER_MPA,
                 m.line_pressure_mpa_left,
                 m.line_pressure_mpa_right,
-                c.retarder_percent[0],
-                c.retarder_percent[1],
+                100.0 * c.retarder_excitation[0],
+                100.0 * c.retarder_excitation[1],
                 m.retarder_torque_nm_left,
                 m.retarder_torque_nm_right,
                 m.disc_temp_c_left,
