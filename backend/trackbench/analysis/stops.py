@@ -74,6 +74,7 @@ class ChannelError:
     masked: int
     removed: int
     note: str = ""
+    rms: float | None = None  # RMS of bench − reference over the compared samples, channel unit
 
 
 @dataclass(frozen=True)
@@ -88,6 +89,11 @@ class StopResult:
     @property
     def e_max(self) -> dict[str, float | None]:
         return {name: ch.e_max for name, ch in self.channels.items()}
+
+    @property
+    def rms_error(self) -> dict[str, float | None]:
+        """Per channel, in its unit (N·m, rpm): where a reference is small, E says less."""
+        return {name: ch.rms for name, ch in self.channels.items()}
 
     @property
     def verdict(self) -> str:
@@ -105,7 +111,8 @@ def _channel(bench: np.ndarray, reference: np.ndarray, rate_hz: float, kind: str
         return ChannelError(None, n, 0, "reference within sensor noise throughout")
     err = relative_error(bench, reference, rate_hz)
     e_max = None if math.isnan(err.e_max) else err.e_max
-    return ChannelError(e_max, err.masked, err.removed)
+    rms = None if math.isnan(err.rms_error) else err.rms_error
+    return ChannelError(e_max, err.masked, err.removed, rms=rms)
 
 
 def compare_stop(

@@ -122,6 +122,7 @@ def summary(result: RunResult, stops: list[StopResult]) -> dict[str, Any]:
                 "road": s.road,
                 "pressure_mpa": s.pressure_mpa,
                 "e_max": s.e_max,
+                "rms_error": s.rms_error,
                 "verdict": s.verdict,
                 "limit": s.limit,
                 "table3": TABLE3.get(s.road),
