@@ -15,8 +15,11 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import ipaddress
+import os
+import signal
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from trackbench.bench.errors import BusConfigError
@@ -196,3 +199,30 @@ class HubThread:
         with contextlib.suppress(RuntimeError):
             self._loop.run_forever()
         self._loop.close()
+
+
+def serve(host: str, port: int, channel: str, ready: Callable[[int], None]) -> None:
+    """Run the hub in this process's main thread until SIGTERM or SIGINT; `ready(port)` once bound.
+
+    The twin starts the hub as its own process this way: in a thread of the twin's interpreter
+    it competed with the twin's 1 kHz loop for the interpreter lock.
+    """
+    prefer_realtime(HUB_PRIORITY)
+
+    async def main() -> None:
+        hub = Hub(host, port, channel)
+        await hub.serve()
+        stop = asyncio.Event()
+        loop = asyncio.get_running_loop()
+        for signum in (signal.SIGTERM, signal.SIGINT):
+            loop.add_signal_handler(signum, stop.set)
+        ready(hub.port)
+        parent = os.getppid()
+        while not stop.is_set():  # a hub whose twin has died (even by SIGKILL) goes too
+            with contextlib.suppress(TimeoutError):
+                await asyncio.wait_for(stop.wait(), 1.0)
+            if os.getppid() != parent:
+                break
+        await hub.close()
+
+    asyncio.run(main())

@@ -1,16 +1,17 @@
-"""`trackbench twin`: the bench digital twin as its own process, hosting the loopback CAN hub."""
+"""`trackbench twin`: the bench digital twin as its own process; it starts the loopback CAN hub."""
 
 from __future__ import annotations
 
 import argparse
 import json
 import signal
+import subprocess
+import sys
 import threading
 from typing import Any
 
 from trackbench.bench.bus import DEFAULT_HUB_PORT, BusConfig, open_bus
-from trackbench.bench.errors import BenchError
-from trackbench.bench.hub import HubThread
+from trackbench.bench.errors import BenchError, BusConfigError
 from trackbench.bench.twin import Fault, TwinNode
 from trackbench.bench.twin_model import Axle, TwinModel, TwinParameters
 from trackbench.cli.errors import UsageError
@@ -37,6 +38,34 @@ def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
     twin.set_defaults(func=run_twin, prog=twin.prog)
 
 
+def _start_hub(host: str, port: int) -> tuple[subprocess.Popen[str], int]:
+    """`trackbench hub` as its own process (not a thread: it would share the twin's GIL)."""
+    hub = subprocess.Popen(
+        [sys.executable, "-m", "trackbench", "hub", "--host", host, "--port", str(port)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        text=True,
+    )
+    assert hub.stdout is not None
+    line = hub.stdout.readline()
+    try:
+        return hub, int(json.loads(line)["port"])
+    except (json.JSONDecodeError, KeyError, TypeError):
+        _stop(hub)
+        raise BusConfigError(f"hub: could not listen on {host}:{port}") from None
+
+
+def _stop(hub: subprocess.Popen[str] | None) -> None:
+    if hub is None:
+        return
+    hub.terminate()
+    try:
+        hub.wait(5)
+    except subprocess.TimeoutExpired:
+        hub.kill()
+        hub.wait()
+
+
 def run_twin(args: argparse.Namespace) -> int:
     try:
         faults = tuple(Fault.parse(spec) for spec in args.fault)
@@ -51,12 +80,11 @@ def run_twin(args: argparse.Namespace) -> int:
         if args.bus:
             config = BusConfig.parse(args.bus)
         else:
-            hub = HubThread(args.host, args.port).start()
-            config = BusConfig.hub(hub.port, args.host)
+            hub, port = _start_hub(args.host, args.port)
+            config = BusConfig.hub(port, args.host)
         bus = open_bus(config)
     except BenchError as exc:
-        if hub:
-            hub.stop()
+        _stop(hub)
         raise UsageError(str(exc)) from None
     print(json.dumps({"twin": "ready", "bus": config.describe()}), flush=True)
     node = TwinNode(bus, TwinModel(params), faults)
@@ -67,8 +95,7 @@ def run_twin(args: argparse.Namespace) -> int:
             node.run_until(stop.is_set)
     finally:
         bus.shutdown()
-        if hub:
-            hub.stop()
+        _stop(hub)
     stats = node.stats
     print(
         json.dumps(

@@ -175,17 +175,19 @@ class BenchLoop:
             )
             if change.level == CRITICAL:
                 self._go_safe(t, "critical_limit", change.describe())
-        turning = max(m.speed_rpm_left, m.speed_rpm_right) > 10 * STANDSTILL_RPM
-        braking = turning and max(self.commands.pressure_pa) > 0.0
-        for sensor, name, is_speed in self._stuck:
-            if sensor.check(t, getattr(m, name), turning if is_speed else braking):
-                self._stuck_names.add(name)
-                self._go_safe(t, "sensor_stuck", f"{name} has not changed for 50 ms")
         # trip in the last period that still commands the safe state within 20 ms of the frame
         period = self.settings.period_s
         if m.fast_age_s + period > LINK_TIMEOUT_S and t > LINK_TIMEOUT_S:
             age = m.fast_age_s
             self._go_safe(t, "link_lost", f"no bench measurement for {age * 1e3:.0f} ms", age)
+        # a stuck sensor is one whose fresh frames keep the same value; stale frames are the link
+        fresh = m.fast_age_s <= 2 * period
+        turning = fresh and max(m.speed_rpm_left, m.speed_rpm_right) > 10 * STANDSTILL_RPM
+        braking = turning and max(self.commands.pressure_pa) > 0.0
+        for sensor, name, is_speed in self._stuck:
+            if sensor.check(t, getattr(m, name), turning if is_speed else braking):
+                self._stuck_names.add(name)
+                self._go_safe(t, "sensor_stuck", f"{name} has not changed for 50 ms")
         if m.estop_pressed:
             self._go_safe(t, "bench_estop", "the bench's e-stop button")
         if self._operator_estop:
