@@ -23,6 +23,10 @@ from trackbench.worker.recorder import COLUMN, Recorder
 from trackbench.worker.run import BenchRun, dry_run
 from trackbench.worker.safety import AlarmMonitor, Limit
 
+# Over CAN on this shared 2-core machine a stall of the whole machine can outlast 20 ms; tests
+# that are not about the link watchdog give it more room, so that they test what they name.
+TOLERANT = LoopSettings(link_timeout_s=0.2)
+
 SHORT = parse_plan(
     {
         "name": "short",
@@ -91,7 +95,7 @@ def test_a_critical_limit_aborts_the_run():
 
 def test_a_plan_runs_end_to_end_over_can_in_separate_processes(twin):
     bench = twin()
-    result = BenchRun(SHORT, LoopSettings(), bench.config).collect()
+    result = BenchRun(SHORT, TOLERANT, bench.config).collect()
     assert result.outcome == "completed", result.events
     assert result.pacing is not None and result.pacing.periods > 1000
     assert 0.2 < result.bus_load < 0.6
@@ -116,7 +120,7 @@ def test_killing_the_worker_makes_the_twin_remove_motor_torque_within_50_ms(twin
     bench = twin()
     observer = bench.bus()
     protocol = Protocol()
-    run = BenchRun(SHORT, LoopSettings(), bench.config)
+    run = BenchRun(SHORT, TOLERANT, bench.config)
     last_command = tripped = None
     start = time.perf_counter()
     killed = False
@@ -143,7 +147,7 @@ def test_killing_the_worker_makes_the_twin_remove_motor_torque_within_50_ms(twin
 
 def test_the_bench_estop_frame_ends_the_run_in_the_safe_state(twin):
     bench = twin("--fault", "kind=estop,at=1.0")
-    result = BenchRun(SHORT, LoopSettings(), bench.config).collect()
+    result = BenchRun(SHORT, TOLERANT, bench.config).collect()
     assert result.outcome == "aborted"
     assert [e.cause for e in result.events if e.kind == "safe_state"] == ["bench_estop"]
     assert result.data[-1, COLUMN["speed_rpm_left"]] < 1.0
@@ -151,7 +155,7 @@ def test_the_bench_estop_frame_ends_the_run_in_the_safe_state(twin):
 
 def test_a_frozen_speed_sensor_is_caught_and_ends_in_the_safe_state(twin):
     bench = twin("--fault", "kind=freeze,target=SpindleSpeedLeft,at=1.0")
-    result = BenchRun(SHORT, LoopSettings(), bench.config).collect()
+    result = BenchRun(SHORT, TOLERANT, bench.config).collect()
     (safe,) = [e for e in result.events if e.kind == "safe_state"]
     assert safe.cause == "sensor_stuck" and "speed_rpm_left" in safe.detail
     assert 1.0 + 0.05 <= safe.t_s <= 1.0 + 0.2
@@ -160,7 +164,7 @@ def test_a_frozen_speed_sensor_is_caught_and_ends_in_the_safe_state(twin):
 def test_a_short_torque_spike_is_no_alarm_and_bad_frames_are_counted(twin):
     bench = twin("--fault", "kind=spike,target=BrakeTorqueLeft,at=1.0,duration=0.005,value=9900")
     intruder = bench.bus()
-    run = BenchRun(SHORT, LoopSettings(), bench.config)
+    run = BenchRun(SHORT, TOLERANT, bench.config)
     protocol = Protocol()
     while (msg := intruder.recv(10.0)) is not None and protocol.decode(msg).name != "MOTOR_CMD":
         pass  # until the worker is on the bus

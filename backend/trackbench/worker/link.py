@@ -7,16 +7,19 @@ the dry run, which predicts torques and limit hits as fast as the CPU allows.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from typing import Protocol
 
 from trackbench.bench.client import BenchClient
+from trackbench.bench.errors import BenchError
 from trackbench.bench.twin import ESTOP_PRESSURE_PA
 from trackbench.bench.twin_model import Commands as BenchCommands
 from trackbench.bench.twin_model import TwinModel
 from trackbench.physics.brakes import RPM_PER_RAD_S
 
 PA_PER_MPA = 1e6
+BENCH_WAIT_S = 5.0  # how long a run waits for the bench's first frames before it gives up
 
 
 @dataclass(slots=True)
@@ -101,6 +104,16 @@ class CanLink:
         self._tick = 0
         self._estop_sent = False
         self._brakes_sent: tuple[float, ...] = ()
+
+    def wait_for_bench(self, timeout_s: float = BENCH_WAIT_S) -> None:
+        """Before the first period: both fast measurement frames must be arriving."""
+        end = time.perf_counter() + timeout_s
+        while time.perf_counter() < end:
+            self.client.poll()
+            if all(name in self.client.seen for name in ("MEAS_FAST_LEFT", "MEAS_FAST_RIGHT")):
+                return
+            time.sleep(0.001)
+        raise BenchError(f"no bench on the bus: no measurement frames within {timeout_s:g} s")
 
     def read(self, now: float) -> Measurements:
         client, m = self.client, self.measurements

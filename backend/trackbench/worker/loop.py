@@ -61,10 +61,18 @@ class LoopSettings:
     variant: Variant = "d"
     axle: AxleLayout = "rigid"
     period_s: float = 0.001  # issue 4: 1 ms by default, 100 µs to 10 ms allowed
+    link_timeout_s: float = LINK_TIMEOUT_S
 
     def __post_init__(self) -> None:
         if not (isinstance(self.period_s, float) and 1e-4 <= self.period_s <= 1e-2):
             raise ParameterError("period_s", "a control period in [0.0001, 0.01] s", self.period_s)
+        if not (
+            isinstance(self.link_timeout_s, float)
+            and 2 * self.period_s <= self.link_timeout_s <= 1.0
+        ):
+            raise ParameterError(
+                "link_timeout_s", "a timeout from two periods to 1 s", self.link_timeout_s
+            )
 
 
 @dataclass
@@ -139,7 +147,7 @@ class BenchLoop:
         """One control period at time `now` (seconds, any monotonic origin)."""
         if self._t0 is None:
             self._t0 = now
-            self._enter_step(0, now)
+            self._enter_step(0, 0.0)
         t = now - self._t0
         started = time.perf_counter()
         try:
@@ -176,8 +184,8 @@ class BenchLoop:
             if change.level == CRITICAL:
                 self._go_safe(t, "critical_limit", change.describe())
         # trip in the last period that still commands the safe state within 20 ms of the frame
-        period = self.settings.period_s
-        if m.fast_age_s + period > LINK_TIMEOUT_S and t > LINK_TIMEOUT_S:
+        period, timeout = self.settings.period_s, self.settings.link_timeout_s
+        if m.fast_age_s + period > timeout and t > timeout:
             age = m.fast_age_s
             self._go_safe(t, "link_lost", f"no bench measurement for {age * 1e3:.0f} ms", age)
         # a stuck sensor is one whose fresh frames keep the same value; stale frames are the link

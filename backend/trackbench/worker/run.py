@@ -144,9 +144,15 @@ def _worker_main(plan: Plan, settings: LoopSettings, config: BusConfig, out: Any
         return
     try:
         client = BenchClient(bus)
+        link = CanLink(client, settings.period_s)
+        try:
+            link.wait_for_bench()
+        except BenchError as exc:
+            out.put(("error", str(exc)))
+            return
         loop, pacing = execute(
             plan,
-            CanLink(client, settings.period_s),
+            link,
             settings,
             lambda c: out.put(("chunk", c.copy())),
             paced=True,
