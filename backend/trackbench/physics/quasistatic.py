@@ -182,7 +182,8 @@ def _evaluate_block(
     nan = np.nan
 
     def undefined_where(mask: Array, values: Array) -> Array:
-        return np.where(mask, nan, values)
+        # most blocks are wholly inside the model's range: no copy for them
+        return np.where(mask, nan, values) if mask.any() else values
 
     scale = np.maximum(np.abs(f_phi1), np.abs(f_phi2))
     both = np.abs(f_phi1 - f_phi2) <= _LOCK_TOLERANCE * scale
