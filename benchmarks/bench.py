@@ -136,7 +136,7 @@ def worker_killed() -> Figure:
         latency,
         "ms",
         50,
-        note="includes up to 10 ms until the next BENCH_STATUS",
+        note="the twin reports safe torque off at once; the observer adds the link",
     )
 
 
