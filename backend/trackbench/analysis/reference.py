@@ -23,7 +23,7 @@ import numpy.typing as npt
 from trackbench.loadsim.coupled import CoupledVehicle, Turning
 from trackbench.loadsim.target import VehicleWheel, WheelTarget
 from trackbench.physics import brakes as brk
-from trackbench.physics.brakes import RPM_PER_RAD_S
+from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S
 from trackbench.physics.parameters import Road
 from trackbench.worker.loop import LoopSettings
 from trackbench.worker.plan import STANDSTILL_RPM
@@ -121,7 +121,7 @@ def reference_stop(
         for i, (lag, w) in enumerate(zip(lags, speeds, strict=True)):
             retarder = brk.retarder_torque(brakes, w, command[2 + i] / 100.0)
             torques.append(retarder + brk.mechanical_torque(brakes, lag.pressure_pa))
-            lag.step(command[i] * 1e6, dt)
+            lag.step(command[i] * PA_PER_MPA, dt)
         vehicle.step(-torques[0], -torques[1])
         rows.append((speeds[0], speeds[1], torques[0], torques[1], vehicle.transfer_torque_nm))
         if k >= last and max(speeds) * RPM_PER_RAD_S < STANDSTILL_RPM:

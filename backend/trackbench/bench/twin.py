@@ -25,7 +25,7 @@ from trackbench.bench.errors import BenchError, ProtocolError
 from trackbench.bench.protocol import Decoded, Protocol
 from trackbench.bench.twin_model import TwinModel
 from trackbench.pacing import Pacer, prefer_realtime
-from trackbench.physics.brakes import RPM_PER_RAD_S
+from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S
 
 WATCHDOG_S = 0.05  # issue 4: without commands or heartbeat for 50 ms the drive removes torque
 # it trips that much earlier, so that its own 1 ms period and pacing jitter keep it within 50 ms
@@ -138,7 +138,10 @@ class TwinNode:
                 self._sto = False  # re-armed: the worker disabled the drive after the trip
             cmd.motor_enable = enable
         elif frame.name == "BRAKE_CMD":
-            cmd.pressure_pa = [s["PressureCmdLeft"] * 1e6, s["PressureCmdRight"] * 1e6]
+            cmd.pressure_pa = [
+                s["PressureCmdLeft"] * PA_PER_MPA,
+                s["PressureCmdRight"] * PA_PER_MPA,
+            ]
             cmd.retarder_excitation = [s["RetarderCmdLeft"] / 100, s["RetarderCmdRight"] / 100]
         elif frame.name == "BENCH_CMD":
             masks = [int(s["FlywheelCmdLeft"]), int(s["FlywheelCmdRight"])]
@@ -199,13 +202,13 @@ class TwinNode:
             },
             "CHAMBER": {"ChamberTorque": m.measured_axle_nm},
             "MEAS_SLOW_LEFT": {
-                "LinePressureLeft": left.lag.pressure_pa / 1e6,
+                "LinePressureLeft": left.lag.pressure_pa / PA_PER_MPA,
                 "RetarderTorqueLeft": left.retarder_nm,
                 "MotorTorqueFbLeft": left.plant.motor_torque,
                 "DiscTempLeft": left.disc_c,
             },
             "MEAS_SLOW_RIGHT": {
-                "LinePressureRight": right.lag.pressure_pa / 1e6,
+                "LinePressureRight": right.lag.pressure_pa / PA_PER_MPA,
                 "RetarderTorqueRight": right.retarder_nm,
                 "MotorTorqueFbRight": right.plant.motor_torque,
                 "DiscTempRight": right.disc_c,

@@ -23,6 +23,7 @@ from trackbench.physics import (
     simulate_stop,
     speed_from_spindle_rpm,
 )
+from trackbench.physics.brakes import PA_PER_MPA
 from trackbench.physics.contract import ContractError, evaluate_request, parse_vehicle
 
 
@@ -148,7 +149,7 @@ def columns(run: BrakingRun) -> dict[str, list[Any]]:
     }
     per_side = {
         "wheel_speed{}_rad_s": run.wheel_speed_rad_s,
-        "line_pressure{}_mpa": run.line_pressure_pa / 1e6,
+        "line_pressure{}_mpa": run.line_pressure_pa / PA_PER_MPA,
         "brake_torque{}_nm": run.brake_torque_nm,
         "locked{}": run.locked,
         "ground_brake_force{}_n": run.ground_brake_force_n,

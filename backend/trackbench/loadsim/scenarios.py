@@ -12,11 +12,11 @@ from typing import Literal, Protocol
 
 from trackbench.loadsim.plant import RAD_S_PER_RPM
 from trackbench.physics import brakes as brk
+from trackbench.physics.brakes import PA_PER_MPA
 from trackbench.physics.parameters import ParameterError, _positive
 
 InputName = Literal["ramp", "square", "stop"]
 INPUTS: tuple[InputName, ...] = ("ramp", "square", "stop")
-PA_PER_MPA = 1e6
 
 
 class TestTorque(Protocol):

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from trackbench.physics.parameters import ParameterError, _finite, _positive, _require
 
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
+PA_PER_MPA = 1e6  # line pressures are commanded and reported in MPa
 
 
 @dataclass(frozen=True, slots=True)

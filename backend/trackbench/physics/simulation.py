@@ -25,11 +25,11 @@ import numpy as np
 
 from trackbench.physics import brakes as brk
 from trackbench.physics import longitudinal, turning
+from trackbench.physics.brakes import PA_PER_MPA
 from trackbench.physics.ground import Array, BoolArray
 from trackbench.physics.parameters import ParameterError, Road, Vehicle, _finite, _require
 from trackbench.physics.quasistatic import road_loads, steering_resistance
 
-PA_PER_MPA = 1e6
 MAX_PRESSURE_MPA = 25.0  # above any brake line of this class; a typo guard, not physics
 
 

@@ -16,9 +16,8 @@ from trackbench.bench.errors import BenchError
 from trackbench.bench.twin import ESTOP_PRESSURE_PA
 from trackbench.bench.twin_model import Commands as BenchCommands
 from trackbench.bench.twin_model import TwinModel
-from trackbench.physics.brakes import RPM_PER_RAD_S
+from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S
 
-PA_PER_MPA = 1e6
 BENCH_WAIT_S = 5.0  # how long a run waits for the bench's first frames before it gives up
 
 

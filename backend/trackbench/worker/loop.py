@@ -21,9 +21,9 @@ from trackbench.loadsim.controllers import Variant
 from trackbench.loadsim.coupled import AxleLayout, Pair, make_pair
 from trackbench.loadsim.plant import Bench
 from trackbench.physics import brakes as brk
-from trackbench.physics.brakes import RPM_PER_RAD_S, BrakeSystem
+from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S, BrakeSystem
 from trackbench.physics.parameters import ParameterError, Vehicle
-from trackbench.worker.link import PA_PER_MPA, Commands, Link, Measurements
+from trackbench.worker.link import Commands, Link, Measurements
 from trackbench.worker.plan import STANDSTILL_RPM, Plan, Step
 from trackbench.worker.recorder import Recorder
 from trackbench.worker.safety import CRITICAL, AlarmMonitor, StuckSensor, default_limits
