@@ -5,7 +5,7 @@ from __future__ import annotations
 import importlib
 import sys
 
-SUITES = ("benchmarks.physics", "benchmarks.loadsim", "benchmarks.bench")
+SUITES = ("benchmarks.physics", "benchmarks.loadsim", "benchmarks.bench", "benchmarks.store")
 
 
 def main() -> int:

@@ -1,0 +1,67 @@
+"""Samples in chunks: all channels of consecutive samples in one compressed BLOB.
+
+A chunk is stored channel-major (one contiguous float64 array per channel), zlib level 1: the
+recorder's noisy floats compress little, but NaN runs (model channels outside a stop) and the
+slow channels (pressures, temperatures, step) compress well, and level 1 costs little CPU.
+Full resolution is kept: float64, nothing rounded.
+"""
+
+from __future__ import annotations
+
+import zlib
+
+import numpy as np
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from trackbench.store.models import ChunkRow
+from trackbench.worker.recorder import CHANNELS
+
+COMPRESSION_LEVEL = 1
+
+
+def encode(rows: np.ndarray) -> bytes:
+    """(samples × channels) float64 → bytes, channel-major."""
+    return zlib.compress(np.ascontiguousarray(rows.T, dtype="<f8").tobytes(), COMPRESSION_LEVEL)
+
+
+def decode(blob: bytes, samples: int, channels: int) -> np.ndarray:
+    """bytes → (samples × channels) float64."""
+    flat = np.frombuffer(zlib.decompress(blob), dtype="<f8")
+    return flat.reshape(channels, samples).T
+
+
+def chunk_row(run_id: int, seq: int, rows: np.ndarray) -> ChunkRow:
+    return ChunkRow(
+        run_id=run_id,
+        seq=seq,
+        t0_s=float(rows[0, 0]),
+        t1_s=float(rows[-1, 0]),
+        samples=rows.shape[0],
+        channels=rows.shape[1],
+        data=encode(rows),
+    )
+
+
+def read_samples(
+    session: Session, run_id: int, t0_s: float | None = None, t1_s: float | None = None
+) -> np.ndarray:
+    """Every stored sample of a run in time order (optionally only chunks overlapping [t0, t1])."""
+    query = select(ChunkRow).where(ChunkRow.run_id == run_id).order_by(ChunkRow.seq)
+    if t0_s is not None:
+        query = query.where(ChunkRow.t1_s >= t0_s)
+    if t1_s is not None:
+        query = query.where(ChunkRow.t0_s <= t1_s)
+    blocks = [decode(c.data, c.samples, c.channels) for c in session.scalars(query)]
+    if not blocks:
+        return np.empty((0, len(CHANNELS)))
+    data = np.concatenate(blocks)
+    if t0_s is not None or t1_s is not None:
+        t = data[:, 0]
+        keep = np.ones(len(t), dtype=bool)
+        if t0_s is not None:
+            keep &= t >= t0_s
+        if t1_s is not None:
+            keep &= t <= t1_s
+        data = data[keep]
+    return data

@@ -1,0 +1,87 @@
+"""Migrations: they build models.py's schema on an empty file, once, atomically."""
+
+from __future__ import annotations
+
+import sqlite3
+from pathlib import Path
+
+import pytest
+from alembic import command
+from alembic.autogenerate import compare_metadata
+from alembic.migration import MigrationContext
+from alembic.script import ScriptDirectory
+from sqlalchemy.exc import OperationalError
+
+from trackbench.store.db import alembic_config, make_engine, sqlite_url, upgrade
+from trackbench.store.models import Base
+
+
+def _schema(path: Path) -> list[tuple[str, str, str]]:
+    with sqlite3.connect(path) as db:
+        return db.execute("SELECT type, name, sql FROM sqlite_master ORDER BY name").fetchall()
+
+
+def _diff(url: str) -> list[object]:
+    engine = make_engine(url)
+    try:
+        with engine.connect() as connection:
+            context = MigrationContext.configure(connection, opts={"compare_type": True})
+            return list(compare_metadata(context, Base.metadata))
+    finally:
+        engine.dispose()
+
+
+def test_an_empty_file_is_migrated_to_head_and_again_changes_nothing(tmp_path):
+    url = sqlite_url(tmp_path)
+    upgrade(url)
+    path = tmp_path / "trackbench.db"
+    tables = {name for kind, name, _ in _schema(path) if kind == "table"}
+    assert tables == {*Base.metadata.tables, "alembic_version"}
+    head = ScriptDirectory.from_config(alembic_config(url)).get_current_head()
+    assert head == "0001"
+    with sqlite3.connect(path) as db:
+        assert db.execute("SELECT version_num FROM alembic_version").fetchall() == [(head,)]
+        db.execute(
+            "INSERT INTO benches (name, bus, axle, limits, created_at) VALUES ('b', '', "
+            "'rigid', '{}', '2025-01-01 00:00:00.000000')"
+        )
+    before = _schema(path)
+    upgrade(url)
+    assert _schema(path) == before
+    with sqlite3.connect(path) as db:
+        assert db.execute("SELECT name FROM benches").fetchall() == [("b",)]
+
+
+def test_the_migrated_schema_is_models_py(url):
+    assert _diff(url) == []
+
+
+def test_the_comparison_would_see_a_difference(url, tmp_path):
+    """Guards the test above: a missing index does show up."""
+    with sqlite3.connect(tmp_path / "trackbench.db") as db:
+        db.execute("DROP INDEX ix_runs_bench_created")
+    diff = _diff(url)
+    assert [(op, index.name) for op, index in diff] == [("add_index", "ix_runs_bench_created")]
+
+
+def test_downgrade_to_base_and_up_again(url, tmp_path):
+    command.downgrade(alembic_config(url), "base")
+    tables = {name for kind, name, _ in _schema(tmp_path / "trackbench.db") if kind == "table"}
+    assert tables == {"alembic_version"}
+    upgrade(url)
+    assert _diff(url) == []
+
+
+def test_a_failing_migration_leaves_the_file_as_it_was(tmp_path):
+    """The upgrade is one transaction: no half-built schema for the next start to trip on."""
+    path = tmp_path / "trackbench.db"
+    with sqlite3.connect(path) as db:
+        db.execute("CREATE TABLE events (x)")  # the last table 0001 creates
+    with pytest.raises(OperationalError, match="already exists"):
+        upgrade(sqlite_url(tmp_path))
+    assert [name for _, name, _ in _schema(path)] == ["events"]
+
+
+def test_the_file_is_left_in_wal_mode(url, tmp_path):
+    with sqlite3.connect(tmp_path / "trackbench.db") as db:  # a plain connection, no pragmas
+        assert db.execute("PRAGMA journal_mode").fetchone() == ("wal",)
