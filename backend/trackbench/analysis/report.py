@@ -1,0 +1,361 @@
+"""The report of a run: one printable HTML page, and the same content as JSON for the web app.
+
+The HTML is self-contained by default (plotly.js inlined) because the bench PCs have no internet
+and a report must still open from a USB stick years later. Every text from the run is escaped.
+"""
+
+from __future__ import annotations
+
+import functools
+import html
+import json
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from plotly.offline import get_plotlyjs  # type: ignore[import-untyped]
+
+from trackbench.analysis.decimate import minmax
+from trackbench.analysis.export import unit_of
+from trackbench.analysis.record import RunRecord, raw_sha256
+from trackbench.analysis.stops import ACCEPTANCE_LIMIT, CHANNELS, TABLE3, VERDICT_CHANNELS
+from trackbench.worker.recorder import COLUMN
+
+PLOT_POINTS = 2000  # per figure: enough for a page width, little enough for a browser
+LABELS = {
+    "left_torque": "Left brake torque",
+    "right_torque": "Right brake torque",
+    "speed": "Speed",
+    "chamber_torque": "Chamber torque",
+}
+#: id, title, recorded channels (a reference or target drawn dashed).
+PLOTS: tuple[tuple[str, str, tuple[str, ...]], ...] = (
+    ("plot-torque", "Brake torques", ("brake_torque_nm_left", "brake_torque_nm_right")),
+    (
+        "plot-chamber",
+        "Chamber torque and the model's transfer torque T_d",
+        ("chamber_torque_nm", "transfer_torque_nm"),
+    ),
+    (
+        "plot-speed",
+        "Spindle speeds and their targets",
+        ("speed_rpm_left", "speed_rpm_right", "target_rpm_left", "target_rpm_right"),
+    ),
+    ("plot-radius", "Turning radius R (∞ while straight: not drawn)", ("radius_m",)),
+)
+DASHED = ("target_rpm_left", "target_rpm_right", "transfer_torque_nm")
+
+CSS = """
+body { font: 14px/1.4 system-ui, sans-serif; margin: 1.5rem; color: #111; }
+nav a { margin-right: 1rem; }
+table { border-collapse: collapse; margin: 0.5rem 0 1rem; }
+th, td { border: 1px solid #bbb; padding: 0.2rem 0.5rem; text-align: left; vertical-align: top; }
+th { background: #eee; }
+.pass { color: #075; font-weight: 600; }
+.fail { color: #b00; font-weight: 600; }
+.reported, .paper, .note { color: #555; font-size: 0.85em; }
+.paper, .note { display: block; }
+.verdict { padding: 0.1rem 0.5rem; border: 2px solid currentColor; }
+.plot { height: 340px; }
+@media print {
+  nav { display: none !important; }
+  body { margin: 0; }
+  table, tr, figure, .plot { break-inside: avoid; page-break-inside: avoid; }
+  thead { display: table-header-group; }
+  h2 { break-after: avoid; page-break-after: avoid; }
+}
+"""
+
+
+def verdict(record: RunRecord) -> str:
+    """fail if a stop failed; incomplete if the run did not complete; pass if every stop passed;
+    "no verdict" when a completed run compared no stop."""
+    stops = [result.get("verdict") for result in record.results]
+    if any(v != "pass" for v in stops):
+        return "fail"
+    if record.status != "completed":
+        return "incomplete"
+    return "pass" if stops else "no verdict"
+
+
+def report_json(record: RunRecord) -> dict[str, Any]:
+    """The report's content without the samples; JSON-safe (non-finite numbers become null)."""
+    content = {
+        "run": {
+            "run_id": record.run_id,
+            "plan_name": record.plan_name,
+            "status": record.status,
+            "operator": record.operator,
+            "created_at": record.created_at,
+            "started_at": record.started_at,
+            "ended_at": record.ended_at,
+            "samples": int(record.data.shape[0]),
+            "raw_sha256": raw_sha256(record.data),
+        },
+        "verdict": verdict(record),
+        "configuration": {
+            "plan": record.plan,
+            "vehicle": record.vehicle,
+            "bench": record.bench,
+            "settings": record.settings,
+        },
+        "results": [_with_table3(result) for result in record.results],
+        "events": record.events,
+        "summary": record.summary,
+    }
+    jsonable: dict[str, Any] = _jsonable(content)
+    return jsonable
+
+
+def report_html(record: RunRecord, plotlyjs: str = "inline") -> str:
+    """The whole HTML document; `plotlyjs` "inline" embeds plotly.js, else it is the script URL."""
+    overall = verdict(record)
+    title = f"Run {record.run_id}: {record.plan_name} — {record.status}, {overall}"
+    plots, figures = _plots(record)
+    body = "\n".join(
+        (
+            _nav(),
+            _header(record, overall),
+            _table3(record),
+            _configuration(record),
+            _events(record),
+            _summary(record),
+            plots,
+        )
+    )
+    return (
+        "<!DOCTYPE html>\n"
+        '<html lang="en">\n<head>\n<meta charset="utf-8">\n'
+        f"<title>{_esc(title)}</title>\n<style>{CSS}</style>\n"
+        f"{_plotly_script(plotlyjs)}\n</head>\n<body>\n{body}\n"
+        f"{_figures_script(figures)}\n</body>\n</html>\n"
+    )
+
+
+def _with_table3(result: Mapping[str, Any]) -> dict[str, Any]:
+    """The stop's entry with the paper's Table 3 figures for its road beside (None if none)."""
+    return {**result, "table3": result.get("table3") or TABLE3.get(str(result.get("road")))}
+
+
+def _limit(result: Mapping[str, Any]) -> float:
+    return float(result.get("limit") or ACCEPTANCE_LIMIT)
+
+
+def _jsonable(value: Any) -> Any:
+    """Plain JSON types: numpy scalars and arrays unwrapped, NaN and ±∞ as None."""
+    if isinstance(value, np.ndarray | np.generic):
+        return _jsonable(value.tolist())
+    if isinstance(value, Mapping):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if value is None or isinstance(value, str | int | bool):
+        return value
+    return str(value)
+
+
+def _text(value: Any) -> str:
+    """A value as an engineer reads it: None a dash, numbers short, structures as JSON."""
+    if value is None:
+        return "—"
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "—"
+        return f"{value:.6g}".replace("inf", "∞")
+    if isinstance(value, Mapping | list | tuple):
+        return json.dumps(_jsonable(value), ensure_ascii=False)
+    return str(value)
+
+
+def _esc(value: Any) -> str:
+    return html.escape(_text(value))
+
+
+def _table(headers: list[str], rows: list[list[str]], caption: str = "") -> str:
+    """A table of already escaped cells (headers are escaped here)."""
+    head = "".join(f"<th>{html.escape(h)}</th>" for h in headers)
+    thead = f"<thead><tr>{head}</tr></thead>" if any(headers) else ""
+    body = "\n".join("<tr>" + "".join(f"<td>{c}</td>" for c in row) + "</tr>" for row in rows)
+    cap = f"<caption>{caption}</caption>" if caption else ""
+    return f"<table>{cap}{thead}\n<tbody>\n{body}\n</tbody></table>"
+
+
+def _pairs(mapping: Mapping[str, Any]) -> str:
+    """A two-column table of a mapping, or a note when it is empty."""
+    if not mapping:
+        return "<p>None.</p>"
+    return _table(["", ""], [[_esc(k), _esc(v)] for k, v in mapping.items()])
+
+
+def _nav() -> str:
+    links = (
+        ("results", "Table 3"),
+        ("configuration", "Configuration"),
+        ("events", "Alarms and events"),
+        ("loop", "Loop and bus"),
+        ("plots", "Plots"),
+    )
+    return "<nav>" + "".join(f'<a href="#{a}">{t}</a>' for a, t in links) + "</nav>"
+
+
+def _header(record: RunRecord, overall: str) -> str:
+    mark = "pass" if overall == "pass" else "fail" if overall == "fail" else "reported"
+    run = {
+        "Status": record.status,
+        "Operator": record.operator,
+        "Created": record.created_at,
+        "Started": record.started_at,
+        "Ended": record.ended_at,
+        "Samples": record.data.shape[0],
+        "Raw data SHA-256": raw_sha256(record.data),
+    }
+    return (
+        f"<h1>Run {_esc(record.run_id)}: {_esc(record.plan_name)} — {_esc(record.status)}"
+        f' <span class="verdict {mark}">{_esc(overall)}</span></h1>\n{_pairs(run)}'
+    )
+
+
+def _e_cell(result: Mapping[str, Any], channel: str) -> str:
+    """E_max of one channel: value, pass/fail against the stop's limit, the paper's figure."""
+    e = (result.get("e_max") or {}).get(channel)
+    limit = _limit(result)
+    within = e is not None and e < limit
+    if channel in VERDICT_CHANNELS:
+        mark = f'<span class="{"pass" if within else "fail"}">{"pass" if within else "fail"}</span>'
+    elif e is not None:
+        mark = f'<span class="reported">{"within" if within else "over"} limit</span>'
+    else:
+        mark = ""
+    value = "—" if e is None else f"{e * 100:.2f} %"
+    paper = (_with_table3(result)["table3"] or {}).get(channel)
+    cell = f"{value} {mark}"
+    if paper is not None:
+        cell += f' <span class="paper">paper {paper * 100:.1f} %</span>'
+    note = (result.get("notes") or {}).get(channel)
+    if note:
+        cell += f' <span class="note">{_esc(note)}</span>'
+    return cell
+
+
+def _table3(record: RunRecord) -> str:
+    headers = ["Stop", "Road", "p / MPa", "Limit", *(LABELS[c] for c in CHANNELS), "Verdict"]
+    headers[-2] += " (reported, not in the verdict)"
+    rows = []
+    for number, result in enumerate(record.results, start=1):
+        stop_verdict = str(result.get("verdict"))
+        rows.append(
+            [
+                str(number),
+                _esc(result.get("road")),
+                _esc(result.get("pressure_mpa")),
+                f"{_limit(result) * 100:.1f} %",
+                *(_e_cell(result, c) for c in CHANNELS),
+                f'<span class="{"pass" if stop_verdict == "pass" else "fail"}">'
+                f"{_esc(stop_verdict)}</span>",
+            ]
+        )
+    caption = (
+        "E_max per channel and stop (physics.md §5) against the stop's limit; beside it the "
+        "paper's Table 3 figure for that road"
+    )
+    table = _table(headers, rows, caption) if rows else "<p>No stop was compared.</p>"
+    return f'<h2 id="results">Table 3: error per stop</h2>\n{table}'
+
+
+def _configuration(record: RunRecord) -> str:
+    steps = record.plan.get("steps") or []
+    if steps and all(isinstance(s, Mapping) for s in steps):
+        keys = list(dict.fromkeys(k for s in steps for k in s))
+        plan = _table(
+            ["#", *keys],
+            [[str(i), *(_esc(s.get(k)) for k in keys)] for i, s in enumerate(steps, start=1)],
+        )
+    else:
+        plan = f"<p>{_esc(steps)}</p>"
+    vehicle = {k: v for k, v in record.vehicle.items() if k != "parameters"}
+    return (
+        f'<h2 id="configuration">Configuration</h2>\n<h3>Plan {_esc(record.plan_name)}</h3>\n'
+        f"{plan}\n<h3>Vehicle</h3>\n{_pairs(vehicle)}\n<h4>Parameters</h4>\n"
+        f"{_pairs(record.vehicle.get('parameters') or {})}\n<h3>Bench</h3>\n{_pairs(record.bench)}"
+        f"\n<h3>Settings</h3>\n{_pairs(record.settings)}"
+    )
+
+
+def _events(record: RunRecord) -> str:
+    keys = ("t_s", "kind", "cause", "detail", "value")
+    rows = [[_esc(event.get(k)) for k in keys] for event in record.events]
+    table = _table(list(keys), rows) if rows else "<p>No alarms or events.</p>"
+    return f'<h2 id="events">Alarms and events</h2>\n{table}'
+
+
+def _summary(record: RunRecord) -> str:
+    flat: dict[str, Any] = {}
+    for key, value in record.summary.items():
+        if isinstance(value, Mapping):
+            flat.update({f"{key}.{k}": v for k, v in value.items()})
+        else:
+            flat[key] = value
+    return f'<h2 id="loop">Loop and bus</h2>\n{_pairs(flat)}'
+
+
+def _plots(record: RunRecord) -> tuple[str, dict[str, Any]]:
+    """The plots section and, per plot id, its plotly figure (data decimated by minmax)."""
+    if record.data.shape[0] == 0:
+        return '<h2 id="plots">Plots</h2>\n<p>No samples were recorded.</p>', {}
+    figures: dict[str, Any] = {}
+    divs = []
+    for plot_id, title, channels in PLOTS:
+        figures[plot_id] = _figure(record.data, title, channels)
+        divs.append(f'<figure><div id="{plot_id}" class="plot"></div></figure>')
+    return '<h2 id="plots">Plots</h2>\n' + "\n".join(divs), figures
+
+
+def _figure(data: np.ndarray, title: str, channels: tuple[str, ...]) -> dict[str, Any]:
+    """A plotly figure of `channels` against t_s; non-finite values leave gaps."""
+    points = minmax(data, [COLUMN[c] for c in channels], PLOT_POINTS)
+    x = _jsonable(points[:, 0])
+    traces = [
+        {
+            "type": "scatter",
+            "mode": "lines",
+            "name": name,
+            "x": x,
+            "y": _jsonable(points[:, k]),
+            "line": {"dash": "dash" if name in DASHED else "solid", "width": 1},
+        }
+        for k, name in enumerate(channels, start=1)
+    ]
+    layout = {
+        "title": {"text": title},
+        "xaxis": {"title": {"text": "t / s"}},
+        "yaxis": {"title": {"text": unit_of(channels[0])}},
+        "margin": {"l": 60, "r": 20, "t": 40, "b": 40},
+        "legend": {"orientation": "h"},
+    }
+    return {"data": traces, "layout": layout}
+
+
+@functools.cache
+def _plotly_bundle() -> str:
+    """plotly.js as shipped with the plotly package (4.8 MB: read once per process)."""
+    return str(get_plotlyjs())
+
+
+def _plotly_script(plotlyjs: str) -> str:
+    if plotlyjs == "inline":
+        return f"<script>{_plotly_bundle()}</script>"
+    return f'<script src="{html.escape(plotlyjs)}"></script>'
+
+
+def _figures_script(figures: dict[str, Any]) -> str:
+    """One script drawing every figure; "</" escaped so no text can end the script early."""
+    payload = json.dumps(figures, allow_nan=False).replace("</", "<\\/")
+    return (
+        f"<script>const figures = {payload};\n"
+        "for (const [id, f] of Object.entries(figures)) {\n"
+        "  Plotly.newPlot(id, f.data, f.layout, {displaylogo: false, responsive: true});\n"
+        "}</script>"
+    )
