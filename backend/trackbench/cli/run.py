@@ -9,16 +9,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import subprocess
 import sys
-import tempfile
-from collections.abc import Iterator
-from contextlib import contextmanager
 from typing import Any
 
 from trackbench.analysis.reference import MeasurementError, load_measurement
 from trackbench.analysis.stops import ACCEPTANCE_LIMIT, TABLE3, StopResult, analyse_run
 from trackbench.bench.bus import BusConfig
+from trackbench.bench.embedded import embedded_twin
 from trackbench.bench.errors import BenchError, BusConfigError
 from trackbench.cli.errors import UsageError
 from trackbench.physics.parameters import ParameterError
@@ -66,35 +63,6 @@ def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
     )
     run.add_argument("--json", action="store_true", help="print one JSON object")
     run.set_defaults(func=run_plan, prog=run.prog)
-
-
-@contextmanager
-def embedded_twin(axle: str) -> Iterator[BusConfig]:
-    """`trackbench twin` on a free loopback port for the length of the run."""
-    # stderr into a file: a pipe nobody reads during the run could fill and stall the twin
-    with tempfile.TemporaryFile("w+") as errors:
-        twin = subprocess.Popen(
-            [sys.executable, "-m", "trackbench", "twin", "--port", "0", "--axle", axle],
-            stdout=subprocess.PIPE,
-            stderr=errors,
-            text=True,
-        )
-        try:
-            assert twin.stdout is not None
-            try:
-                ready = json.loads(twin.stdout.readline())
-            except json.JSONDecodeError:
-                twin.wait(10)
-                errors.seek(0)
-                raise BenchError(f"the twin did not start: {errors.read()[-500:]}") from None
-            yield BusConfig.parse(ready["bus"])
-        finally:
-            twin.terminate()
-            try:
-                twin.communicate(timeout=10)
-            except subprocess.TimeoutExpired:
-                twin.kill()
-                twin.communicate()
 
 
 def _run(

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -35,6 +36,11 @@ def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
     )
     twin.add_argument("--duration-s", type=float, help="stop after this long (default: on signal)")
     twin.add_argument("--seed", type=int, default=0, help="sensor noise seed")
+    twin.add_argument(
+        "--exit-with-parent",
+        action="store_true",
+        help="stop when the process that started the twin dies (the service's embedded twin)",
+    )
     twin.set_defaults(func=run_twin, prog=twin.prog)
 
 
@@ -66,6 +72,18 @@ def _stop(hub: subprocess.Popen[str] | None) -> None:
         hub.wait()
 
 
+def _watch_parent(stop: threading.Event) -> None:
+    """Set `stop` when this process is orphaned (its parent died, even by SIGKILL)."""
+    parent = os.getppid()
+
+    def watch() -> None:
+        while not stop.wait(0.5):
+            if os.getppid() != parent:
+                stop.set()
+
+    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
+
+
 def run_twin(args: argparse.Namespace) -> int:
     try:
         faults = tuple(Fault.parse(spec) for spec in args.fault)
@@ -75,6 +93,8 @@ def run_twin(args: argparse.Namespace) -> int:
     stop = threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())
+    if args.exit_with_parent:
+        _watch_parent(stop)
     hub = None
     try:
         if args.bus:

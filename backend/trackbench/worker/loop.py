@@ -26,7 +26,7 @@ from trackbench.physics.parameters import ParameterError, Vehicle
 from trackbench.worker.link import Commands, Link, Measurements
 from trackbench.worker.plan import STANDSTILL_RPM, Plan, Step
 from trackbench.worker.recorder import Recorder
-from trackbench.worker.safety import CRITICAL, AlarmMonitor, StuckSensor, default_limits
+from trackbench.worker.safety import CRITICAL, AlarmMonitor, Limit, StuckSensor, default_limits
 
 LINK_TIMEOUT_S = 0.020  # issue 4: bench frames missing for 20 ms → safe state
 SAFE_PRESSURE_MPA = 2.0  # assumption: brakes the spindles to rest in seconds without locking
@@ -36,7 +36,16 @@ SPEED_LOOP_BANDWIDTH_RAD_S = 5.0  # assumption: spin-up speed loop, slow against
 
 Outcome = Literal["completed", "aborted"]
 #: ESTOP_WORKER's EStopCause (the DBC's value table); any other cause is a worker fault (4)
-ESTOP_CAUSES = {"operator": 1, "bench_estop": 1, "link_lost": 2, "critical_limit": 3, "end": 5}
+ESTOP_CAUSES = {
+    "operator": 1,
+    "bench_estop": 1,
+    "service_lost": 1,
+    "link_lost": 2,
+    "critical_limit": 3,
+    "end": 5,
+}
+#: causes that end a run in the safe state without the e-stop bit: a controlled stop
+CONTROLLED = ("end", "abort")
 WORKER_FAULT = 4
 
 
@@ -62,6 +71,7 @@ class LoopSettings:
     axle: AxleLayout = "rigid"
     period_s: float = 0.001  # issue 4: 1 ms by default, 100 µs to 10 ms allowed
     link_timeout_s: float = LINK_TIMEOUT_S
+    limits: tuple[Limit, ...] | None = None  # None: default_limits(bench)
 
     def __post_init__(self) -> None:
         if not (isinstance(self.period_s, float) and 1e-4 <= self.period_s <= 1e-2):
@@ -108,7 +118,7 @@ class BenchLoop:
     def __init__(self, plan: Plan, link: Link, recorder: Recorder, settings: LoopSettings) -> None:
         self.plan, self.link, self.recorder, self.settings = plan, link, recorder, settings
         self.commands = Commands()
-        self.alarms = AlarmMonitor(default_limits(settings.bench))
+        self.alarms = AlarmMonitor(settings.limits or default_limits(settings.bench))
         # (sensor, Measurements field, live while turning (speed) or while braking (torque))
         self._stuck = [
             (StuckSensor(name), name, name.startswith("speed"))
@@ -133,14 +143,19 @@ class BenchLoop:
         self._settled_since: float | None = None
         self._pair: Pair | None = None
         self._speed_loops: list[_SpeedLoop] = []
-        self._operator_estop = False
+        self._operator_stop: tuple[str, str] | None = None
         self._t0: float | None = None
         self._tick_started = 0.0
 
     # -- control from outside (the API, signals) ----------------------------------------------
-    def estop(self) -> None:
-        """The operator's e-stop: honoured at the next period, whatever the loop is doing."""
-        self._operator_estop = True
+    def estop(self, cause: str = "operator", detail: str = "e-stop from the operator") -> None:
+        """An e-stop from outside the bench: honoured at the next period, whatever the loop is
+        doing. `service_lost` is the worker's parent (the API) gone."""
+        self._operator_stop = self._operator_stop or (cause, detail)
+
+    def abort(self, detail: str = "aborted by the operator") -> None:
+        """A controlled stop: the same teardown as an e-stop, without the e-stop bit."""
+        self._operator_stop = self._operator_stop or ("abort", detail)
 
     # -- the loop body --------------------------------------------------------------------------
     def period(self, now: float) -> None:
@@ -198,8 +213,8 @@ class BenchLoop:
                 self._go_safe(t, "sensor_stuck", f"{name} has not changed for 50 ms")
         if m.estop_pressed:
             self._go_safe(t, "bench_estop", "the bench's e-stop button")
-        if self._operator_estop:
-            self._go_safe(t, "operator", "e-stop from the operator")
+        if self._operator_stop is not None:
+            self._go_safe(t, *self._operator_stop)
 
     def _go_safe(self, t: float, cause: str, detail: str, value: float | None = None) -> None:
         if self._safe_since is not None:
@@ -215,8 +230,7 @@ class BenchLoop:
         c.motor_enable, c.motor_torque_nm[:] = False, [0.0, 0.0]
         c.pressure_pa[:] = [SAFE_PRESSURE_MPA * PA_PER_MPA] * 2
         c.retarder_excitation[:] = [0.0, 0.0]
-        abnormal = self._safe_cause not in ("end",)
-        c.estop = abnormal
+        c.estop = self._safe_cause not in CONTROLLED
         c.estop_cause = ESTOP_CAUSES.get(self._safe_cause, WORKER_FAULT)
         # a stuck speed sensor cannot tell rest: trust the other one, or the time bound
         speeds = [

@@ -155,6 +155,41 @@ def parse_plan(data: object, name: str = "plan") -> Plan:
     return Plan(str(data.get("name", name)), parsed)
 
 
+def road_body(road: Road) -> dict[str, Any]:
+    return {"phi": list(road.phi), "alpha_deg": road.alpha_deg, "beta_deg": road.beta_deg}
+
+
+def plan_body(plan: Plan) -> dict[str, Any]:
+    """The plan as the JSON object parse_plan reads back (every key of each step's kind)."""
+    steps = []
+    for step in plan.steps:
+        body: dict[str, Any] = {}
+        for key in _STEP_KEYS[step.kind]:
+            value = getattr(step, key)
+            body[key] = road_body(value) if key == "road" else value
+        steps.append(body)
+    return {"name": plan.name, "steps": steps}
+
+
+def select_stops(plan: Plan, numbers: list[int]) -> Plan:
+    """The plan cut to some of its stops (numbered from 1): each brake step with the spin-ups
+    since the previous brake step and the first wait after it."""
+    brakes = [k for k, s in enumerate(plan.steps) if s.kind == "brake"]
+    for n in numbers:
+        if not 1 <= n <= len(brakes):
+            raise PlanError("stops", f"stop numbers run from 1 to {len(brakes)}, got {n}")
+    steps: list[Step] = []
+    for n in sorted(set(numbers)):
+        k = brakes[n - 1]
+        begin = brakes[n - 2] + 1 if n > 1 else 0
+        end = brakes[n] if n < len(brakes) else len(plan.steps)
+        after = [s for s in plan.steps[k + 1 : end] if s.kind == "wait"][:1]
+        before = [s for s in plan.steps[begin:k] if s.kind == "spin_up"]
+        steps += [*before, plan.steps[k], *after]
+    label = ",".join(str(n) for n in sorted(set(numbers)))
+    return Plan(f"{plan.name} (stops {label})", tuple(steps))
+
+
 def load_plan(spec: str) -> Plan:
     """A built-in plan by name, or a JSON file."""
     if spec in BUILT_IN:

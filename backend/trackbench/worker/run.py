@@ -1,21 +1,25 @@
 """Running a plan: paced against a bench over CAN in its own process, or as a dry run.
 
 `dry_run` steps the loop against the twin's model in this process as fast as the CPU allows.
-`start_bench_run` starts the worker as its own OS process (multiprocessing, spawn): it opens the
-configured bus, paces the loop, and hands every chunk of samples, every event and the final
-summary to the parent through a queue. Garbage collection is frozen and disabled for the loop and
-runs again between runs.
+`BenchRun` starts the worker as its own OS process (multiprocessing, spawn): it opens the
+configured bus (or, for a dry run in the service, the twin's model), paces the loop, and hands
+every chunk of samples with the events since the last one, then the final summary, to the parent
+through a queue; the parent's e-stop and abort orders come back through a pipe. Garbage
+collection is frozen and disabled for the loop and runs again between runs.
 """
 
 from __future__ import annotations
 
+import contextlib
 import gc
 import multiprocessing as mp
 import queue
 import signal
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from multiprocessing.connection import Connection
 from typing import Any
 
 import numpy as np
@@ -33,6 +37,7 @@ from trackbench.worker.recorder import CHANNELS, Chunk, Recorder
 
 SPIN_S = 0.0002  # the pacer spins the last 200 µs of each period (sleep alone wakes late)
 WORKER_PRIORITY = 20  # SCHED_FIFO, above the twin's: the loop's deadline matters most
+CHUNK_SAMPLES = 50  # 50 ms at 1 kHz: live plots see a sample ≤ 50 ms after it is taken
 
 
 @dataclass
@@ -60,11 +65,21 @@ def _loop_budget_s(plan: Plan) -> float:
 
 
 def execute(
-    plan: Plan, link: Link, settings: LoopSettings, sink: Any, *, paced: bool
+    plan: Plan,
+    link: Link,
+    settings: LoopSettings,
+    sink: Callable[[Chunk, BenchLoop], None],
+    *,
+    paced: bool,
+    control: Connection | None = None,
+    chunk_samples: int = CHUNK_SAMPLES,
 ) -> tuple[BenchLoop, PacingReport | None]:
-    """Run the loop to its end (always through the safe state); chunks go to `sink`."""
-    recorder = Recorder(sink)
+    """Run the loop to its end (always through the safe state); chunks go to `sink` with the
+    loop; orders from `control` (a pipe end) are listened to in a thread."""
+    recorder = Recorder(lambda chunk: sink(chunk, loop), chunk_samples)
     loop = BenchLoop(plan, link, recorder, settings)
+    if control is not None:
+        threading.Thread(target=_listen, args=(control, loop), daemon=True).start()
     budget = _loop_budget_s(plan)
     # SIGTERM / Ctrl-C are an operator's e-stop: the loop ends through its safe state
     previous = _on_signals(lambda *_: loop.estop())
@@ -119,7 +134,7 @@ def dry_run(plan: Plan, settings: LoopSettings | None = None, seed: int = 0) -> 
     chunks: list[Chunk] = []
     started = time.perf_counter()
     loop, _ = execute(
-        plan, DirectLink(model), settings, lambda c: chunks.append(c.copy()), paced=False
+        plan, DirectLink(model), settings, lambda c, _: chunks.append(c.copy()), paced=False
     )
     return RunResult(
         outcome=loop.outcome or "aborted",
@@ -134,8 +149,65 @@ def _stack(chunks: list[Chunk]) -> np.ndarray:
     return np.concatenate(chunks) if chunks else np.empty((0, len(CHANNELS)))
 
 
-def _worker_main(plan: Plan, settings: LoopSettings, config: BusConfig, out: Any) -> None:
-    """The worker process: open the bus, run the paced loop, report through `out`."""
+def _summary(loop: BenchLoop, pacing: PacingReport | None) -> dict[str, Any]:
+    return {
+        "outcome": loop.outcome or "aborted",
+        "events": loop.events,
+        "stops": loop.stops,
+        "pacing": pacing,
+    }
+
+
+def _listen(control: Connection, loop: BenchLoop) -> None:
+    """The parent's orders (`estop`, `abort`); the pipe closing means the parent died."""
+    while True:
+        try:
+            order = control.recv()
+        except (EOFError, OSError):
+            loop.estop("service_lost", "the service that started this run is gone")
+            return
+        if order == "abort":
+            loop.abort()
+        else:
+            loop.estop()
+
+
+def _streamer(out: Any) -> Callable[[Chunk, BenchLoop], None]:
+    """Each chunk goes out with the events that happened since the previous one."""
+    sent = 0
+
+    def put(chunk: Chunk, loop: BenchLoop) -> None:
+        nonlocal sent
+        out.put(("chunk", chunk.copy(), loop.events[sent:]))
+        sent = len(loop.events)
+
+    return put
+
+
+def _worker_main(
+    plan: Plan,
+    settings: LoopSettings,
+    config: BusConfig | None,
+    out: Any,
+    control: Connection,
+    chunk_samples: int,
+) -> None:
+    """The worker process: open the bus (or the twin's model for a dry run), run the loop,
+    stream chunks and events through `out`, then the summary."""
+    if config is None:
+        model = TwinModel(TwinParameters(axle=Axle(mode=settings.axle)))
+        link: Link = DirectLink(model)
+        loop, pacing = execute(
+            plan,
+            link,
+            settings,
+            _streamer(out),
+            paced=False,
+            control=control,
+            chunk_samples=chunk_samples,
+        )
+        out.put(("done", _summary(loop, pacing)))
+        return
     prefer_realtime(WORKER_PRIORITY)
     try:
         bus = open_bus(config)
@@ -154,22 +226,17 @@ def _worker_main(plan: Plan, settings: LoopSettings, config: BusConfig, out: Any
             plan,
             link,
             settings,
-            lambda c: out.put(("chunk", c.copy())),
+            _streamer(out),
             paced=True,
+            control=control,
+            chunk_samples=chunk_samples,
         )
         load, fps = client.load(config.bitrate or CLASSIC_CAN_BITRATE)
         out.put(
             (
                 "done",
-                {
-                    "outcome": loop.outcome or "aborted",
-                    "events": loop.events,
-                    "stops": loop.stops,
-                    "pacing": pacing,
-                    "bus_load": load,
-                    "frames_per_s": fps,
-                    "rejected": dict(client.rejected),
-                },
+                _summary(loop, pacing)
+                | {"bus_load": load, "frames_per_s": fps, "rejected": dict(client.rejected)},
             )
         )
     finally:
@@ -177,44 +244,82 @@ def _worker_main(plan: Plan, settings: LoopSettings, config: BusConfig, out: Any
 
 
 class BenchRun:
-    """A worker process running a plan; `collect()` waits for it and returns the RunResult."""
+    """A worker process running a plan over `config`'s bus, or (config None) a dry run against
+    the twin's model, unpaced, so that it never shares the caller's GIL.
 
-    def __init__(self, plan: Plan, settings: LoopSettings, config: BusConfig) -> None:
+    `next()` returns what the worker sent next: ("chunk", samples, new events), ("done",
+    summary) or ("error", message); `collect()` waits for the end and returns the RunResult.
+    `estop()` / `abort()` order the loop into its safe state at its next period.
+    """
+
+    def __init__(
+        self,
+        plan: Plan,
+        settings: LoopSettings,
+        config: BusConfig | None,
+        chunk_samples: int = CHUNK_SAMPLES,
+    ) -> None:
         context = mp.get_context("spawn")
         self._queue = context.Queue()
+        self._control, child_control = context.Pipe()
         self.process = context.Process(
             target=_worker_main,
-            args=(plan, settings, config, self._queue),
+            args=(plan, settings, config, self._queue, child_control, chunk_samples),
             name="trackbench-worker",
         )
         self._budget = _loop_budget_s(plan) + 30.0
-        self._started = time.perf_counter()
+        self.started = time.perf_counter()
         self.process.start()
+        child_control.close()
+        self._deadline = time.monotonic() + self._budget
+
+    def estop(self) -> None:
+        self._order("estop")
+
+    def abort(self) -> None:
+        self._order("abort")
+
+    def _order(self, order: str) -> None:
+        with contextlib.suppress(BrokenPipeError, OSError):  # ended already: nothing to stop
+            self._control.send(order)
+
+    def next(self, timeout_s: float = 1.0) -> tuple[Any, ...] | None:
+        """The worker's next message, None if none came within `timeout_s`; BenchError when the
+        worker died without a result or outlived its plan's budget."""
+        try:
+            message: tuple[Any, ...] = self._queue.get(timeout=timeout_s)
+        except queue.Empty:
+            if not self.process.is_alive():
+                raise BenchError("the worker process died without a result") from None
+            if time.monotonic() > self._deadline:
+                raise BenchError("the worker process did not finish in time") from None
+            return None
+        return message
 
     def collect(self) -> RunResult:
         chunks: list[Chunk] = []
-        deadline = time.monotonic() + self._budget
         try:
             while True:
-                try:
-                    kind, payload = self._queue.get(timeout=1.0)
-                except queue.Empty:
-                    if not self.process.is_alive():
-                        raise BenchError("the worker process died without a result") from None
-                    if time.monotonic() > deadline:
-                        raise BenchError("the worker process did not finish in time") from None
+                message = self.next()
+                if message is None:
                     continue
+                kind, payload = message[0], message[1]
                 if kind == "chunk":
                     chunks.append(payload)
                 elif kind == "error":
                     raise BenchError(payload)
                 else:
                     return RunResult(
-                        data=_stack(chunks), wall_s=time.perf_counter() - self._started, **payload
+                        data=_stack(chunks), wall_s=time.perf_counter() - self.started, **payload
                     )
         finally:
-            self.process.join(10.0)
-            if self.process.is_alive():
-                self.process.kill()
-                self.process.join()
-            self._queue.close()
+            self.close()
+
+    def close(self) -> None:
+        """Wait briefly for the worker to exit (kill it if it will not) and free the pipes."""
+        self.process.join(10.0)
+        if self.process.is_alive():
+            self.process.kill()
+            self.process.join()
+        self._queue.close()
+        self._control.close()

@@ -9,7 +9,10 @@ alarms that changed, which the worker records as events.
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from dataclasses import dataclass
+from typing import Any
 
 from trackbench.loadsim.plant import Bench
 from trackbench.physics.parameters import ParameterError
@@ -54,6 +57,30 @@ def default_limits(bench: Bench) -> tuple[Limit, ...]:
         # beyond it means the drive or its torque measurement has failed
         Limit("motor_over_torque", "motor_torque_abs_nm", 1.03 * drive, 1.1 * drive, 0.05, "N·m"),
     )
+
+
+LIMIT_FIELDS = ("warning", "critical", "delay_s")
+
+
+def with_overrides(limits: tuple[Limit, ...], overrides: dict[str, Any]) -> tuple[Limit, ...]:
+    """`limits` with {name: {warning, critical, delay_s}} applied; ParameterError names the
+    field ("overspeed.critical") when a name, key or value is not acceptable."""
+    by_name = {lim.name: lim for lim in limits}
+    for name, changes in overrides.items():
+        if name not in by_name:
+            raise ParameterError(name, f"one of {', '.join(by_name)}", name)
+        if not isinstance(changes, dict):
+            raise ParameterError(name, "an object of warning, critical, delay_s", changes)
+        for key, value in changes.items():
+            ok = isinstance(value, int | float) and not isinstance(value, bool)
+            if key not in LIMIT_FIELDS:
+                raise ParameterError(f"{name}.{key}", f"one of {', '.join(LIMIT_FIELDS)}", key)
+            if not (ok and math.isfinite(value)):
+                raise ParameterError(f"{name}.{key}", "a finite number", value)
+        by_name[name] = dataclasses.replace(
+            by_name[name], **{k: float(v) for k, v in changes.items()}
+        )
+    return tuple(by_name.values())
 
 
 @dataclass(frozen=True)
