@@ -13,6 +13,7 @@ from pathlib import Path
 import can
 import pytest
 
+from tests.service import Service
 from trackbench.bench.bus import BusConfig, open_bus
 
 TRACKBENCH = Path(sys.executable).with_name("trackbench")
@@ -99,3 +100,14 @@ def no_leaked_processes() -> Iterator[None]:
     yield
     children = multiprocessing.active_children()  # also reaps the finished ones
     assert not children, children
+
+
+@pytest.fixture(scope="module")
+def service(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Service]:
+    """One real service (API, store, embedded twin) per test module, with users tech and boss."""
+    running = Service(tmp_path_factory.mktemp("service")).start()
+    try:
+        running.add_users()
+        yield running
+    finally:
+        running.close()

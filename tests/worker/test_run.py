@@ -105,6 +105,21 @@ def test_a_plan_runs_end_to_end_over_can_in_separate_processes(twin):
     assert stats["rejected"] == {}
 
 
+def test_runs_follow_each_other_on_one_twin_and_an_estop_run_leaves_it_usable(twin):
+    """A run ends with the twin's drives off (e-stop latched, or the watchdog tripped when its
+    worker went silent): the next run's first frames re-arm them."""
+    bench = twin()
+    stopped = BenchRun(SHORT, TOLERANT, bench.config)
+    time.sleep(2.0)
+    stopped.estop()
+    assert stopped.collect().outcome == "aborted"
+    for _ in range(2):
+        result = BenchRun(SHORT, TOLERANT, bench.config).collect()
+        assert result.outcome == "completed", result.events
+    stats = bench.stop()
+    assert stats["estops"] == 1 and stats["watchdog_trips"] >= 2
+
+
 def test_lost_bench_frames_put_the_loop_in_the_safe_state_within_20_ms(twin):
     bench = twin("--fault", "kind=silence,at=1.0")
     result = BenchRun(SHORT, LoopSettings(), bench.config).collect()

@@ -11,7 +11,7 @@ from collections.abc import Sequence
 from typing import NoReturn
 
 from trackbench import __version__
-from trackbench.cli import hub, loadsim, model, run, twin
+from trackbench.cli import hub, loadsim, model, run, serve, twin
 from trackbench.cli.errors import EXIT_USAGE, UsageError
 
 
@@ -29,6 +29,7 @@ def build_parser() -> argparse.ArgumentParser:
     twin.add_subparser(commands)
     run.add_subparser(commands)
     hub.add_subparser(commands)
+    serve.add_subparser(commands)
     return parser
 
 

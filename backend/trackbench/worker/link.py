@@ -114,6 +114,16 @@ class CanLink:
             time.sleep(0.001)
         raise BenchError(f"no bench on the bus: no measurement frames within {timeout_s:g} s")
 
+    def _rearm(self) -> None:
+        """First frames of a run: clear an e-stop latched by an earlier run or the service, and
+        send the drives disabled: a drive leaves safe torque off only after it has seen enable
+        go low (the previous run's end tripped the bench's watchdog when its worker went
+        silent). In the first period, so that the commands that follow keep the watchdog fed."""
+        self.client.send("ESTOP_WORKER", {"EStopCommand": 0, "EStopCause": 0})
+        self.client.send(
+            "MOTOR_CMD", {"MotorTorqueCmdLeft": 0.0, "MotorTorqueCmdRight": 0.0, "MotorEnable": 0}
+        )
+
     def read(self, now: float) -> Measurements:
         client, m = self.client, self.measurements
         client.poll(now)
@@ -125,6 +135,8 @@ class CanLink:
         return m
 
     def write(self, commands: Commands, now: float) -> None:
+        if self._tick == 0:
+            self._rearm()
         due = {name: self._tick % every == 0 for name, every in self._every.items()}
         c = commands
         send = self.client.send

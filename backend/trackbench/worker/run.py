@@ -13,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import gc
 import multiprocessing as mp
+import os
 import queue
 import signal
 import threading
@@ -194,6 +195,22 @@ def _worker_main(
 ) -> None:
     """The worker process: open the bus (or the twin's model for a dry run), run the loop,
     stream chunks and events through `out`, then the summary."""
+    parent = os.getppid()
+    try:
+        _work(plan, settings, config, out, control, chunk_samples)
+    finally:
+        if os.getppid() != parent:  # orphaned: nobody reads `out`, do not wait to flush it
+            out.cancel_join_thread()
+
+
+def _work(
+    plan: Plan,
+    settings: LoopSettings,
+    config: BusConfig | None,
+    out: Any,
+    control: Connection,
+    chunk_samples: int,
+) -> None:
     if config is None:
         model = TwinModel(TwinParameters(axle=Axle(mode=settings.axle)))
         link: Link = DirectLink(model)

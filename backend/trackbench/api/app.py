@@ -1,0 +1,105 @@
+"""The FastAPI application: /api/v1, the dashboard's static files, and the service's life.
+
+At start: migrations to head, runs left "running" by a crash marked interrupted (their data
+kept), the first admin, the built-in plans and default vehicle, the embedded twin unless a bus is
+configured, one monitor per bench, the run manager. At stop: running runs aborted into their
+safe state and stored, the twin stopped.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+from collections.abc import AsyncIterator, Callable
+from pathlib import Path
+
+import plotly
+from fastapi import FastAPI
+from fastapi.responses import FileResponse, RedirectResponse
+from fastapi.staticfiles import StaticFiles
+
+from trackbench import __version__
+from trackbench.api import errors
+from trackbench.api.routers import auth, benches, catalog, live, runs
+from trackbench.api.settings import Settings
+from trackbench.bench.bus import BusConfig
+from trackbench.bench.embedded import embedded_twin
+from trackbench.service.bootstrap import ensure_admin, ensure_catalog
+from trackbench.service.live import LiveHub
+from trackbench.service.manager import RunManager
+from trackbench.service.monitor import BenchMonitor
+from trackbench.store.db import Store, upgrade
+from trackbench.store.queries import mark_interrupted
+
+FRONTEND = Path(__file__).resolve().parents[3] / "frontend"
+PLOTLY_JS = Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
+API = "/api/v1"
+
+
+def create_app(
+    settings: Settings | None = None, on_ready: Callable[[FastAPI], None] | None = None
+) -> FastAPI:
+    """The app; `on_ready(app)` runs once the service is up (the CLI prints where to go)."""
+    settings = settings or Settings()
+
+    @contextlib.asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        settings.data_dir.mkdir(parents=True, exist_ok=True)
+        upgrade(settings.url)
+        store = Store(settings.url)
+        with store.session() as s:
+            app.state.interrupted = mark_interrupted(s, "the service stopped while the run went on")
+        password = settings.admin_password.get_secret_value() if settings.admin_password else None
+        app.state.first_admin_password = ensure_admin(store, password)
+        with contextlib.ExitStack() as stack:
+            if settings.bus:
+                config = BusConfig.parse(settings.bus)
+            else:
+                config = stack.enter_context(embedded_twin(settings.axle))
+            bench_id = ensure_catalog(store, config.describe(), settings.axle)
+            monitor = BenchMonitor(bench_id, config).start()
+            stack.callback(monitor.stop)
+            live_hub = LiveHub()
+            live_hub.bind(asyncio.get_running_loop())
+            manager = RunManager(store, live_hub, {bench_id: monitor})
+            app.state.store, app.state.live, app.state.manager = store, live_hub, manager
+            app.state.monitors = {bench_id: monitor}
+            if on_ready is not None:
+                on_ready(app)
+            try:
+                yield
+            finally:
+                await asyncio.to_thread(manager.shutdown)
+                store.close()
+
+    app = FastAPI(
+        title="TrackBench",
+        version=__version__,
+        description="Operates a tracked-vehicle brake test bench: runs, live data, reports.",
+        lifespan=lifespan,
+    )
+    app.state.settings = settings
+    errors.install(app)
+    for module in (auth, benches, catalog, runs, live):
+        app.include_router(module.router, prefix=API)
+
+    @app.get("/static/plotly.min.js", include_in_schema=False)
+    def plotly_js() -> FileResponse:
+        """plotly.js from the installed plotly package: these machines have no internet."""
+        return FileResponse(
+            PLOTLY_JS, media_type="text/javascript", headers={"Cache-Control": "max-age=86400"}
+        )
+
+    if FRONTEND.is_dir():
+        app.mount("/static", StaticFiles(directory=FRONTEND), name="static")
+
+        @app.get("/", include_in_schema=False)
+        def index() -> FileResponse:
+            return FileResponse(FRONTEND / "index.html")
+    else:
+
+        @app.get("/", include_in_schema=False)
+        def docs() -> RedirectResponse:
+            return RedirectResponse("/docs")
+
+    return app

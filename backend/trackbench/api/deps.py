@@ -1,0 +1,36 @@
+"""Shared pieces of the routers: the store and run manager of the app, the audit log."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from fastapi import HTTPException, Path, Query, Request
+
+from trackbench.api.schemas import ID_MAX
+from trackbench.service.manager import RunManager
+from trackbench.store.db import Store
+from trackbench.store.models import AuditEntry
+
+# SQLite's INTEGER: a larger id cannot exist, and must not reach the driver
+Id = Annotated[int, Path(ge=1, le=ID_MAX)]
+IdQuery = Annotated[int | None, Query(ge=1, le=ID_MAX)]
+
+
+def store(request: Request) -> Store:
+    s: Store = request.app.state.store
+    return s
+
+
+def manager(request: Request) -> RunManager:
+    m: RunManager = request.app.state.manager
+    return m
+
+
+def audit(store_: Store, actor: str, action: str, target: str = "", **detail: Any) -> None:
+    """One line of the audit log: who did what to what (launches, aborts, e-stops, logins …)."""
+    with store_.session() as s:
+        s.add(AuditEntry(actor=actor, action=action, target=target, detail=detail))
+
+
+def not_found(what: str, key: object) -> HTTPException:
+    return HTTPException(404, f"There is no {what} {key}.")

@@ -1,0 +1,50 @@
+"""One error shape for every failure: FastAPI's `{"detail": …}`, always with a sentence.
+
+422 keeps FastAPI's list of `{"loc", "msg", "type"}` (loc names the field) and adds `message`,
+the first problem as one sentence. Domain checks (plans, vehicles, roads, limits) raise
+`unprocessable(field, reason)` so they look the same as pydantic's.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import FastAPI, Request
+from fastapi.encoders import jsonable_encoder
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+
+
+class UnprocessableError(Exception):
+    def __init__(self, location: list[str | int], reason: str) -> None:
+        self.location, self.reason = location, reason
+        super().__init__(f"{'.'.join(map(str, location))}: {reason}")
+
+
+def unprocessable(field: str, reason: str, where: str = "body") -> UnprocessableError:
+    """A 422 for `field` (a dotted path such as "steps[0].pressure_mpa")."""
+    return UnprocessableError([where, *field.split(".")], reason)
+
+
+def _sentence(errors: list[dict[str, Any]]) -> str:
+    first = errors[0]
+    location = ".".join(str(part) for part in first.get("loc", ()))
+    return f"{location}: {first.get('msg', 'invalid')}"
+
+
+def install(app: FastAPI) -> None:
+    @app.exception_handler(RequestValidationError)
+    async def _validation(_request: Request, exc: RequestValidationError) -> JSONResponse:
+        errors = [
+            {"loc": list(e.get("loc", ())), "msg": e.get("msg", ""), "type": e.get("type", "")}
+            for e in exc.errors()
+        ]
+        return JSONResponse(
+            status_code=422,
+            content=jsonable_encoder({"detail": errors, "message": _sentence(errors)}),
+        )
+
+    @app.exception_handler(UnprocessableError)
+    async def _domain(_request: Request, exc: UnprocessableError) -> JSONResponse:
+        errors = [{"loc": exc.location, "msg": exc.reason, "type": "value_error"}]
+        return JSONResponse(status_code=422, content={"detail": errors, "message": str(exc)})

@@ -1,0 +1,198 @@
+"""Login and logout, who am I; users, API tokens and the audit log (admin)."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Depends, HTTPException, Query, Request, Response
+from sqlalchemy import select
+
+from trackbench.api import auth
+from trackbench.api.auth import COOKIE, PERMISSIONS, Principal
+from trackbench.api.deps import Id, audit, not_found, store
+from trackbench.api.schemas import (
+    LoginIn,
+    LoginOut,
+    Me,
+    TokenIn,
+    TokenOut,
+    UserIn,
+    UserOut,
+    UserPatch,
+)
+from trackbench.store.db import Store
+from trackbench.store.models import ApiToken, AuditEntry, User
+
+router = APIRouter(tags=["auth"])
+StoreDep = Annotated[Store, Depends(store)]
+Anyone = Annotated[Principal, Depends(auth.principal)]
+Admin = Annotated[Principal, auth.require("admin")]
+
+
+@router.post(
+    "/auth/login", response_model=LoginOut, responses={401: {"description": "wrong credentials"}}
+)
+def login(body: LoginIn, request: Request, response: Response, db: StoreDep) -> LoginOut:
+    """A session: the token for `Authorization: Bearer …`, and the same as an HttpOnly cookie."""
+    with db.session() as s:
+        user = s.scalar(select(User).where(User.username == body.username))
+    if (
+        user is None
+        or not user.active
+        or not auth.verify_password(user.password_hash, body.password)
+    ):
+        audit(db, body.username, "login_failed")
+        raise HTTPException(
+            401, "Wrong user name or password.", headers={"WWW-Authenticate": "Bearer"}
+        )
+    secret, expires = auth.open_session(db, user, request.app.state.settings.session_hours)
+    response.set_cookie(
+        COOKIE,
+        secret,
+        httponly=True,
+        samesite="strict",
+        secure=request.app.state.settings.cookie_secure,
+        max_age=int(request.app.state.settings.session_hours * 3600),
+        path="/",
+    )
+    audit(db, user.username, "login")
+    return LoginOut(access_token=secret, username=user.username, role=user.role, expires_at=expires)
+
+
+@router.post("/auth/logout", status_code=204)
+def logout(request: Request, response: Response, who: Anyone, db: StoreDep) -> Response:
+    secret = auth.presented_secret(request)
+    if secret and who.via == "session":
+        auth.close_session(db, secret)
+    response.delete_cookie(COOKIE, path="/")
+    response.status_code = 204
+    return response
+
+
+@router.get("/auth/me", response_model=Me)
+def me(who: Anyone) -> Me:
+    return Me(
+        username=who.username, role=who.role, via=who.via, rights=sorted(PERMISSIONS[who.role])
+    )
+
+
+def _user_out(u: User) -> UserOut:
+    return UserOut(
+        id=u.id, username=u.username, role=u.role, active=u.active, created_at=u.created_at
+    )
+
+
+@router.get("/users", response_model=list[UserOut])
+def users(_: Admin, db: StoreDep) -> list[UserOut]:
+    with db.session() as s:
+        return [_user_out(u) for u in s.scalars(select(User).order_by(User.id))]
+
+
+@router.post(
+    "/users", response_model=UserOut, status_code=201, responses={409: {"description": "exists"}}
+)
+def create_user(body: UserIn, who: Admin, db: StoreDep) -> UserOut:
+    with db.session() as s:
+        if s.scalar(select(User.id).where(User.username == body.username)) is not None:
+            raise HTTPException(409, f"A user {body.username} exists already.")
+        user = User(
+            username=body.username, password_hash=auth.hash_password(body.password), role=body.role
+        )
+        s.add(user)
+        s.flush()
+        out = _user_out(user)
+    audit(db, who.username, "user_created", body.username, role=body.role)
+    return out
+
+
+@router.patch("/users/{user_id}", response_model=UserOut)
+def update_user(user_id: Id, body: UserPatch, who: Admin, db: StoreDep) -> UserOut:
+    with db.session() as s:
+        user = s.get(User, user_id)
+        if user is None:
+            raise not_found("user", user_id)
+        if body.role is not None:
+            user.role = body.role
+        if body.active is not None:
+            user.active = body.active
+        if body.password is not None:
+            user.password_hash = auth.hash_password(body.password)
+        out = _user_out(user)
+    changed = sorted(body.model_dump(exclude_none=True, exclude={"password"}))
+    audit(
+        db,
+        who.username,
+        "user_changed",
+        out.username,
+        fields=changed + (["password"] if body.password else []),
+    )
+    return out
+
+
+def _token_out(t: ApiToken, secret: str | None = None) -> TokenOut:
+    return TokenOut(
+        id=t.id,
+        name=t.name,
+        role=t.role,
+        created_at=t.created_at,
+        last_used_at=t.last_used_at,
+        revoked=t.revoked,
+        token=secret,
+    )
+
+
+@router.get("/tokens", response_model=list[TokenOut])
+def tokens(_: Admin, db: StoreDep) -> list[TokenOut]:
+    with db.session() as s:
+        return [_token_out(t) for t in s.scalars(select(ApiToken).order_by(ApiToken.id))]
+
+
+@router.post("/tokens", response_model=TokenOut, status_code=201)
+def create_token(body: TokenIn, who: Admin, db: StoreDep) -> TokenOut:
+    """An API token for automation, with its own role; the secret is in this answer only."""
+    secret = auth.new_secret()
+    with db.session() as s:
+        token = ApiToken(
+            name=body.name, token_hash=auth.digest(secret), role=body.role, user_id=who.user_id
+        )
+        s.add(token)
+        s.flush()
+        out = _token_out(token, secret)
+    audit(db, who.username, "token_created", body.name, role=body.role)
+    return out
+
+
+@router.delete("/tokens/{token_id}", status_code=204)
+def revoke_token(token_id: Id, who: Admin, db: StoreDep) -> Response:
+    with db.session() as s:
+        token = s.get(ApiToken, token_id)
+        if token is None:
+            raise not_found("token", token_id)
+        token.revoked = True
+        name = token.name
+    audit(db, who.username, "token_revoked", name)
+    return Response(status_code=204)
+
+
+@router.get("/audit")
+def audit_log(
+    _: Admin,
+    db: StoreDep,
+    limit: Annotated[int, Query(ge=1, le=1000)] = 100,
+    offset: Annotated[int, Query(ge=0, le=10_000_000)] = 0,
+) -> list[dict[str, object]]:
+    """The audit log, newest first."""
+    with db.session() as s:
+        rows = s.scalars(
+            select(AuditEntry).order_by(AuditEntry.id.desc()).limit(limit).offset(offset)
+        )
+        return [
+            {
+                "at": r.at.isoformat(),
+                "actor": r.actor,
+                "action": r.action,
+                "target": r.target,
+                "detail": r.detail,
+            }
+            for r in rows
+        ]

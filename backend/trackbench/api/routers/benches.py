@@ -1,0 +1,115 @@
+"""Benches: status (connection, heartbeat, current run, alarms), limits, the bench e-stop."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Depends, Request
+from sqlalchemy import select
+
+from trackbench.api import auth
+from trackbench.api.auth import Principal
+from trackbench.api.deps import Id, audit, manager, not_found, store
+from trackbench.api.errors import unprocessable
+from trackbench.api.schemas import LimitsIn, StopOrder
+from trackbench.loadsim.plant import Bench
+from trackbench.physics.parameters import ParameterError
+from trackbench.service.manager import RunManager
+from trackbench.store.db import Store
+from trackbench.store.models import BenchRow
+from trackbench.worker.safety import default_limits, with_overrides
+
+router = APIRouter(prefix="/benches", tags=["benches"])
+StoreDep = Annotated[Store, Depends(store)]
+ManagerDep = Annotated[RunManager, Depends(manager)]
+Reader = Annotated[Principal, auth.require("read")]
+Anyone = Annotated[Principal, Depends(auth.principal)]
+Admin = Annotated[Principal, auth.require("admin")]
+
+
+def _limits(bench: BenchRow) -> list[dict[str, Any]]:
+    limits = with_overrides(default_limits(Bench()), bench.limits or {})
+    return [
+        {
+            "name": lim.name,
+            "channel": lim.channel,
+            "warning": lim.warning,
+            "critical": lim.critical,
+            "delay_s": lim.delay_s,
+            "unit": lim.unit,
+        }
+        for lim in limits
+    ]
+
+
+def _bench_json(request: Request, bench: BenchRow, runs: RunManager) -> dict[str, Any]:
+    monitor = request.app.state.monitors.get(bench.id)
+    status = monitor.status.as_json() if monitor else {"connected": False, "state": "unknown"}
+    status["current_run_id"] = runs.bench_run(bench.id)
+    active = runs.active(status["current_run_id"]) if status["current_run_id"] else None
+    alarms = [e for e in active.events if e.kind == "alarm"][-20:] if active else []
+    status["alarms"] = [{"t_s": e.t_s, "cause": e.cause, "detail": e.detail} for e in alarms]
+    return {
+        "id": bench.id,
+        "name": bench.name,
+        "axle": bench.axle,
+        "bus": bench.bus,
+        "status": status,
+        "limits": _limits(bench),
+    }
+
+
+@router.get("")
+def benches(request: Request, _: Reader, db: StoreDep, runs: ManagerDep) -> list[dict[str, Any]]:
+    with db.session() as s:
+        rows = list(s.scalars(select(BenchRow).order_by(BenchRow.id)))
+    return [_bench_json(request, b, runs) for b in rows]
+
+
+@router.get("/{bench_id}")
+def bench(
+    bench_id: Id, request: Request, _: Reader, db: StoreDep, runs: ManagerDep
+) -> dict[str, Any]:
+    with db.session() as s:
+        row = s.get(BenchRow, bench_id)
+    if row is None:
+        raise not_found("bench", bench_id)
+    return _bench_json(request, row, runs)
+
+
+@router.put("/{bench_id}/limits")
+def set_limits(bench_id: Id, body: LimitsIn, who: Admin, db: StoreDep) -> list[dict[str, Any]]:
+    """Change warning / critical levels and delays (by limit name); the next run uses them."""
+    changes = {name: c.model_dump(exclude_none=True) for name, c in body.limits.items()}
+    with db.session() as s:
+        row = s.get(BenchRow, bench_id)
+        if row is None:
+            raise not_found("bench", bench_id)
+        merged = {name: {**(row.limits or {}).get(name, {}), **c} for name, c in changes.items()}
+        merged = {**(row.limits or {}), **merged}
+        try:
+            with_overrides(default_limits(Bench()), merged)
+        except ParameterError as exc:
+            raise unprocessable(
+                f"limits.{exc.field}", f"expected {exc.expected}, got {exc.got!r}"
+            ) from None
+        before = row.limits
+        row.limits = merged
+        out = _limits(row)
+    audit(db, who.username, "limits_changed", f"bench {bench_id}", before=before, after=merged)
+    return out
+
+
+@router.post("/{bench_id}/estop", response_model=StopOrder)
+def estop(bench_id: Id, who: Anyone, db: StoreDep, runs: ManagerDep) -> StopOrder:
+    """E-stop the bench: whatever runs on it goes to its safe state, and the bench is told
+    directly (ESTOP_WORKER). Any logged-in user may press it; it is never refused for state."""
+    with db.session() as s:
+        if s.get(BenchRow, bench_id) is None:
+            raise not_found("bench", bench_id)
+    run_id, problem = runs.estop_bench(bench_id)
+    audit(db, who.username, "estop", f"bench {bench_id}", run_id=run_id, problem=problem)
+    detail = problem or "e-stop sent to the bench" + (f"; run {run_id} stopping" if run_id else "")
+    return StopOrder(
+        run_id=run_id, status="estop" if not problem else "estop_unconfirmed", detail=detail
+    )

@@ -1,0 +1,190 @@
+"""Vehicles (versioned parameter sets), roads, test plans, the model contract, health."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Body, Depends, HTTPException, Request
+from sqlalchemy import func, select, text
+
+from trackbench.api import auth
+from trackbench.api.auth import Principal
+from trackbench.api.deps import Id, not_found, store
+from trackbench.api.errors import unprocessable
+from trackbench.api.schemas import PlanIn, PlanOut, VehicleIn, VehicleOut
+from trackbench.physics.contract import ContractError, evaluate_request, parse_vehicle
+from trackbench.physics.parameters import TABLE2_ROADS, Vehicle
+from trackbench.store.db import Store
+from trackbench.store.models import PlanRow, VehicleVersion
+from trackbench.worker.plan import PlanError, parse_plan, plan_body, road_body
+
+router = APIRouter(tags=["catalog"])
+StoreDep = Annotated[Store, Depends(store)]
+Reader = Annotated[Principal, auth.require("read")]
+Configurer = Annotated[Principal, auth.require("configure")]
+
+
+def contract_error(exc: ContractError, prefix: str = "") -> Exception:
+    field = f"{prefix}.{exc.field}" if prefix and exc.field else (exc.field or prefix)
+    return unprocessable(field or "body", exc.reason)
+
+
+def plan_error(exc: PlanError, prefix: str = "") -> Exception:
+    return unprocessable(
+        f"{prefix}.{exc.field}" if prefix else exc.field, str(exc).split(": ", 1)[-1]
+    )
+
+
+# -- vehicles ---------------------------------------------------------------------------------
+def _vehicle_out(v: VehicleVersion) -> VehicleOut:
+    return VehicleOut(
+        id=v.id,
+        name=v.name,
+        version=v.version,
+        parameters=v.parameters,
+        created_by=v.created_by,
+        created_at=v.created_at,
+    )
+
+
+@router.get("/vehicles", response_model=list[VehicleOut])
+def vehicles(_: Reader, db: StoreDep, name: str | None = None) -> list[VehicleOut]:
+    """Every version of every vehicle (or of one name), newest first."""
+    query = select(VehicleVersion).order_by(VehicleVersion.name, VehicleVersion.version.desc())
+    if name is not None:
+        query = query.where(VehicleVersion.name == name)
+    with db.session() as s:
+        return [_vehicle_out(v) for v in s.scalars(query)]
+
+
+@router.get("/vehicles/defaults")
+def vehicle_defaults(_: Reader) -> dict[str, Any]:
+    """The parameters a vehicle has when not overridden (the paper's Table 1, and assumptions)."""
+    return {
+        f.name: getattr(Vehicle(), f.name)
+        for f in dataclasses.fields(Vehicle)
+        if f.name != "gravity_mps2"
+    }
+
+
+@router.get("/vehicles/{vehicle_id}", response_model=VehicleOut)
+def vehicle(vehicle_id: Id, _: Reader, db: StoreDep) -> VehicleOut:
+    with db.session() as s:
+        row = s.get(VehicleVersion, vehicle_id)
+        if row is None:
+            raise not_found("vehicle version", vehicle_id)
+        return _vehicle_out(row)
+
+
+@router.post("/vehicles", response_model=VehicleOut, status_code=201)
+def new_vehicle_version(body: VehicleIn, who: Configurer, db: StoreDep) -> VehicleOut:
+    """A new version of the named vehicle (version 1 for a new name); old versions stay."""
+    try:
+        parse_vehicle(body.parameters, "parameters")
+    except ContractError as exc:
+        raise contract_error(exc) from None
+    with db.session() as s:
+        latest = s.scalar(
+            select(func.max(VehicleVersion.version)).where(VehicleVersion.name == body.name)
+        )
+        row = VehicleVersion(
+            name=body.name,
+            version=(latest or 0) + 1,
+            parameters=body.parameters,
+            created_by=who.username,
+        )
+        s.add(row)
+        s.flush()
+        return _vehicle_out(row)
+
+
+# -- roads ------------------------------------------------------------------------------------
+@router.get("/roads")
+def roads(_: Reader) -> dict[str, Any]:
+    """The paper's Table 2 roads, as presets, and the ranges a road accepts."""
+    return {
+        "presets": {
+            name: {**road_body(road), "kind": road.kind} for name, road in TABLE2_ROADS.items()
+        },
+        "kinds": ["horizontal", "longitudinal", "lateral", "combined"],
+        "ranges": {"phi": [0.0, 1.5], "alpha_deg": [-45.0, 45.0], "beta_deg": [-45.0, 45.0]},
+        "notes": "φ1 ≤ φ2 (side 1, left, is the low-adhesion side); slopes below 45° in magnitude",
+    }
+
+
+# -- plans ------------------------------------------------------------------------------------
+def _plan_out(p: PlanRow) -> PlanOut:
+    return PlanOut(
+        id=p.id,
+        name=p.name,
+        builtin=p.builtin,
+        body=p.body,
+        stops=sum(1 for step in p.body.get("steps", []) if step.get("kind") == "brake"),
+    )
+
+
+@router.get("/plans", response_model=list[PlanOut])
+def plans(_: Reader, db: StoreDep) -> list[PlanOut]:
+    with db.session() as s:
+        return [
+            _plan_out(p)
+            for p in s.scalars(select(PlanRow).order_by(PlanRow.builtin.desc(), PlanRow.name))
+        ]
+
+
+@router.get("/plans/{name}", response_model=PlanOut)
+def plan(name: str, _: Reader, db: StoreDep) -> PlanOut:
+    with db.session() as s:
+        row = s.scalar(select(PlanRow).where(PlanRow.name == name))
+        if row is None:
+            raise not_found("plan", name)
+        return _plan_out(row)
+
+
+@router.put("/plans/{name}", response_model=PlanOut, responses={409: {"description": "built in"}})
+def save_plan(name: str, body: PlanIn, who: Configurer, db: StoreDep) -> PlanOut:
+    """Create or replace a plan (runs keep their own copy); built-in plans cannot change."""
+    if body.name != name:
+        raise unprocessable("name", f"must equal the plan in the path ({name!r})")
+    try:
+        parsed = parse_plan(body.model_dump(), name)
+    except PlanError as exc:
+        raise plan_error(exc) from None
+    with db.session() as s:
+        row = s.scalar(select(PlanRow).where(PlanRow.name == name))
+        if row is not None and row.builtin:
+            raise HTTPException(409, f"The plan {name} is built in; save it under another name.")
+        if row is None:
+            row = PlanRow(name=name, body={}, created_by=who.username)
+            s.add(row)
+        row.body = plan_body(parsed)
+        s.flush()
+        return _plan_out(row)
+
+
+# -- the model and health ---------------------------------------------------------------------
+@router.post("/model/evaluate")
+def model_evaluate(_: Reader, request: Annotated[dict[str, Any], Body()]) -> dict[str, Any]:
+    """One quasi-static state: the same contract as `trackbench model evaluate` (docs/model.md)."""
+    try:
+        return evaluate_request(request)
+    except ContractError as exc:
+        raise contract_error(exc) from None
+
+
+@router.get("/health")
+def health(request: Request, db: StoreDep) -> dict[str, Any]:
+    """Liveness for supervisors and load balancers: no login needed, no secrets in it."""
+    try:
+        with db.session() as s:
+            s.execute(text("SELECT 1"))
+        database = "ok"
+    except Exception as exc:  # report, never raise: health must answer
+        database = f"error: {type(exc).__name__}"
+    benches = {str(k): m.status.connected for k, m in request.app.state.monitors.items()}
+    return {
+        "status": "ok" if database == "ok" else "degraded",
+        "database": database,
+        "benches_connected": benches,
+    }

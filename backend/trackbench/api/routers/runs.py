@@ -1,0 +1,397 @@
+"""Runs: create, launch, dry run, abort, e-stop, status with progress; data, events, reports,
+exports (CSV, MDF4) and comparison."""
+
+from __future__ import annotations
+
+import math
+import tempfile
+from datetime import datetime
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+from fastapi import APIRouter, Depends, HTTPException, Query, Response
+from fastapi.responses import HTMLResponse
+from pydantic import Field
+from sqlalchemy import select
+
+from trackbench.analysis.decimate import minmax
+from trackbench.analysis.export import to_csv, to_mdf4
+from trackbench.analysis.report import report_html, report_json
+from trackbench.api import auth
+from trackbench.api.auth import Principal
+from trackbench.api.deps import ID_MAX, Id, IdQuery, audit, manager, not_found, store
+from trackbench.api.errors import unprocessable
+from trackbench.api.routers.catalog import plan_error
+from trackbench.api.schemas import EventOut, RunDetail, RunIn, RunList, RunOut, StopOrder
+from trackbench.service.manager import BusyError, RunManager
+from trackbench.service.records import events_of, load_record
+from trackbench.store.db import Store
+from trackbench.store.models import RUN_KINDS, RUN_STATUSES, BenchRow, PlanRow, Run, VehicleVersion
+from trackbench.store.queries import list_runs
+from trackbench.store.samples import read_samples
+from trackbench.worker.plan import Plan, PlanError, parse_plan, plan_body, select_stops
+from trackbench.worker.recorder import CHANNELS, COLUMN
+
+router = APIRouter(prefix="/runs", tags=["runs"])
+StoreDep = Annotated[Store, Depends(store)]
+ManagerDep = Annotated[RunManager, Depends(manager)]
+Reader = Annotated[Principal, auth.require("read")]
+Launcher = Annotated[Principal, auth.require("launch")]
+Anyone = Annotated[Principal, Depends(auth.principal)]
+MAX_POINTS = 100_000
+
+
+def _roads(plan: Plan) -> list[str]:
+    return sorted({s.road.kind for s in plan.stops})
+
+
+def _run_out(run: Run, runs: RunManager, cls: type[RunOut] = RunOut, **extra: Any) -> Any:
+    active = runs.active(run.id)
+    return cls(
+        id=run.id,
+        kind=run.kind,
+        status=run.status,
+        bench_id=run.bench_id,
+        vehicle_id=run.vehicle_id,
+        plan_name=run.plan_name,
+        roads=[r for r in run.roads.split(",") if r],
+        operator=run.operator,
+        created_at=run.created_at,
+        started_at=run.started_at,
+        ended_at=run.ended_at,
+        samples=active.samples if active else run.samples,
+        verdict=run.verdict,
+        outcome_detail=run.outcome_detail,
+        settings=run.settings,
+        progress=active.progress() if active else None,
+        **extra,
+    )
+
+
+def _get(s: Any, run_id: int) -> Run:
+    run = s.get(Run, run_id)
+    if run is None:
+        raise not_found("run", run_id)
+    return run
+
+
+def _resolve_plan(s: Any, body: RunIn) -> Plan:
+    if isinstance(body.plan, str):
+        row = s.scalar(select(PlanRow).where(PlanRow.name == body.plan))
+        if row is None:
+            raise unprocessable("plan", f"no stored plan is called {body.plan!r}")
+        plan = parse_plan(row.body, row.name)
+    else:
+        try:
+            plan = parse_plan(body.plan.model_dump(), body.plan.name)
+        except PlanError as exc:
+            raise plan_error(exc, "plan") from None
+    if body.stops:
+        try:
+            plan = select_stops(plan, body.stops)
+        except PlanError as exc:
+            raise plan_error(exc) from None
+    return plan
+
+
+@router.post("", response_model=RunDetail, status_code=201)
+def create_run(body: RunIn, who: Launcher, db: StoreDep, runs: ManagerDep) -> RunDetail:
+    """A run configured and stored (status "created"); `launch` starts it."""
+    if body.link_timeout_s < 2 * body.period_s:
+        raise unprocessable("link_timeout_s", "must be at least two control periods")
+    with db.session() as s:
+        plan = _resolve_plan(s, body)
+        if body.bench_id is None:
+            bench = s.scalar(select(BenchRow).order_by(BenchRow.id).limit(1))
+        else:
+            bench = s.get(BenchRow, body.bench_id)
+        if bench is None:
+            raise unprocessable("bench_id", f"no bench has id {body.bench_id}")
+        if body.vehicle_id is None:
+            vehicle = s.scalar(select(VehicleVersion).order_by(VehicleVersion.id.desc()).limit(1))
+        else:
+            vehicle = s.get(VehicleVersion, body.vehicle_id)
+        if vehicle is None:
+            raise unprocessable("vehicle_id", f"no vehicle version has id {body.vehicle_id}")
+        run = Run(
+            kind="dry_run" if body.dry_run else "bench",
+            bench_id=bench.id,
+            vehicle_id=vehicle.id,
+            plan_name=plan.name,
+            plan=plan_body(plan),
+            roads="," + ",".join(_roads(plan)) + ",",
+            settings={
+                "variant": body.variant,
+                "period_s": body.period_s,
+                "link_timeout_s": body.link_timeout_s,
+                "axle": bench.axle,
+            },
+            operator=who.username,
+            steps_total=len(plan.steps),
+        )
+        s.add(run)
+        s.flush()
+        out = _run_out(run, runs, RunDetail, plan=run.plan, results=[], summary={})
+    audit(db, who.username, "run_created", f"run {out.id}", plan=plan.name, dry_run=body.dry_run)
+    return out
+
+
+@router.get("", response_model=RunList)
+def runs_list(
+    _: Reader,
+    db: StoreDep,
+    runs: ManagerDep,
+    status: Annotated[str | None, Query(pattern="^(" + "|".join(RUN_STATUSES) + ")$")] = None,
+    bench_id: IdQuery = None,
+    road: Annotated[
+        str | None, Query(pattern="^(horizontal|longitudinal|lateral|combined)$")
+    ] = None,
+    verdict: Annotated[str | None, Query(pattern="^(pass|fail)$")] = None,
+    operator: Annotated[str | None, Query(max_length=64)] = None,
+    kind: Annotated[str | None, Query(pattern="^(" + "|".join(RUN_KINDS) + ")$")] = None,
+    since: datetime | None = None,
+    until: datetime | None = None,
+    limit: Annotated[int, Query(ge=1, le=500)] = 50,
+    offset: Annotated[int, Query(ge=0, le=10_000_000)] = 0,
+) -> RunList:
+    """Runs newest first, filtered; `total` counts every match."""
+    with db.session() as s:
+        rows, total = list_runs(
+            s,
+            status=status,
+            bench_id=bench_id,
+            road=road,
+            verdict=verdict,
+            operator=operator,
+            kind=kind,
+            since=since,
+            until=until,
+            limit=limit,
+            offset=offset,
+        )
+        items = [_run_out(r, runs) for r in rows]
+    return RunList(items=items, total=total, limit=limit, offset=offset)
+
+
+@router.get("/compare")
+def compare(
+    _: Reader,
+    db: StoreDep,
+    ids: Annotated[list[Annotated[int, Field(ge=1, le=ID_MAX)]], Query(min_length=2, max_length=8)],
+    channels: Annotated[
+        str, Query(max_length=2000)
+    ] = "speed_rpm_left,brake_torque_nm_left,brake_torque_nm_right",
+    points: Annotated[int, Query(ge=2, le=20_000)] = 1000,
+) -> dict[str, Any]:
+    """Two or more runs side by side: each one's report content and its channels reduced for an
+    overlay on a common time axis (seconds since each run began)."""
+    names = _channel_names(channels)
+    out = []
+    with db.session() as s:
+        for run_id in ids:
+            record = load_record(s, _get(s, run_id))
+            out.append(
+                {"report": report_json(record), "data": _reduced(record.data, names, points)}
+            )
+    return {"runs": out}
+
+
+@router.get("/{run_id}", response_model=RunDetail)
+def run_detail(run_id: Id, _: Reader, db: StoreDep, runs: ManagerDep) -> RunDetail:
+    with db.session() as s:
+        run = _get(s, run_id)
+        return _run_out(
+            run,
+            runs,
+            RunDetail,
+            plan=run.plan,
+            results=run.results or [],
+            summary=run.summary or {},
+        )
+
+
+@router.post(
+    "/{run_id}/launch",
+    response_model=RunOut,
+    status_code=202,
+    responses={409: {"description": "busy"}},
+)
+def launch(run_id: Id, who: Launcher, db: StoreDep, runs: ManagerDep) -> RunOut:
+    """Start a created run: its worker opens the bench (or, for a dry run, the twin's model)."""
+    try:
+        runs.launch(run_id)
+    except KeyError:
+        raise not_found("run", run_id) from None
+    except (BusyError, ValueError) as exc:
+        raise HTTPException(409, str(exc)) from None
+    audit(db, who.username, "launch", f"run {run_id}")
+    with db.session() as s:
+        return _run_out(_get(s, run_id), runs)
+
+
+@router.post("/{run_id}/dry-run", response_model=RunOut, status_code=202)
+def dry_run(run_id: Id, who: Launcher, db: StoreDep, runs: ManagerDep) -> RunOut:
+    """A dry run of this run's configuration against the twin's model, unpaced, as a new run:
+    its report predicts the torques and the limit hits before the bench turns."""
+    with db.session() as s:
+        source = _get(s, run_id)
+        copy = Run(
+            kind="dry_run",
+            bench_id=source.bench_id,
+            vehicle_id=source.vehicle_id,
+            plan_name=source.plan_name,
+            plan=source.plan,
+            roads=source.roads,
+            settings=source.settings,
+            operator=who.username,
+            steps_total=source.steps_total,
+        )
+        s.add(copy)
+        s.flush()
+        new_id = copy.id
+    runs.launch(new_id)
+    audit(db, who.username, "dry_run", f"run {new_id}", source=run_id)
+    with db.session() as s:
+        return _run_out(_get(s, new_id), runs)
+
+
+def _stop(run_id: Id, order: str, who: Principal, db: Store, runs: RunManager) -> StopOrder:
+    with db.session() as s:
+        status = _get(s, run_id).status
+    stopping = runs.stop(run_id, order)
+    audit(db, who.username, order, f"run {run_id}", running=stopping)
+    detail = "safe state ordered" if stopping else f"the run is {status}: nothing to stop"
+    return StopOrder(run_id=run_id, status="stopping" if stopping else status, detail=detail)
+
+
+@router.post("/{run_id}/abort", response_model=StopOrder)
+def abort(run_id: Id, who: Launcher, db: StoreDep, runs: ManagerDep) -> StopOrder:
+    """A controlled stop: motor torque off, brakes on until the spindles rest."""
+    return _stop(run_id, "abort", who, db, runs)
+
+
+@router.post("/{run_id}/estop", response_model=StopOrder)
+def estop(run_id: Id, who: Anyone, db: StoreDep, runs: ManagerDep) -> StopOrder:
+    """E-stop: the worker's safe state with the e-stop bit, and ESTOP_WORKER straight to the
+    bench. Any logged-in user may press it, in any state."""
+    return _stop(run_id, "estop", who, db, runs)
+
+
+# -- data -----------------------------------------------------------------------------------
+def _channel_names(text: str | None) -> list[str]:
+    if not text:
+        return list(CHANNELS[1:])
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    unknown = [n for n in names if n not in COLUMN or n == "t_s"]
+    if unknown:
+        raise unprocessable(
+            "channels",
+            f"unknown channel {unknown[0]!r}; expected some of {', '.join(CHANNELS[1:])}",
+            "query",
+        )
+    return names
+
+
+def _json_values(values: np.ndarray) -> list[float | None]:
+    return [float(v) if math.isfinite(v) else None for v in values.tolist()]
+
+
+def _reduced(data: np.ndarray, names: list[str], points: int | None) -> dict[str, Any]:
+    columns = [COLUMN[n] for n in names]
+    # min and max come in pairs: an odd count is rounded down
+    rows = data[:, [0, *columns]] if points is None else minmax(data, columns, points - points % 2)
+    return {
+        "samples": len(data),
+        "decimated": len(rows) < len(data),
+        "t_s": _json_values(rows[:, 0]),
+        "channels": {n: _json_values(rows[:, k + 1]) for k, n in enumerate(names)},
+    }
+
+
+@router.get("/{run_id}/data")
+def run_data(
+    run_id: Id,
+    _: Reader,
+    db: StoreDep,
+    channels: Annotated[
+        str | None, Query(max_length=2000, description="comma-separated; default all")
+    ] = None,
+    points: Annotated[
+        int | None, Query(ge=2, le=MAX_POINTS, description="reduce to this many (min/max kept)")
+    ] = None,
+    t0_s: Annotated[float | None, Query(ge=0, le=1e7)] = None,
+    t1_s: Annotated[float | None, Query(ge=0, le=1e7)] = None,
+) -> dict[str, Any]:
+    """Stored samples at full resolution, or reduced for plotting: per bucket the min and the
+    max of each channel in the order they happened, so no peak is lost."""
+    names = _channel_names(channels)
+    with db.session() as s:
+        _get(s, run_id)
+        data = read_samples(s, run_id, t0_s, t1_s)
+    return {"run_id": run_id, **_reduced(data, names, points)}
+
+
+@router.get("/{run_id}/events", response_model=list[EventOut])
+def run_events(
+    run_id: Id, _: Reader, db: StoreDep, kind: str | None = None
+) -> list[dict[str, object]]:
+    with db.session() as s:
+        _get(s, run_id)
+        events = events_of(s, run_id)
+    return [e for e in events if kind is None or e["kind"] == kind]
+
+
+# -- reports and exports ------------------------------------------------------------------
+def _record(db: Store, run_id: int, *, with_data: bool = True) -> Any:
+    with db.session() as s:
+        run = _get(s, run_id)
+        if run.status in ("created", "running"):
+            raise HTTPException(
+                409, f"Run {run_id} is {run.status}; its report comes when it ends."
+            )
+        return load_record(s, run, with_data=with_data)
+
+
+@router.get("/{run_id}/report")
+def report(run_id: Id, _: Reader, db: StoreDep) -> dict[str, Any]:
+    """The Table 3 style table, configuration, events and figures, as JSON."""
+    return report_json(_record(db, run_id, with_data=False))
+
+
+@router.get("/{run_id}/report.html", response_class=HTMLResponse)
+def report_page(run_id: Id, _: Reader, db: StoreDep, download: bool = False) -> HTMLResponse:
+    """The printable report; `download=true` gives a self-contained file (plotly.js inside)."""
+    record = _record(db, run_id)
+    html = report_html(record, "inline" if download else "/static/plotly.min.js")
+    headers = (
+        {"Content-Disposition": f'attachment; filename="run-{run_id}-report.html"'}
+        if download
+        else {}
+    )
+    return HTMLResponse(html, headers=headers)
+
+
+@router.get("/{run_id}/export.csv")
+def export_csv(run_id: Id, _: Reader, db: StoreDep) -> Response:
+    record = _record(db, run_id)
+    return Response(
+        to_csv(record),
+        media_type="text/csv",
+        headers={"Content-Disposition": f'attachment; filename="run-{run_id}.csv"'},
+    )
+
+
+@router.get("/{run_id}/export.mf4")
+def export_mf4(run_id: Id, _: Reader, db: StoreDep) -> Response:
+    """ASAM MDF 4 (asammdf): every channel with its unit; run, plan, vehicle, SHA-256 inside."""
+    record = _record(db, run_id)
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / f"run-{run_id}.mf4"
+        to_mdf4(record, path)
+        content = path.read_bytes()
+    return Response(
+        content,
+        media_type="application/octet-stream",
+        headers={"Content-Disposition": f'attachment; filename="run-{run_id}.mf4"'},
+    )

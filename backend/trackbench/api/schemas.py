@@ -1,0 +1,189 @@
+"""Request and response bodies. Physical checks (plans, vehicles, roads, limits) stay in the
+physics and worker modules; these models check shape, and ranges the API alone knows."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+ID_MAX = 2**63 - 1  # SQLite's INTEGER
+Role = Literal["technician", "manager", "admin"]
+NAME = r"^[A-Za-z0-9][A-Za-z0-9 ._-]{0,63}$"
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class LoginIn(Strict):
+    username: str = Field(min_length=1, max_length=64)
+    password: str = Field(min_length=1, max_length=1024)
+
+
+class LoginOut(BaseModel):
+    access_token: str
+    token_type: Literal["bearer"] = "bearer"
+    username: str
+    role: str
+    expires_at: datetime
+
+
+class Me(BaseModel):
+    username: str
+    role: str
+    via: str
+    rights: list[str]
+
+
+class UserIn(Strict):
+    username: str = Field(pattern=r"^[a-z][a-z0-9_.-]{1,63}$")
+    password: str = Field(min_length=12, max_length=1024)
+    role: Role
+
+
+class UserPatch(Strict):
+    role: Role | None = None
+    active: bool | None = None
+    password: str | None = Field(None, min_length=12, max_length=1024)
+
+
+class UserOut(BaseModel):
+    id: int
+    username: str
+    role: str
+    active: bool
+    created_at: datetime
+
+
+class TokenIn(Strict):
+    name: str = Field(pattern=NAME)
+    role: Role
+
+
+class TokenOut(BaseModel):
+    id: int
+    name: str
+    role: str
+    created_at: datetime
+    last_used_at: datetime | None = None
+    revoked: bool = False
+    token: str | None = Field(None, description="the secret, shown once at creation")
+
+
+class LimitChange(Strict):
+    warning: float | None = None
+    critical: float | None = None
+    delay_s: float | None = Field(None, ge=0, le=60)
+
+
+class LimitsIn(Strict):
+    limits: dict[str, LimitChange]
+
+
+class VehicleIn(Strict):
+    name: str = Field(pattern=NAME)
+    parameters: dict[str, Any] = Field(
+        default_factory=dict, description="overrides of the paper's Table 1 vehicle"
+    )
+
+
+class VehicleOut(BaseModel):
+    id: int
+    name: str
+    version: int
+    parameters: dict[str, Any]
+    created_by: str
+    created_at: datetime
+
+
+class PlanIn(Strict):
+    name: str = Field(pattern=NAME)
+    steps: list[dict[str, Any]] = Field(min_length=1, max_length=1000)
+
+
+class PlanOut(BaseModel):
+    id: int
+    name: str
+    builtin: bool
+    body: dict[str, Any]
+    stops: int
+
+
+class InlinePlan(Strict):
+    name: str = Field("custom", pattern=NAME)
+    steps: list[dict[str, Any]] = Field(min_length=1, max_length=1000)
+
+
+class RunIn(Strict):
+    plan: str | InlinePlan = Field(
+        "paper", description="a stored plan's name, or a plan given inline"
+    )
+    stops: list[int] | None = Field(
+        None, min_length=1, max_length=1000, description="run only these stops (from 1)"
+    )
+    bench_id: int | None = Field(None, ge=1, le=ID_MAX, description="default: the first bench")
+    vehicle_id: int | None = Field(
+        None, ge=1, le=ID_MAX, description="a vehicle version; default: the newest"
+    )
+    variant: Literal["a", "b", "c", "d"] = "d"
+    period_s: float = Field(0.001, ge=1e-4, le=1e-2)
+    link_timeout_s: float = Field(
+        0.02, ge=2e-4, le=1.0, description="bench frames missing this long: safe state"
+    )
+    dry_run: bool = False
+
+
+class Progress(BaseModel):
+    step: int
+    steps: int
+    step_kind: str | None = None
+    elapsed_s: float
+    remaining_s: float | None
+
+
+class RunOut(BaseModel):
+    id: int
+    kind: str
+    status: str
+    bench_id: int
+    vehicle_id: int
+    plan_name: str
+    roads: list[str]
+    operator: str
+    created_at: datetime
+    started_at: datetime | None
+    ended_at: datetime | None
+    samples: int
+    verdict: str | None
+    outcome_detail: str
+    settings: dict[str, Any]
+    progress: Progress | None = None
+
+
+class RunList(BaseModel):
+    items: list[RunOut]
+    total: int
+    limit: int
+    offset: int
+
+
+class RunDetail(RunOut):
+    plan: dict[str, Any]
+    results: list[Any]
+    summary: dict[str, Any]
+
+
+class EventOut(BaseModel):
+    t_s: float
+    kind: str
+    cause: str
+    detail: str
+    value: float | None
+
+
+class StopOrder(BaseModel):
+    run_id: int | None
+    status: str
+    detail: str

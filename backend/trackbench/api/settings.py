@@ -1,0 +1,63 @@
+"""All service settings in one pydantic-settings class (environment variables TRACKBENCH_*).
+
+Outside development the service refuses settings that would be unsafe on a lab network: session
+cookies without `Secure`, or a weak first admin password.
+"""
+
+from __future__ import annotations
+
+import ipaddress
+from pathlib import Path
+from typing import Literal
+
+from pydantic import Field, SecretStr, model_validator
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+MIN_PASSWORD_LENGTH = 12  # assumption: NIST SP 800-63B asks at least 8; a shared lab account more
+
+
+class Settings(BaseSettings):
+    model_config = SettingsConfigDict(env_prefix="TRACKBENCH_", extra="forbid")
+
+    environment: Literal["development", "production"] = "development"
+    data_dir: Path = Field(Path("data"), description="database file, exports")
+    host: str = "127.0.0.1"
+    port: int = Field(8000, ge=1, le=65535)
+    bus: str | None = Field(
+        None, description="the bench's bus (key=value,… or JSON); unset: start the embedded twin"
+    )
+    axle: Literal["rigid", "independent"] = "rigid"
+    database_url: str | None = Field(None, description="SQLAlchemy URL; default SQLite in data_dir")
+    admin_password: SecretStr | None = Field(
+        None, description="the first admin's password; generated and printed once if unset"
+    )
+    session_hours: float = Field(12.0, gt=0, le=24 * 30)  # one lab shift, assumption
+    cookie_secure: bool = False
+
+    @model_validator(mode="after")
+    def _safe(self) -> Settings:
+        password = self.admin_password.get_secret_value() if self.admin_password else None
+        if password is not None and len(password) < MIN_PASSWORD_LENGTH:
+            raise ValueError(f"admin_password: at least {MIN_PASSWORD_LENGTH} characters")
+        if self.environment != "development":
+            if not self.cookie_secure:
+                raise ValueError("cookie_secure: must be true outside development (HTTPS only)")
+        elif not _loopback(self.host):
+            raise ValueError(
+                f"host: development binds loopback only, got {self.host!r}; "
+                "set environment=production (behind HTTPS) to serve a network"
+            )
+        return self
+
+    @property
+    def url(self) -> str:
+        return self.database_url or f"sqlite:///{self.data_dir.resolve() / 'trackbench.db'}"
+
+
+def _loopback(host: str) -> bool:
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False

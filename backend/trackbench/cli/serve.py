@@ -1,0 +1,73 @@
+"""`trackbench serve [--host H] [--port P] [--data-dir D]`: the service, twin included.
+
+Settings come from TRACKBENCH_* environment variables (api/settings.py); the options here
+override them. Prints where to go and, on the very first start, the admin's generated password.
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import uvicorn
+from fastapi import FastAPI
+from pydantic import ValidationError
+
+from trackbench.api.app import create_app
+from trackbench.api.settings import Settings
+from trackbench.cli.errors import UsageError
+
+
+def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
+    serve = commands.add_parser("serve", help="the REST API, dashboard and (by default) the twin")
+    serve.add_argument("--host", help="bind address (default 127.0.0.1)")
+    serve.add_argument("--port", type=int, help="port (default 8000)")
+    serve.add_argument("--data-dir", type=Path, help="database and files (default ./data)")
+    serve.add_argument("--bus", help="the bench's bus instead of the embedded twin")
+    serve.set_defaults(func=run_serve, prog=serve.prog)
+
+
+def settings_from(args: argparse.Namespace) -> Settings:
+    given = {
+        key: value
+        for key, value in (
+            ("host", args.host),
+            ("port", args.port),
+            ("data_dir", args.data_dir),
+            ("bus", args.bus),
+        )
+        if value is not None
+    }
+    try:
+        return Settings(**given)
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        where = ".".join(str(p) for p in first["loc"]) or "settings"
+        raise UsageError(f"{where}: {first['msg']}") from None
+
+
+def _announce(settings: Settings) -> Callable[[FastAPI], None]:
+    def announce(app: FastAPI) -> None:
+        url = f"http://{settings.host}:{settings.port}"
+        print(f"TrackBench on {url}  (API: {url}/docs; data: {settings.data_dir.resolve()})")
+        password = app.state.first_admin_password
+        if password:
+            print(f"first start: user admin, password {password}  (shown once, stored hashed)")
+        if app.state.interrupted:
+            print(f"runs marked interrupted: {app.state.interrupted}")
+        sys.stdout.flush()
+        gc.collect()
+        gc.freeze()  # the startup heap is never garbage: full collections skip it, pause less
+
+    return announce
+
+
+def run_serve(args: argparse.Namespace) -> int:
+    settings = settings_from(args)
+    app = create_app(settings, _announce(settings))
+    uvicorn.run(app, host=settings.host, port=settings.port, log_level="warning")
+    return 0

@@ -1,0 +1,443 @@
+"""The run lifecycle: launch a worker, store what it streams, publish it live, analyse the end.
+
+One thread per running run takes the worker's messages (a chunk of 50 samples with the events
+since the last one, then the summary). It appends the samples to the store once a second of them
+is collected — one transaction with the events and the progress, so a crash of the API or of the
+worker loses at most that last second — and publishes a decimated live frame per chunk. When the
+worker ends, the run's stops are analysed (E per channel against the reference vehicle) and the
+result, the verdict and the loop and bus figures are stored with the run.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import threading
+import time
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from typing import Any
+
+import numpy as np
+
+from trackbench.analysis.decimate import minmax
+from trackbench.analysis.reference import reference_stop
+from trackbench.analysis.stops import BRAKE_COMMANDS, TABLE3, StopResult, analyse_run, compare_stop
+from trackbench.bench.bus import BusConfig
+from trackbench.bench.errors import BenchError
+from trackbench.loadsim.plant import Bench
+from trackbench.physics.brakes import BrakeSystem
+from trackbench.physics.contract import parse_vehicle
+from trackbench.service.live import LiveHub
+from trackbench.service.monitor import BenchMonitor, send_estop
+from trackbench.service.progress import remaining_s, step_estimates_s
+from trackbench.store.db import Store
+from trackbench.store.models import BenchRow, EventRow, Run, VehicleVersion
+from trackbench.store.queries import append_chunk
+from trackbench.worker.loop import LINK_TIMEOUT_S, Event, LoopSettings
+from trackbench.worker.plan import Plan, parse_plan
+from trackbench.worker.recorder import COLUMN
+from trackbench.worker.run import BenchRun
+from trackbench.worker.safety import default_limits, with_overrides
+
+log = logging.getLogger(__name__)
+
+STORE_SAMPLES = 1000  # one stored chunk per second at 1 kHz (issue 5: "one array per second")
+LIVE_POINTS = 2  # per channel per live frame: the chunk's min and max, in order (decimate.py)
+LIVE_E_EVERY_S = 1.0  # the current stop's E is recomputed this often (it costs ~10 ms)
+#: what the live view plots (issue 6 item 3)
+LIVE_CHANNELS = (
+    "speed_rpm_left",
+    "speed_rpm_right",
+    "target_rpm_left",
+    "target_rpm_right",
+    "brake_torque_nm_left",
+    "brake_torque_nm_right",
+    "chamber_torque_nm",
+    "transfer_torque_nm",
+    "radius_m",
+    "line_pressure_mpa_left",
+    "line_pressure_mpa_right",
+)
+_LIVE_COLUMNS = [COLUMN[name] for name in LIVE_CHANNELS]
+
+
+class BusyError(Exception):
+    """The bench already runs another run."""
+
+
+def run_settings(run: Run, bench: BenchRow, vehicle: VehicleVersion) -> LoopSettings:
+    """The loop's settings from what the run was created with (all validated at creation)."""
+    rig = Bench()
+    limits = with_overrides(default_limits(rig), bench.limits) if bench.limits else None
+    return LoopSettings(
+        vehicle=parse_vehicle(vehicle.parameters),
+        bench=rig,
+        variant=run.settings.get("variant", "d"),
+        axle=bench.axle,  # type: ignore[arg-type]
+        period_s=float(run.settings.get("period_s", 0.001)),
+        link_timeout_s=float(run.settings.get("link_timeout_s", LINK_TIMEOUT_S)),
+        limits=limits,
+    )
+
+
+def _event_json(e: Event) -> dict[str, Any]:
+    value = e.value if e.value is None or math.isfinite(e.value) else None
+    return {
+        "t_s": round(e.t_s, 4),
+        "kind": e.kind,
+        "cause": e.cause,
+        "detail": e.detail,
+        "value": value,
+    }
+
+
+def _finite_list(values: np.ndarray) -> list[float | None]:
+    return [float(v) if math.isfinite(v) else None for v in values]
+
+
+def stop_json(s: StopResult) -> dict[str, Any]:
+    """One stop's row of the Table 3 style table (the same as `trackbench run --json`)."""
+    return {
+        "road": s.road,
+        "pressure_mpa": s.pressure_mpa,
+        "e_max": s.e_max,
+        "rms_error": s.rms_error,
+        "verdict": s.verdict,
+        "limit": s.limit,
+        "table3": TABLE3.get(s.road),
+        "notes": {k: c.note for k, c in s.channels.items() if c.note},
+    }
+
+
+@dataclass
+class Active:
+    """A run in progress, as its thread knows it."""
+
+    run_id: int
+    bench_id: int | None
+    worker: BenchRun
+    plan: Plan
+    settings: LoopSettings
+    estimates: list[float]
+    started: float = field(default_factory=time.monotonic)
+    step_index: int = -1
+    step_started_s: float = 0.0
+    t_s: float = 0.0
+    samples: int = 0
+    pending: list[np.ndarray] = field(default_factory=list)
+    blocks: list[np.ndarray] = field(default_factory=list)
+    events: list[Event] = field(default_factory=list)
+    unstored: list[Event] = field(default_factory=list)
+    seq: int = 0
+    stop_first: int | None = None  # sample where the current brake step began
+    live_e: dict[str, float | None] = field(default_factory=dict)
+    live_e_at: float = 0.0
+    ordered: str = ""  # estop / abort, once ordered
+
+    def progress(self) -> dict[str, Any]:
+        n = len(self.plan.steps)
+        index = min(self.step_index, n - 1)
+        elapsed_in_step = self.t_s - self.step_started_s
+        return {
+            "step": index + 1,
+            "steps": n,
+            "step_kind": self.plan.steps[index].kind if index >= 0 else None,
+            "elapsed_s": round(self.t_s, 3),
+            "remaining_s": round(remaining_s(self.estimates, index, elapsed_in_step), 1),
+        }
+
+
+class RunManager:
+    """Launches runs, follows them to their end; one run per bench at a time."""
+
+    def __init__(self, store: Store, live: LiveHub, monitors: dict[int, BenchMonitor]) -> None:
+        self.store, self.live, self.monitors = store, live, monitors
+        self._lock = threading.Lock()
+        self._active: dict[int, Active] = {}
+        self._threads: dict[int, threading.Thread] = {}
+
+    # -- queries --------------------------------------------------------------------------
+    def active(self, run_id: int) -> Active | None:
+        return self._active.get(run_id)
+
+    def bench_run(self, bench_id: int) -> int | None:
+        with self._lock:
+            for a in self._active.values():
+                if a.bench_id == bench_id:
+                    return a.run_id
+        return None
+
+    # -- control --------------------------------------------------------------------------
+    def launch(self, run_id: int) -> None:
+        """Start the run's worker; Busy if its bench holds another run, ValueError if the run
+        is not in the "created" state."""
+        with self.store.session() as s:
+            run = s.get(Run, run_id)
+            if run is None:
+                raise KeyError(run_id)
+            if run.status != "created":
+                raise ValueError(f"run {run_id} is {run.status}; only a created run can start")
+            bench = s.get(BenchRow, run.bench_id)
+            vehicle = s.get(VehicleVersion, run.vehicle_id)
+            assert bench is not None and vehicle is not None
+            dry = run.kind == "dry_run"
+            plan = parse_plan(run.plan, run.plan_name)
+            settings = run_settings(run, bench, vehicle)
+            bench_id = None if dry else bench.id
+            with self._lock:
+                if bench_id is not None and any(
+                    a.bench_id == bench_id for a in self._active.values()
+                ):
+                    holder = next(a.run_id for a in self._active.values() if a.bench_id == bench_id)
+                    raise BusyError(f"bench {bench.name} is running run {holder}; abort it or wait")
+                monitor = self.monitors.get(bench.id)
+                config = (
+                    None if dry else (monitor.config if monitor else BusConfig.parse(bench.bus))
+                )
+                if monitor is not None and not dry:
+                    monitor.busy.set()
+                worker = BenchRun(plan, settings, config)
+                active = Active(
+                    run_id,
+                    bench_id,
+                    worker,
+                    plan,
+                    settings,
+                    step_estimates_s(plan, settings.vehicle, BrakeSystem(), settings.bench),
+                )
+                self._active[run_id] = active
+            run.status, run.started_at = "running", datetime.now(UTC)
+            run.steps_total = len(plan.steps)
+        thread = threading.Thread(
+            target=self._follow, args=(active,), name=f"run-{run_id}", daemon=True
+        )
+        self._threads[run_id] = thread
+        thread.start()
+
+    def stop(self, run_id: int, order: str) -> bool:
+        """Order a running run into its safe state (`estop` or `abort`); False if not running."""
+        active = self._active.get(run_id)
+        if active is None:
+            return False
+        active.ordered = active.ordered or order
+        if order == "estop":
+            active.worker.estop()
+            monitor = self.monitors.get(active.bench_id) if active.bench_id else None
+            if monitor is not None:
+                send_estop(monitor.config)  # and straight to the bench, should the worker hang
+        else:
+            active.worker.abort()
+        return True
+
+    def estop_bench(self, bench_id: int) -> tuple[int | None, str]:
+        """E-stop whatever runs on the bench, and tell the bench itself; (run id, problem)."""
+        run_id = self.bench_run(bench_id)
+        if run_id is not None:
+            self._active[run_id].worker.estop()
+        monitor = self.monitors.get(bench_id)
+        problem = send_estop(monitor.config) if monitor else "the bench has no bus configured"
+        return run_id, problem
+
+    def shutdown(self, timeout_s: float = 30.0) -> None:
+        """Abort every run and wait for its safe state and its last chunk to be stored."""
+        for run_id in list(self._active):
+            self.stop(run_id, "abort")
+        end = time.monotonic() + timeout_s
+        for thread in list(self._threads.values()):
+            thread.join(max(end - time.monotonic(), 0.1))
+
+    # -- following a run (its own thread) -------------------------------------------------
+    def _follow(self, a: Active) -> None:
+        summary: dict[str, Any] | None = None
+        failure = ""
+        try:
+            while summary is None:
+                try:
+                    message = a.worker.next(0.5)
+                except BenchError as exc:
+                    failure = str(exc)
+                    break
+                if message is None:
+                    self._report_bench(a, seen=False)
+                    continue
+                kind = message[0]
+                if kind == "chunk":
+                    self._take_chunk(a, message[1], message[2])
+                elif kind == "error":
+                    failure = str(message[1])
+                    break
+                else:
+                    summary = message[1]
+        except Exception as exc:  # never leave a run "running" because of a bug here
+            log.exception("following run %s failed", a.run_id)
+            failure = f"the service failed while following the run: {exc}"
+        finally:
+            a.worker.close()
+            self._finish(a, summary, failure)
+
+    def _report_bench(self, a: Active, *, seen: bool) -> None:
+        monitor = self.monitors.get(a.bench_id) if a.bench_id else None
+        if monitor is not None:
+            monitor.from_run(a.run_id, seen=seen)
+
+    def _take_chunk(self, a: Active, rows: np.ndarray, events: list[Event]) -> None:
+        first = a.samples
+        a.samples += len(rows)
+        a.pending.append(rows)
+        a.blocks.append(rows)
+        a.events += events
+        a.unstored += events
+        a.t_s = float(rows[-1, COLUMN["t_s"]])
+        for e in events:
+            if e.kind == "step":
+                a.step_index = int(rows[-1, COLUMN["step"]])
+                a.step_started_s = e.t_s
+        self._track_stop(a, rows, first)
+        if sum(len(p) for p in a.pending) >= STORE_SAMPLES:
+            self._store_pending(a)
+        self._report_bench(a, seen=True)
+        self.live.publish(a.run_id, self._frame(a, rows, events))
+
+    def _track_stop(self, a: Active, rows: np.ndarray, first: int) -> None:
+        """Where the current brake step's samples began, and its E so far every second."""
+        steps = rows[:, COLUMN["step"]]
+        index = int(steps[-1])
+        braking = 0 <= index < len(a.plan.steps) and a.plan.steps[index].kind == "brake"
+        model_on = np.isfinite(rows[:, COLUMN["target_rpm_left"]])
+        if not braking or not model_on.any():
+            a.stop_first = None
+            return
+        if a.stop_first is None:
+            a.stop_first = first + int(np.argmax(model_on & (steps == index)))
+            a.live_e = {}
+        if a.t_s - a.live_e_at >= LIVE_E_EVERY_S:
+            a.live_e_at = a.t_s
+            a.live_e = self._stop_error(a, a.plan.steps[index])
+
+    def _stop_error(self, a: Active, step: Any) -> dict[str, float | None]:
+        data = np.concatenate(a.blocks)
+        first = a.stop_first or 0
+        rows = data[first:]
+        rows = rows[np.isfinite(rows[:, COLUMN["target_rpm_left"]])]
+        if len(rows) < 128:
+            return {}
+        speeds = rows[0, [COLUMN["speed_rpm_left"], COLUMN["speed_rpm_right"]]]
+        commands = rows[:, [COLUMN[name] for name in BRAKE_COMMANDS]]
+        reference = reference_stop(
+            a.settings, step.road, step.pressure_mpa, float(speeds.mean()), commands
+        )
+        result = compare_stop(rows, 0, len(rows), reference, a.settings.period_s, a.settings.axle)
+        return result.e_max
+
+    def _frame(self, a: Active, rows: np.ndarray, events: list[Event]) -> dict[str, Any]:
+        reduced = minmax(rows, _LIVE_COLUMNS, LIVE_POINTS)
+        return {
+            "type": "frame",
+            "run_id": a.run_id,
+            "t_s": _finite_list(reduced[:, 0]),
+            "channels": {
+                name: _finite_list(reduced[:, k + 1]) for k, name in enumerate(LIVE_CHANNELS)
+            },
+            "e": a.live_e,
+            "progress": a.progress(),
+            "events": [_event_json(e) for e in events],
+        }
+
+    def _store_pending(self, a: Active, *, run_fields: dict[str, Any] | None = None) -> None:
+        rows = np.concatenate(a.pending) if a.pending else None
+        with self.store.session() as s:
+            if rows is not None and len(rows):
+                append_chunk(s, a.run_id, a.seq, rows)
+                a.seq += 1
+            for e in a.unstored:
+                s.add(
+                    EventRow(
+                        run_id=a.run_id,
+                        t_s=e.t_s,
+                        kind=e.kind,
+                        cause=e.cause,
+                        detail=e.detail,
+                        value=e.value,
+                    )
+                )
+            run = s.get(Run, a.run_id)
+            assert run is not None
+            run.step_index = a.step_index
+            for key, value in (run_fields or {}).items():
+                setattr(run, key, value)
+        a.pending, a.unstored = [], []
+
+    def _finish(self, a: Active, summary: dict[str, Any] | None, failure: str) -> None:
+        fields: dict[str, Any] = {"ended_at": datetime.now(UTC)}
+        try:
+            if summary is None:
+                fields |= {"status": "failed", "outcome_detail": failure}
+                a.unstored.append(Event(a.t_s, "service", "worker_failed", failure))
+            else:
+                a.unstored += [e for e in summary["events"] if e not in a.events]
+                results = self._analyse(a, summary)
+                verdicts = [r["verdict"] for r in results]
+                passed = (
+                    summary["outcome"] == "completed"
+                    and bool(verdicts)
+                    and all(v == "pass" for v in verdicts)
+                )
+                end = [e for e in summary["events"] if e.kind == "end"]
+                fields |= {
+                    "status": summary["outcome"],
+                    "results": results,
+                    "verdict": "pass" if passed else "fail",
+                    "summary": self._figures(summary),
+                    "outcome_detail": end[-1].detail if end else "",
+                }
+            self._store_pending(a, run_fields=fields)
+        except Exception:
+            log.exception("storing the end of run %s failed", a.run_id)
+            with self.store.session() as s:
+                run = s.get(Run, a.run_id)
+                if run is not None:
+                    run.status, run.ended_at = "failed", fields["ended_at"]
+        finally:
+            with self._lock:
+                self._active.pop(a.run_id, None)
+                self._threads.pop(a.run_id, None)
+            monitor = self.monitors.get(a.bench_id) if a.bench_id else None
+            if monitor is not None:
+                monitor.from_run(None, seen=False, state=monitor.status.state)
+                monitor.busy.clear()
+            self.live.publish(
+                a.run_id,
+                {
+                    "type": "end",
+                    "run_id": a.run_id,
+                    "status": fields.get("status"),
+                    "verdict": fields.get("verdict"),
+                    "results": fields.get("results", []),
+                },
+            )
+
+    def _analyse(self, a: Active, summary: dict[str, Any]) -> list[dict[str, Any]]:
+        if not a.blocks:
+            return []
+        data = np.concatenate(a.blocks)
+        return [stop_json(s) for s in analyse_run(data, summary["stops"], a.settings)]
+
+    @staticmethod
+    def _figures(summary: dict[str, Any]) -> dict[str, Any]:
+        pacing = summary.get("pacing")
+        load, fps = summary.get("bus_load"), summary.get("frames_per_s")
+        return {
+            "loop": {
+                "period_p50_us": pacing.period_p50_us if pacing else None,
+                "period_p99_us": pacing.period_p99_us if pacing else None,
+                "period_error_p99_us": pacing.period_error_p99_us if pacing else None,
+                "deadline_misses": pacing.deadline_misses if pacing else None,
+                "periods": pacing.periods if pacing else None,
+            },
+            "bus": {
+                "load": load if load is not None and math.isfinite(load) else None,
+                "frames_per_s": fps if fps is not None and math.isfinite(fps) else None,
+                "rejected": summary.get("rejected", {}),
+            },
+        }

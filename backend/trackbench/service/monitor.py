@@ -1,0 +1,138 @@
+"""The bench's status while no run holds it, and the service's own e-stop path to the bench.
+
+Between runs a thread opens the bus once a second for a short look (`PROBE_S`): a bench that
+sends is connected; BENCH_STATUS gives its state and faults, HEARTBEAT_BENCH its liveness. During
+a run the worker owns the loop and the run manager reports for it (`from_run`). Decoding the
+whole bus all the time would cost the loop CPU on a 2-core machine; a 10 % duty look does not.
+
+`send_estop` puts ESTOP_WORKER (EStopCommand 1) on the bus directly, so an e-stop reaches the
+bench even when no worker runs or the worker is hung. The bench keeps it latched until the next
+run's worker clears it.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+from trackbench.bench.bus import BusConfig, open_bus
+from trackbench.bench.client import BenchClient
+from trackbench.bench.errors import BenchError
+
+PROBE_S = 0.1  # long enough for 10 BENCH_STATUS frames (10 ms cycle) and a heartbeat
+PROBE_EVERY_S = 1.0
+STATES = ("init", "ready", "running", "safe_torque_off", "fault")  # the DBC's BenchState table
+FAULTS = (
+    "FaultWatchdog",
+    "FaultEStop",
+    "FaultDriveLeft",
+    "FaultDriveRight",
+    "FaultSensor",
+    "FaultOverTemp",
+)
+ESTOP_REPEATS = 3  # a lost frame must not lose the e-stop
+
+
+@dataclass
+class BenchStatus:
+    connected: bool = False
+    state: str = "unknown"
+    faults: list[str] = field(default_factory=list)
+    last_seen: float | None = None  # time.time() of the last frame from the bench
+    current_run_id: int | None = None
+    detail: str = ""
+
+    def as_json(self) -> dict[str, Any]:
+        age = None if self.last_seen is None else max(time.time() - self.last_seen, 0.0)
+        return {
+            "connected": self.connected,
+            "state": self.state,
+            "faults": self.faults,
+            "heartbeat_age_s": age,
+            "current_run_id": self.current_run_id,
+            "detail": self.detail,
+        }
+
+
+def probe(config: BusConfig, window_s: float = PROBE_S) -> BenchStatus:
+    """Listen to the bench for `window_s`."""
+    try:
+        bus = open_bus(config)
+    except BenchError as exc:
+        return BenchStatus(detail=str(exc))
+    try:
+        client = BenchClient(bus)
+        end = time.perf_counter() + window_s
+        while time.perf_counter() < end:
+            client.poll()
+            time.sleep(0.005)
+    except BenchError as exc:
+        return BenchStatus(detail=str(exc))
+    finally:
+        bus.shutdown()
+    if not client.seen:
+        return BenchStatus(detail="no frame from the bench")
+    latest = client.latest
+    state = int(latest.get("BenchState", -1))
+    return BenchStatus(
+        connected="HEARTBEAT_BENCH" in client.seen or "BENCH_STATUS" in client.seen,
+        state=STATES[state] if 0 <= state < len(STATES) else "unknown",
+        faults=[name for name in FAULTS if latest.get(name)],
+        last_seen=time.time(),
+    )
+
+
+def send_estop(config: BusConfig) -> str:
+    """ESTOP_WORKER to the bench; returns "" or why it could not be sent."""
+    try:
+        bus = open_bus(config)
+    except BenchError as exc:
+        return str(exc)
+    try:
+        client = BenchClient(bus)
+        for _ in range(ESTOP_REPEATS):
+            client.send("ESTOP_WORKER", {"EStopCommand": 1, "EStopCause": 1})
+        return ""
+    except BenchError as exc:
+        return str(exc)
+    finally:
+        bus.shutdown()
+
+
+class BenchMonitor:
+    """One bench's status, probed between runs by a daemon thread."""
+
+    def __init__(self, bench_id: int, config: BusConfig) -> None:
+        self.bench_id, self.config = bench_id, config
+        self.status = BenchStatus()
+        self.busy = threading.Event()  # a run holds the bench
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name=f"bench-{bench_id}", daemon=True)
+
+    def start(self) -> BenchMonitor:
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(5.0)
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            if not self.busy.is_set():
+                status = probe(self.config)
+                if not self.busy.is_set():  # a run may have begun while we looked
+                    self.status = status
+            self._stop.wait(PROBE_EVERY_S)
+
+    def from_run(self, run_id: int | None, *, seen: bool, state: str = "running") -> None:
+        """The run manager's report while it holds the bench."""
+        self.status = BenchStatus(
+            connected=seen or self.status.connected,
+            state=state,
+            faults=self.status.faults,
+            last_seen=time.time() if seen else self.status.last_seen,
+            current_run_id=run_id,
+        )

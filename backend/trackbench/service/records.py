@@ -1,0 +1,55 @@
+"""A stored run as the analysis modules read it (analysis.record.RunRecord)."""
+
+from __future__ import annotations
+
+from datetime import datetime
+
+import numpy as np
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from trackbench.analysis.record import RunRecord
+from trackbench.store.models import BenchRow, EventRow, Run, VehicleVersion
+from trackbench.store.samples import read_samples
+from trackbench.worker.recorder import CHANNELS
+
+
+def _iso(at: datetime | None) -> str | None:
+    return at.isoformat() if at is not None else None
+
+
+def events_of(session: Session, run_id: int) -> list[dict[str, object]]:
+    rows = session.scalars(
+        select(EventRow).where(EventRow.run_id == run_id).order_by(EventRow.t_s, EventRow.id)
+    )
+    return [
+        {"t_s": e.t_s, "kind": e.kind, "cause": e.cause, "detail": e.detail, "value": e.value}
+        for e in rows
+    ]
+
+
+def load_record(session: Session, run: Run, *, with_data: bool = True) -> RunRecord:
+    bench = session.get(BenchRow, run.bench_id)
+    vehicle = session.get(VehicleVersion, run.vehicle_id)
+    data = read_samples(session, run.id) if with_data else np.empty((0, len(CHANNELS)))
+    return RunRecord(
+        run_id=run.id,
+        plan_name=run.plan_name,
+        plan=run.plan,
+        vehicle={
+            "name": vehicle.name if vehicle else "?",
+            "version": vehicle.version if vehicle else 0,
+            "parameters": vehicle.parameters if vehicle else {},
+        },
+        bench={"name": bench.name if bench else "?", "axle": bench.axle if bench else "?"},
+        settings={**run.settings, "kind": run.kind},
+        status=run.status,
+        operator=run.operator,
+        created_at=run.created_at.isoformat(),
+        started_at=_iso(run.started_at),
+        ended_at=_iso(run.ended_at),
+        results=run.results or [],
+        events=events_of(session, run.id),
+        summary=run.summary or {},
+        data=data,
+    )

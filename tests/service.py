@@ -1,0 +1,151 @@
+"""A real `trackbench serve` process for tests: its own data directory, a free port, the
+embedded twin; `client()` is an httpx client logged in as a given user."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import httpx
+
+TRACKBENCH = Path(sys.executable).with_name("trackbench")
+ADMIN_PASSWORD = "admin-password-for-tests"
+PASSWORDS = {"admin": ADMIN_PASSWORD, "tech": "technician-password", "boss": "manager-password1"}
+START_TIMEOUT_S = 60.0  # a loaded 2-core machine starts the twin slowly
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+class Service:
+    """`start()` runs the service until `stop()` (SIGTERM, clean) or `kill()` (SIGKILL)."""
+
+    def __init__(self, data_dir: Path) -> None:
+        self.data_dir = data_dir
+        self.port = free_port()
+        self.url = f"http://127.0.0.1:{self.port}"
+        self.proc: subprocess.Popen[str] | None = None
+        self._log = tempfile.TemporaryFile("w+")  # noqa: SIM115 (lives as long as the service)
+
+    def start(self) -> Service:
+        env = {**os.environ, "TRACKBENCH_ADMIN_PASSWORD": ADMIN_PASSWORD}
+        self.proc = subprocess.Popen(
+            [str(TRACKBENCH), "serve", "--port", str(self.port), "--data-dir", str(self.data_dir)],
+            stdout=self._log,
+            stderr=subprocess.STDOUT,
+            text=True,
+            env=env,
+        )
+        deadline = time.monotonic() + START_TIMEOUT_S
+        while time.monotonic() < deadline:
+            if self.proc.poll() is not None:
+                raise RuntimeError(f"the service exited: {self.output()}")
+            try:
+                if httpx.get(f"{self.url}/api/v1/health", timeout=1.0).status_code == 200:
+                    return self
+            except httpx.HTTPError:
+                pass
+            time.sleep(0.2)
+        raise RuntimeError(f"the service did not start: {self.output()}")
+
+    def output(self) -> str:
+        self._log.seek(0)
+        return self._log.read()
+
+    def client(self, user: str | None = "admin") -> httpx.Client:
+        """A client logged in as `user` (bearer token); None: no credentials."""
+        client = httpx.Client(base_url=self.url, timeout=30.0)
+        if user is not None:
+            token = self.login(user)
+            client.headers["Authorization"] = f"Bearer {token}"
+        return client
+
+    def login(self, user: str) -> str:
+        r = httpx.post(
+            f"{self.url}/api/v1/auth/login",
+            json={"username": user, "password": PASSWORDS[user]},
+            timeout=30.0,
+        )
+        r.raise_for_status()
+        return str(r.json()["access_token"])
+
+    def add_users(self) -> None:
+        """tech (technician) and boss (manager), created by the admin."""
+        with self.client("admin") as admin:
+            for name, role in (("tech", "technician"), ("boss", "manager")):
+                r = admin.post(
+                    "/api/v1/users",
+                    json={"username": name, "password": PASSWORDS[name], "role": role},
+                )
+                assert r.status_code in (201, 409), r.text
+
+    def stop(self) -> None:
+        if self.proc is None or self.proc.poll() is not None:
+            return
+        children = descendants(self.proc.pid)
+        self.proc.send_signal(signal.SIGTERM)
+        try:
+            self.proc.wait(60)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+        _wait_gone(children)
+
+    def kill(self) -> None:
+        """SIGKILL, as a crash: the twin and the worker notice their parent is gone and end."""
+        assert self.proc is not None
+        children = descendants(self.proc.pid)
+        self.proc.kill()
+        self.proc.wait()
+        _wait_gone(children)
+
+    def close(self) -> None:
+        self.stop()
+        self._log.close()
+
+
+def descendants(pid: int) -> list[int]:
+    """Every process below `pid` (its children, theirs, …), from /proc."""
+    parents: dict[int, int] = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                stat = (entry / "stat").read_text()
+            except OSError:
+                continue
+            parents[int(entry.name)] = int(stat.rsplit(")", 1)[1].split()[1])
+    found, frontier = [], [pid]
+    while frontier:
+        parent = frontier.pop()
+        children = [p for p, pp in parents.items() if pp == parent]
+        found += children
+        frontier += children
+    return found
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+def _wait_gone(pids: list[int], timeout_s: float = 20.0) -> None:
+    """Wait for the service's processes to leave by themselves; fail if one stays."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and any(_alive(p) for p in pids):
+        time.sleep(0.1)
+    left = [p for p in pids if _alive(p)]
+    for p in left:
+        os.kill(p, signal.SIGKILL)
+    assert not left, f"processes outlived the service: {left}"
