@@ -1,6 +1,6 @@
 """The run lifecycle: launch a worker, store what it streams, publish it live, analyse the end.
 
-One thread per running run takes the worker's messages (a chunk of 50 samples with the events
+One thread per running run takes the worker's messages (a chunk of 40 samples with the events
 since the last one, then the summary). It appends the samples to the store once a second of them
 is collected — one transaction with the events and the progress, so a crash of the API or of the
 worker loses at most that last second — and publishes a decimated live frame per chunk. When the
@@ -12,8 +12,11 @@ from __future__ import annotations
 
 import logging
 import math
+import multiprocessing as mp
+import os
 import threading
 import time
+from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from typing import Any
@@ -35,7 +38,7 @@ from trackbench.store.db import Store
 from trackbench.store.models import BenchRow, EventRow, Run, VehicleVersion
 from trackbench.store.queries import append_chunk
 from trackbench.worker.loop import LINK_TIMEOUT_S, Event, LoopSettings
-from trackbench.worker.plan import Plan, parse_plan
+from trackbench.worker.plan import Plan, Step, parse_plan
 from trackbench.worker.recorder import COLUMN
 from trackbench.worker.run import BenchRun
 from trackbench.worker.safety import default_limits, with_overrides
@@ -44,7 +47,10 @@ log = logging.getLogger(__name__)
 
 STORE_SAMPLES = 1000  # one stored chunk per second at 1 kHz (issue 5: "one array per second")
 LIVE_POINTS = 2  # per channel per live frame: the chunk's min and max, in order (decimate.py)
-LIVE_E_EVERY_S = 1.0  # the current stop's E is recomputed this often (it costs ~10 ms)
+# the current stop's E is recomputed this often, in a process of its own: over a 8 s stop it
+# costs ≈ 0.2 s of CPU (the Hampel filter's window medians), which in the service's process
+# would hold the interpreter lock and stall the live stream
+LIVE_E_EVERY_S = 1.0
 #: what the live view plots (issue 6 item 3)
 LIVE_CHANNELS = (
     "speed_rpm_left",
@@ -60,6 +66,36 @@ LIVE_CHANNELS = (
     "line_pressure_mpa_right",
 )
 _LIVE_COLUMNS = [COLUMN[name] for name in LIVE_CHANNELS]
+
+
+ANALYSIS_NICENESS = 10  # the live E waits for spare CPU: the service and the bench come first
+
+
+def analysis_process() -> None:
+    """The live-E process: low priority, and gone when the service dies (a killed parent closes
+    nothing that would wake a pool worker)."""
+    os.nice(ANALYSIS_NICENESS)
+    parent = os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(0)
+
+    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
+
+
+def stop_error(settings: LoopSettings, step: Step, rows: np.ndarray) -> dict[str, float | None]:
+    """E_max so far of a stop whose samples (from its first brake period) are `rows`."""
+    rows = rows[np.isfinite(rows[:, COLUMN["target_rpm_left"]])]
+    if len(rows) < 128:
+        return {}
+    speeds = rows[0, [COLUMN["speed_rpm_left"], COLUMN["speed_rpm_right"]]]
+    commands = rows[:, [COLUMN[name] for name in BRAKE_COMMANDS]]
+    reference = reference_stop(
+        settings, step.road, step.pressure_mpa, float(speeds.mean()), commands
+    )
+    return compare_stop(rows, 0, len(rows), reference, settings.period_s, settings.axle).e_max
 
 
 class BusyError(Exception):
@@ -133,6 +169,7 @@ class Active:
     stop_first: int | None = None  # sample where the current brake step began
     live_e: dict[str, float | None] = field(default_factory=dict)
     live_e_at: float = 0.0
+    live_e_pending: bool = False
     ordered: str = ""  # estop / abort, once ordered
 
     def progress(self) -> dict[str, Any]:
@@ -149,13 +186,19 @@ class Active:
 
 
 class RunManager:
-    """Launches runs, follows them to their end; one run per bench at a time."""
+    """Launches runs, follows them to their end; one run per bench at a time.
+
+    A live frame's `wall_s` is the UNIX time its newest sample was handed on by the worker: a
+    client on the same clock measures the live latency as its receive time minus `wall_s`.
+    """
 
     def __init__(self, store: Store, live: LiveHub, monitors: dict[int, BenchMonitor]) -> None:
         self.store, self.live, self.monitors = store, live, monitors
         self._lock = threading.Lock()
         self._active: dict[int, Active] = {}
         self._threads: dict[int, threading.Thread] = {}
+        self._pool: ProcessPoolExecutor | None = None
+        self._analysis()
 
     # -- queries --------------------------------------------------------------------------
     def active(self, run_id: int) -> Active | None:
@@ -246,6 +289,8 @@ class RunManager:
         end = time.monotonic() + timeout_s
         for thread in list(self._threads.values()):
             thread.join(max(end - time.monotonic(), 0.1))
+        if self._pool is not None:
+            self._pool.shutdown(cancel_futures=True)
 
     # -- following a run (its own thread) -------------------------------------------------
     def _follow(self, a: Active) -> None:
@@ -263,7 +308,7 @@ class RunManager:
                     continue
                 kind = message[0]
                 if kind == "chunk":
-                    self._take_chunk(a, message[1], message[2])
+                    self._take_chunk(a, message[1], message[2], message[3])
                 elif kind == "error":
                     failure = str(message[1])
                     break
@@ -281,7 +326,7 @@ class RunManager:
         if monitor is not None:
             monitor.from_run(a.run_id, seen=seen)
 
-    def _take_chunk(self, a: Active, rows: np.ndarray, events: list[Event]) -> None:
+    def _take_chunk(self, a: Active, rows: np.ndarray, events: list[Event], wall_s: float) -> None:
         first = a.samples
         a.samples += len(rows)
         a.pending.append(rows)
@@ -297,7 +342,7 @@ class RunManager:
         if sum(len(p) for p in a.pending) >= STORE_SAMPLES:
             self._store_pending(a)
         self._report_bench(a, seen=True)
-        self.live.publish(a.run_id, self._frame(a, rows, events))
+        self.live.publish(a.run_id, self._frame(a, rows, events) | {"wall_s": wall_s})
 
     def _track_stop(self, a: Active, rows: np.ndarray, first: int) -> None:
         """Where the current brake step's samples began, and its E so far every second."""
@@ -313,22 +358,32 @@ class RunManager:
             a.live_e = {}
         if a.t_s - a.live_e_at >= LIVE_E_EVERY_S:
             a.live_e_at = a.t_s
-            a.live_e = self._stop_error(a, a.plan.steps[index])
+            self._stop_error(a, a.plan.steps[index])
 
-    def _stop_error(self, a: Active, step: Any) -> dict[str, float | None]:
-        data = np.concatenate(a.blocks)
-        first = a.stop_first or 0
-        rows = data[first:]
-        rows = rows[np.isfinite(rows[:, COLUMN["target_rpm_left"]])]
-        if len(rows) < 128:
-            return {}
-        speeds = rows[0, [COLUMN["speed_rpm_left"], COLUMN["speed_rpm_right"]]]
-        commands = rows[:, [COLUMN[name] for name in BRAKE_COMMANDS]]
-        reference = reference_stop(
-            a.settings, step.road, step.pressure_mpa, float(speeds.mean()), commands
-        )
-        result = compare_stop(rows, 0, len(rows), reference, a.settings.period_s, a.settings.axle)
-        return result.e_max
+    def _stop_error(self, a: Active, step: Step) -> None:
+        """Submit the current stop's E; skipped while the previous one is still computing."""
+        if a.live_e_pending:
+            return
+        rows = np.concatenate(a.blocks)[a.stop_first or 0 :]
+        a.live_e_pending = True
+        future = self._analysis().submit(stop_error, a.settings, step, rows)
+
+        def done(f: Future[dict[str, float | None]]) -> None:
+            a.live_e_pending = False
+            if not f.cancelled() and f.exception() is None and a.stop_first is not None:
+                a.live_e = f.result()
+
+        future.add_done_callback(done)
+
+    def _analysis(self) -> ProcessPoolExecutor:
+        """The live-E process, started (and its imports done) before the first run needs it."""
+        with self._lock:
+            if self._pool is None:
+                self._pool = ProcessPoolExecutor(
+                    1, mp_context=mp.get_context("spawn"), initializer=analysis_process
+                )
+                self._pool.submit(int)  # a worker process is started on the first submission
+            return self._pool
 
     def _frame(self, a: Active, rows: np.ndarray, events: list[Event]) -> dict[str, Any]:
         reduced = minmax(rows, _LIVE_COLUMNS, LIVE_POINTS)

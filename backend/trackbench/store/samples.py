@@ -1,14 +1,12 @@
-"""Samples in chunks: all channels of consecutive samples in one compressed BLOB.
+"""Samples in chunks: all channels of consecutive samples in one BLOB.
 
-A chunk is stored channel-major (one contiguous float64 array per channel), zlib level 1: the
-recorder's noisy floats compress little, but NaN runs (model channels outside a stop) and the
-slow channels (pressures, temperatures, step) compress well, and level 1 costs little CPU.
-Full resolution is kept: float64, nothing rounded.
+A chunk is stored channel-major (one contiguous little-endian float64 array per channel), raw:
+full resolution, nothing rounded. Not compressed: zlib (level 1) saved only 28 % on recorder-like
+data (noisy float64 mantissas do not compress) but decoding a 60 s run took 65 ms of the 100 ms
+a plot query may take (`make bench`); raw, the run reads in ≈ 10 ms.
 """
 
 from __future__ import annotations
-
-import zlib
 
 import numpy as np
 from sqlalchemy import select
@@ -17,17 +15,15 @@ from sqlalchemy.orm import Session
 from trackbench.store.models import ChunkRow
 from trackbench.worker.recorder import CHANNELS
 
-COMPRESSION_LEVEL = 1
-
 
 def encode(rows: np.ndarray) -> bytes:
     """(samples × channels) float64 → bytes, channel-major."""
-    return zlib.compress(np.ascontiguousarray(rows.T, dtype="<f8").tobytes(), COMPRESSION_LEVEL)
+    return np.ascontiguousarray(rows.T, dtype="<f8").tobytes()
 
 
 def decode(blob: bytes, samples: int, channels: int) -> np.ndarray:
     """bytes → (samples × channels) float64."""
-    flat = np.frombuffer(zlib.decompress(blob), dtype="<f8")
+    flat = np.frombuffer(blob, dtype="<f8")
     return flat.reshape(channels, samples).T
 
 

@@ -38,7 +38,7 @@ from trackbench.worker.recorder import CHANNELS, Chunk, Recorder
 
 SPIN_S = 0.0002  # the pacer spins the last 200 µs of each period (sleep alone wakes late)
 WORKER_PRIORITY = 20  # SCHED_FIFO, above the twin's: the loop's deadline matters most
-CHUNK_SAMPLES = 50  # 50 ms at 1 kHz: live plots see a sample ≤ 50 ms after it is taken
+CHUNK_SAMPLES = 40  # 40 ms at 1 kHz: live frames at 25 Hz, a sample ≤ 40 ms old when sent
 
 
 @dataclass
@@ -174,12 +174,13 @@ def _listen(control: Connection, loop: BenchLoop) -> None:
 
 
 def _streamer(out: Any) -> Callable[[Chunk, BenchLoop], None]:
-    """Each chunk goes out with the events that happened since the previous one."""
+    """Each chunk goes out with the events that happened since the previous one, and the wall
+    clock (UNIX s) of its hand-on, within one period of its newest sample: live latency."""
     sent = 0
 
     def put(chunk: Chunk, loop: BenchLoop) -> None:
         nonlocal sent
-        out.put(("chunk", chunk.copy(), loop.events[sent:]))
+        out.put(("chunk", chunk.copy(), loop.events[sent:], time.time()))
         sent = len(loop.events)
 
     return put
@@ -264,7 +265,7 @@ class BenchRun:
     """A worker process running a plan over `config`'s bus, or (config None) a dry run against
     the twin's model, unpaced, so that it never shares the caller's GIL.
 
-    `next()` returns what the worker sent next: ("chunk", samples, new events), ("done",
+    `next()` returns what the worker sent next: ("chunk", samples, new events, wall s), ("done",
     summary) or ("error", message); `collect()` waits for the end and returns the RunResult.
     `estop()` / `abort()` order the loop into its safe state at its next period.
     """

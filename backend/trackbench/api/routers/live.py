@@ -1,4 +1,4 @@
-"""WS /api/v1/runs/{id}/live: the run's live frames at 20 Hz.
+"""WS /api/v1/runs/{id}/live: the run's live frames at 25 Hz.
 
 First message `{"type": "window", …}`: the last 30 s merged into one frame (a late joiner sees the
 recent past at once), with the run's status; then `{"type": "frame", …}` per worker chunk (t_s and
@@ -69,9 +69,9 @@ async def live(websocket: WebSocket, run_id: Id) -> None:
             await websocket.send_json({"type": "end", "run_id": run_id, "status": status})
             return
         while True:
-            frame = await queue.get()
-            await websocket.send_json(frame)
-            if frame.get("type") == "end":
+            kind, text = await queue.get()
+            await websocket.send_text(text)
+            if kind == "end":
                 return
     except WebSocketDisconnect:
         pass

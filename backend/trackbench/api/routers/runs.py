@@ -11,7 +11,7 @@ from typing import Annotated, Any
 
 import numpy as np
 from fastapi import APIRouter, Depends, HTTPException, Query, Response
-from fastapi.responses import HTMLResponse
+from fastapi.responses import HTMLResponse, JSONResponse
 from pydantic import Field
 from sqlalchemy import select
 
@@ -322,14 +322,15 @@ def run_data(
     ] = None,
     t0_s: Annotated[float | None, Query(ge=0, le=1e7)] = None,
     t1_s: Annotated[float | None, Query(ge=0, le=1e7)] = None,
-) -> dict[str, Any]:
+) -> JSONResponse:
     """Stored samples at full resolution, or reduced for plotting: per bucket the min and the
     max of each channel in the order they happened, so no peak is lost."""
     names = _channel_names(channels)
     with db.session() as s:
         _get(s, run_id)
         data = read_samples(s, run_id, t0_s, t1_s)
-    return {"run_id": run_id, **_reduced(data, names, points)}
+    # straight to JSON: FastAPI's encoder would walk every one of the values again
+    return JSONResponse({"run_id": run_id, **_reduced(data, names, points)})
 
 
 @router.get("/{run_id}/events", response_model=list[EventOut])
