@@ -4,7 +4,10 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test lint bench run clean
+CHROMIUM := /usr/bin/chromium
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+
+.PHONY: install test lint bench run clean chromium
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -19,15 +22,19 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check backend tests benchmarks
 	$(BIN)/mypy
 
-test: lint
+# the browser tests drive Debian's Chromium (Playwright never downloads a browser here)
+chromium:
+	@test -x $(CHROMIUM) || ($(SUDO) apt-get update -qq && $(SUDO) apt-get install -y -qq chromium)
+
+test: lint chromium
 	$(BIN)/python -m pytest
 
-bench: $(STAMP)
+bench: $(STAMP) chromium
 	$(BIN)/python -m benchmarks
 
 clean:
-	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis
+	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis artifacts
 
+# the whole system on http://127.0.0.1:8000: migrations, the bench twin, the API and dashboard
 run: $(STAMP)
-	@echo "make run: the service (REST API, twin and dashboard) arrives with issue 5;"
-	@echo "until then use .venv/bin/trackbench model evaluate | simulate (see README.md)."
+	$(BIN)/trackbench serve
