@@ -1,0 +1,149 @@
+"""The service (issue 5): reduced run data over HTTP; live latency, 20 clients, a 1 kHz run."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import statistics
+import tempfile
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+from tests.service import Service
+from websockets.asyncio.client import connect
+
+from benchmarks.report import Figure
+from benchmarks.store import _recorded_second
+from trackbench.store.db import Store, sqlite_url, upgrade
+from trackbench.store.models import BenchRow, Run, VehicleVersion
+from trackbench.store.queries import append_chunk
+
+RUN_S = 60  # issue 5: "a 60 s run reduced to 2 000 points per channel"
+POINTS = 2000
+REPEATS = 30
+CLIENTS = 20
+LIVE_PLAN = {"plan": "paper", "stops": [1, 2], "link_timeout_s": 0.2}  # ≈ 27 s at 1 kHz
+
+
+def _stored_run(data_dir: Path) -> int:
+    """A finished 60 s run of recorder-like samples in a fresh data directory."""
+    url = sqlite_url(data_dir)
+    upgrade(url)
+    store = Store(url)
+    rng = np.random.default_rng(5)
+    with store.session() as s:
+        bench = BenchRow(name="bench-1", bus="interface=virtual")
+        vehicle = VehicleVersion(name="paper-30t", version=1, parameters={})
+        s.add_all([bench, vehicle])
+        s.flush()
+        run = Run(
+            bench_id=bench.id,
+            vehicle_id=vehicle.id,
+            plan_name="synthetic",
+            plan={},
+            status="completed",
+        )
+        s.add(run)
+        s.flush()
+        run_id = run.id
+    for k in range(RUN_S):
+        with store.session() as s:
+            append_chunk(s, run_id, k, _recorded_second(k, rng))
+    store.close()
+    return run_id
+
+
+def reduced_query(service: Service, run_id: int) -> Figure:
+    times = []
+    with service.client("admin") as client:
+        for _ in range(REPEATS + 1):
+            start = time.perf_counter()
+            r = client.get(f"/api/v1/runs/{run_id}/data", params={"points": POINTS})
+            times.append(time.perf_counter() - start)
+            assert r.status_code == 200 and len(r.json()["t_s"]) == POINTS
+    times = times[1:]  # the first warms the page cache
+    p99 = float(np.percentile(times, 99))
+    return Figure(
+        f"{RUN_S} s run → {POINTS} points × all channels (HTTP)",
+        statistics.median(times) * 1e3,
+        "ms",
+        100.0,
+        note=f"median of {REPEATS}; p99 {p99 * 1e3:.1f} ms; 25 channels, JSON",
+    )
+
+
+async def _client(url: str, token: str, latencies: list[float], rates: list[float]) -> None:
+    received: list[float] = []
+    async with connect(url, additional_headers={"Authorization": f"Bearer {token}"}) as ws:
+        async for text in ws:
+            message = json.loads(text)
+            if message["type"] == "frame":
+                received.append(time.time())
+                latencies.append(received[-1] - message["wall_s"])
+            elif message["type"] == "end":
+                break
+    if len(received) > 1:
+        rates.append((len(received) - 1) / (received[-1] - received[0]))
+
+
+async def _watch(service: Service, run_id: int, token: str) -> tuple[list[float], list[float]]:
+    url = service.url.replace("http", "ws") + f"/api/v1/runs/{run_id}/live"
+    latencies: list[float] = []
+    rates: list[float] = []
+    await asyncio.gather(*(_client(url, token, latencies, rates) for _ in range(CLIENTS)))
+    return latencies, rates
+
+
+def live(service: Service) -> Iterator[Figure]:
+    token = service.login("admin")
+    with service.client("admin") as client:
+        run_id = client.post("/api/v1/runs", json=LIVE_PLAN).json()["id"]
+        client.post(f"/api/v1/runs/{run_id}/launch").raise_for_status()
+        latencies, rates = asyncio.run(_watch(service, run_id, token))
+        while (run := client.get(f"/api/v1/runs/{run_id}").json())["status"] == "running":
+            time.sleep(0.2)
+    loop = run["summary"].get("loop", {})
+    p99 = float(np.percentile(latencies, 99)) * 1e3
+    yield Figure(
+        f"live latency p99, {CLIENTS} clients, 1 kHz run",
+        p99,
+        "ms",
+        200.0,
+        note=f"median {statistics.median(latencies) * 1e3:.0f} ms; sample handed on → client",
+    )
+    yield Figure(
+        "live frame rate per client",
+        min(rates),
+        "Hz",
+        20.0,
+        better="higher",
+        note=f"slowest of {len(rates)} clients; {len(latencies)} frames; run {run['status']}",
+    )
+    periods = loop.get("periods") or 1
+    yield Figure(
+        "… meanwhile the loop: period error p99",
+        float(loop.get("period_error_p99_us") or float("nan")),
+        "µs",
+        200.0,
+    )
+    yield Figure(
+        "… meanwhile the loop: deadline misses",
+        100.0 * (loop.get("deadline_misses") or 0) / periods,
+        "%",
+        0.1,
+        note=f"{loop.get('deadline_misses')} of {periods} periods",
+    )
+
+
+def figures() -> Iterator[Figure]:
+    with tempfile.TemporaryDirectory() as folder:
+        data_dir = Path(folder)
+        run_id = _stored_run(data_dir)
+        service = Service(data_dir).start()
+        try:
+            yield reduced_query(service, run_id)
+            yield from live(service)
+        finally:
+            service.close()
