@@ -13,6 +13,7 @@ from __future__ import annotations
 import os
 import time
 from dataclasses import dataclass
+from typing import Any
 
 BIN_US = 10
 BINS = 2000  # 0–20 ms; later values land in the last bin
@@ -55,6 +56,14 @@ class PacingReport:
     period_error_p99_us: float
     latency_p99_us: float
     deadline_misses: int
+
+
+def pacing_json(report: PacingReport | None, periods: int | None = None) -> dict[str, Any]:
+    """The loop figures of a run's JSON; None for an unpaced run (a dry run) but its periods."""
+    names = ("period_p50_us", "period_p99_us", "period_error_p99_us", "deadline_misses")
+    figures: dict[str, Any] = {name: getattr(report, name, None) for name in names}
+    figures["periods"] = report.periods if report is not None else periods
+    return figures
 
 
 class Pacer:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -100,6 +101,19 @@ class StopResult:
         """pass when each Table 3 channel has an E below the limit (chamber torque is reported)."""
         values = [self.channels[name].e_max for name in VERDICT_CHANNELS]
         return "pass" if all(e is not None and e < self.limit for e in values) else "fail"
+
+    def as_json(self) -> dict[str, Any]:
+        """The stop's row of the Table 3 style table, the paper's figures beside it."""
+        return {
+            "road": self.road,
+            "pressure_mpa": self.pressure_mpa,
+            "e_max": self.e_max,
+            "rms_error": self.rms_error,
+            "verdict": self.verdict,
+            "limit": self.limit,
+            "table3": TABLE3.get(self.road),
+            "notes": {k: c.note for k, c in self.channels.items() if c.note},
+        }
 
 
 def _channel(bench: np.ndarray, reference: np.ndarray, rate_hz: float, kind: str) -> ChannelError:

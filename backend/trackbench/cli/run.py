@@ -13,11 +13,12 @@ import sys
 from typing import Any
 
 from trackbench.analysis.reference import MeasurementError, load_measurement
-from trackbench.analysis.stops import ACCEPTANCE_LIMIT, TABLE3, StopResult, analyse_run
+from trackbench.analysis.stops import ACCEPTANCE_LIMIT, StopResult, analyse_run
 from trackbench.bench.bus import BusConfig
 from trackbench.bench.embedded import embedded_twin
 from trackbench.bench.errors import BenchError, BusConfigError
 from trackbench.cli.errors import UsageError
+from trackbench.pacing import pacing_json
 from trackbench.physics.parameters import ParameterError
 from trackbench.worker.loop import LoopSettings
 from trackbench.worker.plan import Plan, PlanError, load_plan
@@ -82,45 +83,16 @@ def _finite(x: float | None) -> float | None:
 
 def summary(result: RunResult, stops: list[StopResult]) -> dict[str, Any]:
     """The command's JSON object (issue 4 item 8)."""
-    pacing = result.pacing
     return {
         "outcome": result.outcome,
-        "stops": [
-            {
-                "road": s.road,
-                "pressure_mpa": s.pressure_mpa,
-                "e_max": s.e_max,
-                "rms_error": s.rms_error,
-                "verdict": s.verdict,
-                "limit": s.limit,
-                "table3": TABLE3.get(s.road),
-                "notes": {k: c.note for k, c in s.channels.items() if c.note},
-            }
-            for s in stops
-        ],
-        "loop": {
-            "period_p50_us": pacing.period_p50_us if pacing else None,
-            "period_p99_us": pacing.period_p99_us if pacing else None,
-            "period_error_p99_us": pacing.period_error_p99_us if pacing else None,
-            "deadline_misses": pacing.deadline_misses if pacing else None,
-            "periods": pacing.periods if pacing else len(result.data),
-        },
+        "stops": [s.as_json() for s in stops],
+        "loop": pacing_json(result.pacing, len(result.data)),
         "bus": {
             "load": _finite(result.bus_load),
             "frames_per_s": _finite(result.frames_per_s),
             "rejected": result.rejected,
         },
-        "events": [
-            {
-                "t_s": round(e.t_s, 4),
-                "kind": e.kind,
-                "cause": e.cause,
-                "detail": e.detail,
-                "value": e.value,
-            }
-            for e in result.events
-            if e.kind != "step"
-        ],
+        "events": [e.as_json() for e in result.events if e.kind != "step"],
         "simulated_s": result.duration_s,
         "wall_s": result.wall_s,
     }

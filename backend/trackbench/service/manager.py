@@ -25,10 +25,11 @@ import numpy as np
 
 from trackbench.analysis.decimate import minmax
 from trackbench.analysis.reference import reference_stop
-from trackbench.analysis.stops import BRAKE_COMMANDS, TABLE3, StopResult, analyse_run, compare_stop
+from trackbench.analysis.stops import BRAKE_COMMANDS, analyse_run, compare_stop
 from trackbench.bench.bus import BusConfig
 from trackbench.bench.errors import BenchError
 from trackbench.loadsim.plant import Bench
+from trackbench.pacing import pacing_json
 from trackbench.physics.brakes import BrakeSystem
 from trackbench.physics.contract import parse_vehicle
 from trackbench.service.live import LiveHub
@@ -117,33 +118,8 @@ def run_settings(run: Run, bench: BenchRow, vehicle: VehicleVersion) -> LoopSett
     )
 
 
-def _event_json(e: Event) -> dict[str, Any]:
-    value = e.value if e.value is None or math.isfinite(e.value) else None
-    return {
-        "t_s": round(e.t_s, 4),
-        "kind": e.kind,
-        "cause": e.cause,
-        "detail": e.detail,
-        "value": value,
-    }
-
-
 def _finite_list(values: np.ndarray) -> list[float | None]:
     return [float(v) if math.isfinite(v) else None for v in values]
-
-
-def stop_json(s: StopResult) -> dict[str, Any]:
-    """One stop's row of the Table 3 style table (the same as `trackbench run --json`)."""
-    return {
-        "road": s.road,
-        "pressure_mpa": s.pressure_mpa,
-        "e_max": s.e_max,
-        "rms_error": s.rms_error,
-        "verdict": s.verdict,
-        "limit": s.limit,
-        "table3": TABLE3.get(s.road),
-        "notes": {k: c.note for k, c in s.channels.items() if c.note},
-    }
 
 
 @dataclass
@@ -170,7 +146,6 @@ class Active:
     live_e: dict[str, float | None] = field(default_factory=dict)
     live_e_at: float = 0.0
     live_e_pending: bool = False
-    ordered: str = ""  # estop / abort, once ordered
 
     def progress(self) -> dict[str, Any]:
         n = len(self.plan.steps)
@@ -205,16 +180,17 @@ class RunManager:
         return self._active.get(run_id)
 
     def bench_run(self, bench_id: int) -> int | None:
+        """The run that holds the bench, if any."""
         with self._lock:
-            for a in self._active.values():
-                if a.bench_id == bench_id:
-                    return a.run_id
-        return None
+            return self._holder(bench_id)
+
+    def _holder(self, bench_id: int) -> int | None:
+        return next((a.run_id for a in self._active.values() if a.bench_id == bench_id), None)
 
     # -- control --------------------------------------------------------------------------
     def launch(self, run_id: int) -> None:
-        """Start the run's worker; Busy if its bench holds another run, ValueError if the run
-        is not in the "created" state."""
+        """Start the run's worker; BusyError if its bench holds another run, ValueError if the
+        run is not in the "created" state, KeyError if there is no such run."""
         with self.store.session() as s:
             run = s.get(Run, run_id)
             if run is None:
@@ -229,10 +205,8 @@ class RunManager:
             settings = run_settings(run, bench, vehicle)
             bench_id = None if dry else bench.id
             with self._lock:
-                if bench_id is not None and any(
-                    a.bench_id == bench_id for a in self._active.values()
-                ):
-                    holder = next(a.run_id for a in self._active.values() if a.bench_id == bench_id)
+                holder = None if bench_id is None else self._holder(bench_id)
+                if holder is not None:
                     raise BusyError(f"bench {bench.name} is running run {holder}; abort it or wait")
                 monitor = self.monitors.get(bench.id)
                 config = (
@@ -263,7 +237,6 @@ class RunManager:
         active = self._active.get(run_id)
         if active is None:
             return False
-        active.ordered = active.ordered or order
         if order == "estop":
             active.worker.estop()
             monitor = self.monitors.get(active.bench_id) if active.bench_id else None
@@ -396,7 +369,7 @@ class RunManager:
             },
             "e": a.live_e,
             "progress": a.progress(),
-            "events": [_event_json(e) for e in events],
+            "events": [e.as_json() for e in events],
         }
 
     def _store_pending(self, a: Active, *, run_fields: dict[str, Any] | None = None) -> None:
@@ -476,20 +449,14 @@ class RunManager:
         if not a.blocks:
             return []
         data = np.concatenate(a.blocks)
-        return [stop_json(s) for s in analyse_run(data, summary["stops"], a.settings)]
+        return [s.as_json() for s in analyse_run(data, summary["stops"], a.settings)]
 
     @staticmethod
     def _figures(summary: dict[str, Any]) -> dict[str, Any]:
         pacing = summary.get("pacing")
         load, fps = summary.get("bus_load"), summary.get("frames_per_s")
         return {
-            "loop": {
-                "period_p50_us": pacing.period_p50_us if pacing else None,
-                "period_p99_us": pacing.period_p99_us if pacing else None,
-                "period_error_p99_us": pacing.period_error_p99_us if pacing else None,
-                "deadline_misses": pacing.deadline_misses if pacing else None,
-                "periods": pacing.periods if pacing else None,
-            },
+            "loop": pacing_json(pacing),
             "bus": {
                 "load": load if load is not None and math.isfinite(load) else None,
                 "frames_per_s": fps if fps is not None and math.isfinite(fps) else None,

@@ -59,6 +59,16 @@ class Event:
     detail: str = ""
     value: float | None = None  # the figure behind it: an alarm's reading, the link's silence (s)
 
+    def as_json(self) -> dict[str, object]:
+        value = self.value if self.value is None or math.isfinite(self.value) else None
+        return {
+            "t_s": round(self.t_s, 4),
+            "kind": self.kind,
+            "cause": self.cause,
+            "detail": self.detail,
+            "value": value,
+        }
+
 
 @dataclass(frozen=True)
 class LoopSettings:
