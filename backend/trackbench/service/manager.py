@@ -87,8 +87,7 @@ def analysis_process() -> None:
 
 
 def stop_error(settings: LoopSettings, step: Step, rows: np.ndarray) -> dict[str, float | None]:
-    """E_max so far of a stop whose samples (from its first brake period) are `rows`."""
-    rows = rows[np.isfinite(rows[:, COLUMN["target_rpm_left"]])]
+    """E_max so far of a stop whose samples (those with the load simulation running) are `rows`."""
     if len(rows) < 128:
         return {}
     speeds = rows[0, [COLUMN["speed_rpm_left"], COLUMN["speed_rpm_right"]]]
@@ -142,7 +141,7 @@ class Active:
     events: list[Event] = field(default_factory=list)
     unstored: list[Event] = field(default_factory=list)
     seq: int = 0
-    stop_first: int | None = None  # sample where the current brake step began
+    stop_rows: list[np.ndarray] | None = None  # the current brake step's samples, in chunks
     live_e: dict[str, float | None] = field(default_factory=dict)
     live_e_at: float = 0.0
     live_e_pending: bool = False
@@ -300,7 +299,6 @@ class RunManager:
             monitor.from_run(a.run_id, seen=seen)
 
     def _take_chunk(self, a: Active, rows: np.ndarray, events: list[Event], wall_s: float) -> None:
-        first = a.samples
         a.samples += len(rows)
         a.pending.append(rows)
         a.blocks.append(rows)
@@ -311,24 +309,25 @@ class RunManager:
             if e.kind == "step":
                 a.step_index = int(rows[-1, COLUMN["step"]])
                 a.step_started_s = e.t_s
-        self._track_stop(a, rows, first)
+        self._track_stop(a, rows)
         if sum(len(p) for p in a.pending) >= STORE_SAMPLES:
             self._store_pending(a)
         self._report_bench(a, seen=True)
         self.live.publish(a.run_id, self._frame(a, rows, events) | {"wall_s": wall_s})
 
-    def _track_stop(self, a: Active, rows: np.ndarray, first: int) -> None:
-        """Where the current brake step's samples began, and its E so far every second."""
+    def _track_stop(self, a: Active, rows: np.ndarray) -> None:
+        """The current brake step's samples (the load simulation running), and its E so far
+        every second."""
         steps = rows[:, COLUMN["step"]]
         index = int(steps[-1])
         braking = 0 <= index < len(a.plan.steps) and a.plan.steps[index].kind == "brake"
-        model_on = np.isfinite(rows[:, COLUMN["target_rpm_left"]])
+        model_on = np.isfinite(rows[:, COLUMN["target_rpm_left"]]) & (steps == index)
         if not braking or not model_on.any():
-            a.stop_first = None
+            a.stop_rows = None
             return
-        if a.stop_first is None:
-            a.stop_first = first + int(np.argmax(model_on & (steps == index)))
-            a.live_e = {}
+        if a.stop_rows is None:
+            a.stop_rows, a.live_e = [], {}
+        a.stop_rows.append(rows[model_on])
         if a.t_s - a.live_e_at >= LIVE_E_EVERY_S:
             a.live_e_at = a.t_s
             self._stop_error(a, a.plan.steps[index])
@@ -337,13 +336,13 @@ class RunManager:
         """Submit the current stop's E; skipped while the previous one is still computing."""
         if a.live_e_pending:
             return
-        rows = np.concatenate(a.blocks)[a.stop_first or 0 :]
+        rows = np.concatenate(a.stop_rows or [])
         a.live_e_pending = True
         future = self._analysis().submit(stop_error, a.settings, step, rows)
 
         def done(f: Future[dict[str, float | None]]) -> None:
             a.live_e_pending = False
-            if not f.cancelled() and f.exception() is None and a.stop_first is not None:
+            if not f.cancelled() and f.exception() is None and a.stop_rows is not None:
                 a.live_e = f.result()
 
         future.add_done_callback(done)
