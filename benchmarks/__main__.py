@@ -5,7 +5,14 @@ from __future__ import annotations
 import importlib
 import sys
 
-SUITES = ("benchmarks.physics", "benchmarks.loadsim", "benchmarks.bench", "benchmarks.store")
+SUITES = (
+    "benchmarks.physics",
+    "benchmarks.loadsim",
+    "benchmarks.bench",
+    "benchmarks.store",
+    "benchmarks.service",
+    "benchmarks.dashboard",
+)
 
 
 def main() -> int:

@@ -1,0 +1,139 @@
+"""The browser dashboard (issue 6): first load of the console, live plots' rate and lag.
+
+Headless Chromium (Debian's, under Playwright) against a real service with its embedded twin.
+
+- First load: a fresh browser context (empty cache) logged in, navigated to #/console; the
+  time from the navigation's start to the first drawing of the bench status (the page marks it
+  `trackbench:bench-status`), median of LOADS.
+- Live: the paper plan's first stop at 1 kHz, watched in #/live/ID with every plot. After each
+  drawing the page emits `trackbench:live-render` with the newest sample drawn (t_s) and when
+  its frame arrived. Rate: drawings per second while the run streams. Lag: how far the drawn
+  data trails the bench, with the page's clock: the bench is paced in real time, so a sample
+  t_s exists at wall time T0 + t_s; T0 is estimated from the earliest arrival relative to its
+  t_s (min over frames of arrival − t_s, which carries the fixed transport delay of that best
+  frame, a few ms on loopback); lag = drawn at − (T0 + t_s), p95 over the drawings.
+"""
+
+from __future__ import annotations
+
+import statistics
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+from playwright.sync_api import Browser, BrowserContext, sync_playwright
+from tests.browser.pages import ARGS, CHROMIUM, VIEWPORT
+from tests.service import PASSWORDS, Service
+
+from benchmarks.report import Figure
+
+LOADS = 7
+USER = "tech"
+RUN = {"plan": "paper", "stops": [1]}  # ~14 s of bench time at 1 kHz
+RUN_TIMEOUT_MS = 120_000
+RECORDER = """
+window.__renders = [];
+document.addEventListener("trackbench:live-render", (e) => {
+  window.__renders.push([performance.now(), e.detail.t_s, e.detail.receivedAt]);
+});
+"""
+MARK = "trackbench:bench-status"
+
+
+def _context(browser: Browser, service: Service) -> BrowserContext:
+    """A fresh context (empty cache) with the technician's session cookie."""
+    context = browser.new_context(viewport=VIEWPORT)
+    answer = context.request.post(
+        f"{service.url}/api/v1/auth/login",
+        data={"username": USER, "password": PASSWORDS[USER]},
+    )
+    assert answer.ok, answer.text()
+    return context
+
+
+def first_load(browser: Browser, service: Service) -> Figure:
+    marks, ready = [], []
+    for _ in range(LOADS):
+        context = _context(browser, service)
+        try:
+            page = context.new_page()
+            page.goto(f"{service.url}/#/console")
+            page.wait_for_function(f"performance.getEntriesByName('{MARK}').length > 0")
+            marks.append(page.evaluate(f"performance.getEntriesByName('{MARK}')[0].startTime"))
+            ready.append(
+                page.evaluate(
+                    "performance.getEntriesByType('navigation')[0].domContentLoadedEventEnd"
+                )
+            )
+        finally:
+            context.close()
+    return Figure(
+        "console first load: to the bench status drawn",
+        statistics.median(marks),
+        "ms",
+        1000,
+        note=f"median of {LOADS} cold loads, max {max(marks):.0f} ms;"
+        f" DOMContentLoaded {statistics.median(ready):.0f} ms",
+    )
+
+
+def live(browser: Browser, service: Service) -> Iterator[Figure]:
+    context = _context(browser, service)
+    try:
+        page = context.new_page()
+        page.add_init_script(RECORDER)
+        run = context.request.post(f"{service.url}/api/v1/runs", data=RUN).json()
+        assert context.request.post(f"{service.url}/api/v1/runs/{run['id']}/launch").ok
+        page.goto(f"{service.url}/#/live/{run['id']}")
+        page.wait_for_function(
+            "['completed', 'aborted', 'failed'].includes("
+            "document.querySelector('.status')?.dataset.status)",
+            timeout=RUN_TIMEOUT_MS,
+        )
+        renders = np.array(page.evaluate("window.__renders"))
+        points = page.evaluate(
+            "Math.max(...[...document.querySelectorAll('.live-plot')]"
+            ".flatMap(p => (p.data || []).map(t => t.x.length)))"
+        )
+        status = page.locator(".status").get_attribute("data-status")
+    finally:
+        context.close()
+    streaming = renders[renders[:, 1] > 0]  # drawings with bench data in them
+    drawn_at, t_s, arrived = streaming.T
+    span_s = (drawn_at[-1] - drawn_at[0]) / 1e3
+    rate = (len(streaming) - 1) / span_s
+    t0 = np.min(arrived - 1e3 * t_s)
+    lag = drawn_at - (t0 + 1e3 * t_s)
+    yield Figure(
+        "live view: plot updates while the run streams",
+        rate,
+        "Hz",
+        10,
+        better="higher",
+        note=f"{len(streaming)} drawings in {span_s:.1f} s, {t_s[-1]:.1f} s of bench data at"
+        f" 20 frames/s; run {status}; at most {points} points per trace",
+    )
+    yield Figure(
+        "live view: lag behind the bench, p95",
+        float(np.percentile(lag, 95)),
+        "ms",
+        250,
+        note=f"median {np.median(lag):.0f} ms, max {lag.max():.0f} ms",
+    )
+
+
+def figures() -> Iterator[Figure]:
+    with tempfile.TemporaryDirectory(prefix="trackbench-bench-") as directory:
+        service = Service(Path(directory)).start()
+        try:
+            service.add_users()
+            with sync_playwright() as playwright:
+                browser = playwright.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
+                try:
+                    yield first_load(browser, service)
+                    yield from live(browser, service)
+                finally:
+                    browser.close()
+        finally:
+            service.close()

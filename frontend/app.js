@@ -1,0 +1,103 @@
+// The dashboard's shell: who is logged in (GET /auth/me decides what is shown), the top bar with
+// the e-stop, the banner, and the hash routes.
+
+import { api } from "./api.js";
+import { clearProblems } from "./banner.js";
+import { startPolling, stopPolling } from "./benches.js";
+import { compareView } from "./compare.js";
+import { consoleView } from "./console.js";
+import { h, replace } from "./dom.js";
+import { installEstop } from "./estop.js";
+import { liveView } from "./live.js";
+import { loginView } from "./login.js";
+import { reportView } from "./report.js";
+import { current, match, route } from "./router.js";
+import { runsView } from "./runs.js";
+
+route("/console", consoleView);
+route("/live/:id", liveView);
+route("/runs", runsView);
+route("/runs/:id", reportView);
+route("/compare", compareView);
+
+const PAGES = [
+  ["/console", "Console"],
+  ["/runs", "Runs and reports"],
+];
+
+let me = null;
+let leaving = [];
+let serial = 0;
+
+function home() {
+  return me.rights.includes("launch") ? "/console" : "/runs";
+}
+
+function shell(loggedIn) {
+  for (const id of ["nav", "logout", "estop"]) document.getElementById(id).hidden = !loggedIn;
+  document.getElementById("who").textContent = loggedIn ? `${me.username} (${me.role})` : "";
+  document.body.dataset.role = loggedIn ? me.role : "";
+  if (loggedIn) {
+    replace(document.getElementById("nav"), PAGES.map(([path, label]) => h("a", { href: `#${path}`, dataset: { path } }, label)));
+  }
+}
+
+async function render() {
+  for (const fn of leaving.splice(0)) fn();
+  serial += 1;
+  const token = serial;
+  const root = document.getElementById("view");
+  if (!me) {
+    loginView(root, start);
+    return;
+  }
+  const { path, query } = current();
+  const found = match(path);
+  if (!found) {
+    location.replace(`#${home()}`); // no history entry for a route that is not there
+    return;
+  }
+  for (const link of document.querySelectorAll("#nav a")) {
+    link.toggleAttribute("aria-current", path.startsWith(link.dataset.path));
+  }
+  const context = {
+    me,
+    params: found.params,
+    query,
+    alive: () => token === serial,
+    onLeave: (fn) => (token === serial ? leaving.push(fn) : fn()),
+  };
+  try {
+    await found.view(root, context);
+  } catch (error) {
+    if (token === serial) replace(root, h("p", { class: "bad" }, error.message));
+  }
+}
+
+function loggedOut() {
+  me = null;
+  stopPolling();
+  clearProblems();
+  shell(false);
+  render();
+}
+
+async function start() {
+  try {
+    me = await api("/auth/me");
+  } catch {
+    me = null;
+  }
+  shell(Boolean(me));
+  if (me) startPolling();
+  render();
+}
+
+window.addEventListener("hashchange", render);
+window.addEventListener("trackbench:logged-out", () => me && loggedOut());
+document.getElementById("logout").addEventListener("click", async () => {
+  await api("/auth/logout", { method: "POST" }).catch(() => null);
+  loggedOut();
+});
+installEstop();
+start();

@@ -1,0 +1,56 @@
+// Form fields with their unit and range beside them, and a place for the server's message.
+
+import { h } from "./dom.js";
+
+let serial = 0;
+
+/** A labelled number input: {label, loc, name, value, unit, range: [low, high], step}. */
+export function numberField({ label, loc, name, value, unit, range, step = "any", disabled }) {
+  serial += 1;
+  const id = `f${serial}`;
+  const input = h("input", {
+    id,
+    name,
+    type: "number",
+    step,
+    min: range && range[0],
+    max: range && range[1],
+    value: value ?? "",
+    disabled,
+    "aria-describedby": `${id}-hint ${id}-error`,
+  });
+  const hint = [unit, range && `${range[0]} … ${range[1]}`].filter(Boolean).join(", ");
+  return h(
+    "div",
+    { class: "field", dataset: { loc } },
+    h("label", { for: id }, label),
+    input,
+    h("span", { class: "hint", id: `${id}-hint` }, hint),
+    h("span", { class: "field-error", id: `${id}-error`, "aria-live": "polite" }),
+  );
+}
+
+/** A labelled select of [value, text] options. */
+export function selectField({ label, loc, name, options, value, disabled }) {
+  serial += 1;
+  const id = `f${serial}`;
+  const select = h(
+    "select",
+    { id, name, disabled, "aria-describedby": `${id}-error` },
+    options.map(([v, text]) => h("option", { value: v, selected: String(v) === String(value) }, text)),
+  );
+  return h(
+    "div",
+    { class: "field", dataset: { loc } },
+    h("label", { for: id }, label),
+    select,
+    h("span", { class: "hint" }),
+    h("span", { class: "field-error", id: `${id}-error`, "aria-live": "polite" }),
+  );
+}
+
+/** The number in a field, null when empty (the server then says what it expects). */
+export function numberOf(container, name) {
+  const input = container.querySelector(`[name="${name}"]`);
+  return input.value === "" ? null : Number(input.value);
+}

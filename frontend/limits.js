@@ -1,0 +1,80 @@
+// A bench's safety limits: read-only for most, editable by an admin (PUT /benches/{id}/limits).
+
+import { api } from "./api.js";
+import { h } from "./dom.js";
+import { clearErrors, showError } from "./form-errors.js";
+import { numberField } from "./fields.js";
+
+const KEYS = [
+  ["warning", "Warning"],
+  ["critical", "Critical"],
+  ["delay_s", "Delay"],
+];
+
+function readOnly(limits) {
+  return h(
+    "table",
+    { class: "limits" },
+    h("thead", null, h("tr", null, h("th", null, "Limit"), KEYS.map(([, t]) => h("th", null, t)))),
+    h(
+      "tbody",
+      null,
+      limits.map((l) =>
+        h("tr", null, h("td", null, l.name, h("span", { class: "note" }, l.channel)),
+          h("td", null, `${l.warning} ${l.unit}`), h("td", null, `${l.critical} ${l.unit}`), h("td", null, `${l.delay_s} s`)),
+      ),
+    ),
+  );
+}
+
+function input(form, name, key) {
+  return form.querySelector(`[name="${CSS.escape(`${name}.${key}`)}"]`);
+}
+
+function editor(bench) {
+  const form = h("form", { class: "limits-form", novalidate: true });
+  const rows = bench.limits.map((l) =>
+    h(
+      "fieldset",
+      { class: "limit", dataset: { name: l.name } },
+      h("legend", null, `${l.name} (${l.channel})`),
+      KEYS.map(([key, label]) =>
+        numberField({
+          label,
+          loc: `limits.${l.name}.${key}`,
+          name: `${l.name}.${key}`,
+          value: l[key],
+          unit: key === "delay_s" ? "s" : l.unit,
+          range: key === "delay_s" ? [0, 60] : null,
+        }),
+      ),
+    ),
+  );
+  form.append(...rows, h("button", { type: "submit" }, "Save limits"), h("p", { class: "form-message", role: "alert" }));
+  form.addEventListener("submit", async (event) => {
+    event.preventDefault();
+    clearErrors(form);
+    const limits = {};
+    for (const l of bench.limits) {
+      limits[l.name] = {};
+      for (const [key] of KEYS) {
+        const value = input(form, l.name, key).value;
+        limits[l.name][key] = value === "" ? null : Number(value);
+      }
+    }
+    try {
+      const saved = await api(`/benches/${bench.id}/limits`, { method: "PUT", body: { limits } });
+      for (const l of saved) for (const [key] of KEYS) input(form, l.name, key).value = l[key];
+      form.querySelector(".form-message").textContent = "Saved: the next run uses these limits.";
+    } catch (error) {
+      showError(form, error);
+    }
+  });
+  return form;
+}
+
+/** The limits section of a bench; `admin` makes it editable. */
+export function limitsSection(bench, admin) {
+  return h("section", { class: "card" }, h("h2", null, `Limits of ${bench.name}`),
+    admin ? editor(bench) : readOnly(bench.limits));
+}

@@ -1,0 +1,173 @@
+// #/live/ID: a run as it happens, over WS /api/v1/runs/{id}/live ("window", then "frame"s at
+// 20 Hz, then "end"). Frames are kept (live-buffer.js) and drawn once per animation frame at
+// most; after each drawing the event "trackbench:live-render" tells how far the plots are
+// ({t_s, receivedAt}: the newest sample drawn, and performance.now() when it arrived).
+
+import { api } from "./api.js";
+import { problem } from "./banner.js";
+import { E_CHANNELS, roadKind } from "./constants.js";
+import { h, replace } from "./dom.js";
+import { watchRun } from "./estop.js";
+import { num, pct, seconds } from "./format.js";
+import { ChannelWindow } from "./live-buffer.js";
+import { CHANNEL_NAMES, FIGURE, LivePlots, drawnRadius } from "./live-plots.js";
+import { loadPlotly } from "./plots.js";
+import { table3 } from "./table3.js";
+
+const RECONNECT_MS = 1000;
+const CLOSE_UNAUTHORIZED = 4401;
+const CLOSE_NOT_FOUND = 4404;
+
+function socketUrl(id) {
+  return `${location.protocol === "https:" ? "wss" : "ws"}://${location.host}/api/v1/runs/${id}/live`;
+}
+
+/** The road of the current stop (or the next one) for the paper's Table 3 lines. */
+function stopRoad(plan, progress) {
+  const steps = plan.steps || [];
+  const from = progress && progress.step ? progress.step - 1 : 0;
+  const brake = steps.slice(from).find((s) => s.kind === "brake") || steps.find((s) => s.kind === "brake");
+  return brake ? roadKind(brake.road) : null;
+}
+
+export async function liveView(root, { params, onLeave, alive }) {
+  const id = Number(params.id);
+  watchRun(id);
+  onLeave(() => {
+    watchRun(null);
+    problem("live", null);
+  });
+  const run = await api(`/runs/${id}`);
+  const channels = new ChannelWindow(CHANNEL_NAMES);
+  const errors = new ChannelWindow(E_CHANNELS.map(([key]) => key));
+  const seen = new Set();
+  let progress = run.progress;
+  let ended = false;
+  let receivedAt = 0;
+  let dirty = false;
+  let drawing = false;
+
+  const status = h("span", { class: "status", dataset: { status: run.status } }, run.status);
+  const progressBar = h("progress", { max: 1, value: 0 });
+  const progressText = h("span", { class: "progress-text" });
+  const radius = h("span", { class: "readout", dataset: { field: "radius" } }, "R —");
+  const eNow = h("span", { class: "readout", dataset: { field: "e" } });
+  const noAlarm = h("li", { class: "muted" }, "none");
+  const alarmList = h("ul", { class: "alarms", dataset: { field: "alarms" } }, noAlarm);
+  const eventList = h("ol", { class: "events", dataset: { field: "events" } });
+  const endPanel = h("section", { class: "card run-end", hidden: true });
+  const plots = h("div", { id: FIGURE, class: "live-plot" });
+  replace(
+    root,
+    h("h1", null, `Run ${id}: ${run.plan_name} `, status, run.kind === "dry_run" ? h("span", { class: "muted" }, " (dry run)") : null),
+    h("div", { class: "progress" }, progressBar, progressText),
+    h("div", { class: "readouts" }, radius, eNow),
+    endPanel,
+    h("div", { class: "live" }, plots,
+      h("aside", { class: "live-side" },
+        h("section", { class: "card" }, h("h2", null, "Alarms"), alarmList),
+        h("section", { class: "card" }, h("h2", null, "Events"), eventList))),
+  );
+  const livePlots = new LivePlots(await loadPlotly(), channels, errors);
+
+  function addEvents(list) {
+    for (const e of list) {
+      const key = `${e.t_s}|${e.kind}|${e.cause}`;
+      if (seen.has(key)) continue;
+      seen.add(key);
+      const item = h("li", { class: `event ${e.kind}`, dataset: { kind: e.kind, cause: e.cause } }, `${num(e.t_s, 2)} s ${e.kind} ${e.cause}: ${e.detail}`);
+      eventList.prepend(item);
+      if (e.kind === "alarm") {
+        noAlarm.remove();
+        alarmList.prepend(item.cloneNode(true));
+      }
+    }
+  }
+
+  function take(message) {
+    const t = message.t_s || [];
+    if (t.length) {
+      channels.push(t, message.channels || {});
+      const e = message.e || {};
+      errors.push([t[t.length - 1]], Object.fromEntries(E_CHANNELS.map(([key]) => [key, [e[key] ?? null]])));
+    }
+    if (message.progress) progress = message.progress;
+    addEvents(message.events || []);
+    receivedAt = performance.now();
+    dirty = true;
+    requestAnimationFrame(draw);
+  }
+
+  function drawText() {
+    if (progress && progress.steps) {
+      progressBar.max = progress.steps;
+      progressBar.value = progress.step;
+      progressText.textContent = `Step ${progress.step} of ${progress.steps}${progress.step_kind ? ` (${progress.step_kind})` : ""} · ${num(progress.elapsed_s, 1)} s elapsed · ${progress.remaining_s === null ? "time left unknown" : `about ${seconds(progress.remaining_s)} left`}`;
+    }
+    const r = channels.t.length ? channels.values.radius_m[channels.values.radius_m.length - 1] : undefined;
+    radius.textContent = r === undefined ? "R —" : drawnRadius(r) === null ? "R: straight" : `R: ${num(r, 0)} m`;
+    const last = (key) => errors.values[key][errors.values[key].length - 1];
+    eNow.textContent = `E now: ${E_CHANNELS.map(([key, label]) => `${label.toLowerCase()} ${pct(last(key) ?? null)}`).join(" · ")}`;
+  }
+
+  async function draw() {
+    if (!dirty || drawing || !alive()) return;
+    dirty = false;
+    drawing = true;
+    const newest = channels.newest();
+    const arrived = receivedAt;
+    try {
+      drawText();
+      await livePlots.draw(stopRoad(run.plan, progress));
+      document.dispatchEvent(new CustomEvent("trackbench:live-render", { detail: { t_s: newest, receivedAt: arrived } }));
+    } finally {
+      drawing = false;
+      if (dirty) requestAnimationFrame(draw);
+    }
+  }
+
+  function finish(message) {
+    ended = true;
+    status.textContent = message.verdict ? `${message.status}, ${message.verdict}` : message.status;
+    status.dataset.status = message.status;
+    if (progress) progressText.textContent = `Ended after ${num(progress.elapsed_s, 1)} s of step ${progress.step} of ${progress.steps}`;
+    endPanel.hidden = false;
+    const link = h("a", { href: `#/runs/${id}` }, message.status === "created" ? "Its configuration" : "Open the report");
+    replace(endPanel,
+      h("h2", null, message.status === "created" ? `Run ${id} has not been launched` : `Run ${id} ended: ${message.status}`),
+      message.results ? table3(message.results) : null,
+      h("p", null, link));
+  }
+
+  let socket = null;
+  function connect() {
+    socket = new WebSocket(socketUrl(id));
+    socket.onmessage = (event) => {
+      const message = JSON.parse(event.data);
+      if (message.type === "window") {
+        problem("live", null);
+        channels.clear();
+        errors.clear();
+        status.textContent = message.status;
+        status.dataset.status = message.status;
+        take(message);
+      } else if (message.type === "frame") take(message);
+      else if (message.type === "end") finish(message);
+    };
+    socket.onclose = (event) => {
+      if (ended || !alive()) return;
+      if (event.code === CLOSE_UNAUTHORIZED) {
+        window.dispatchEvent(new Event("trackbench:logged-out"));
+      } else if (event.code === CLOSE_NOT_FOUND) {
+        problem("live", null);
+        replace(endPanel, h("p", { class: "bad" }, event.reason));
+        endPanel.hidden = false;
+      } else {
+        problem("live", `Live link lost for run ${id}: the connection dropped; reconnecting…`);
+        setTimeout(() => alive() && connect(), RECONNECT_MS);
+      }
+    };
+  }
+  connect();
+  onLeave(() => socket && socket.close());
+}

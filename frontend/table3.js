@@ -1,0 +1,51 @@
+// The Table 3 style table: E_max per channel per stop against the stop's limit, pass or fail per
+// cell, the paper's figure for that road beside it (as report.py draws it).
+
+import { ACCEPTANCE_LIMIT, E_CHANNELS, TABLE3, VERDICT_CHANNELS } from "./constants.js";
+import { h } from "./dom.js";
+import { pct, text } from "./format.js";
+
+function cell(result, channel) {
+  const e = (result.e_max || {})[channel];
+  const limit = result.limit || ACCEPTANCE_LIMIT;
+  const within = e !== null && e !== undefined && e < limit;
+  const paper = (result.table3 || TABLE3[result.road] || {})[channel];
+  const note = (result.notes || {})[channel];
+  let mark = null;
+  if (VERDICT_CHANNELS.includes(channel)) mark = h("span", { class: within ? "pass" : "fail" }, within ? "pass" : "fail");
+  else if (e !== null && e !== undefined) mark = h("span", { class: "reported" }, within ? "within limit" : "over limit");
+  return h(
+    "td",
+    { class: VERDICT_CHANNELS.includes(channel) ? (within ? "cell-pass" : "cell-fail") : "", dataset: { channel } },
+    pct(e), " ", mark,
+    paper !== undefined ? h("span", { class: "paper" }, `paper ${pct(paper, 1)}`) : null,
+    note ? h("span", { class: "note" }, note) : null,
+  );
+}
+
+/** The table of a run's results (the run's `results`, or the report's). */
+export function table3(results, caption = "E_max per channel and stop against the stop's limit; beside it the paper's Table 3 figure for that road") {
+  if (!results || results.length === 0) return h("p", { class: "muted" }, "No stop was compared.");
+  return h(
+    "table",
+    { class: "table3" },
+    h("caption", null, caption),
+    h(
+      "thead",
+      null,
+      h("tr", null, h("th", null, "Stop"), h("th", null, "Road"), h("th", null, "p / MPa"), h("th", null, "Limit"),
+        E_CHANNELS.map(([key, label]) => h("th", null, VERDICT_CHANNELS.includes(key) ? label : `${label} (reported, not in the verdict)`)),
+        h("th", null, "Verdict")),
+    ),
+    h(
+      "tbody",
+      null,
+      results.map((r, k) =>
+        h("tr", null, h("td", null, String(k + 1)), h("td", null, text(r.road)), h("td", null, text(r.pressure_mpa)),
+          h("td", null, pct(r.limit || ACCEPTANCE_LIMIT, 1)),
+          E_CHANNELS.map(([key]) => cell(r, key)),
+          h("td", null, h("span", { class: r.verdict === "pass" ? "pass" : "fail" }, text(r.verdict)))),
+      ),
+    ),
+  );
+}

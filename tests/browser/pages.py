@@ -1,0 +1,62 @@
+"""Helpers for the browser tests: Debian's Chromium under Playwright, logging in, screenshots."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import httpx
+from playwright.sync_api import Browser, BrowserContext, Page, expect
+
+from tests.service import PASSWORDS, Service
+
+CHROMIUM = Path("/usr/bin/chromium")  # Debian's, installed by `make test`: no browser download
+ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
+SCREENSHOTS = Path(__file__).resolve().parents[2] / "artifacts" / "screenshots"
+VIEWPORT = {"width": 1400, "height": 1000}
+RUN_TIMEOUT_S = 90.0
+
+
+def log_in(browser: Browser, service: Service, user: str) -> tuple[BrowserContext, Page]:
+    """A fresh context (its own cookies) logged in through the login page."""
+    context = browser.new_context(viewport=VIEWPORT, accept_downloads=True)
+    page = context.new_page()
+    page.goto(f"{service.url}/")
+    page.get_by_label("User name").fill(user)
+    page.get_by_label("Password").fill(PASSWORDS[user])
+    page.get_by_role("button", name="Log in").click()
+    expect(page.locator("#who")).to_contain_text(user)
+    return context, page
+
+
+def screenshot(page: Page, name: str) -> None:
+    """A full-page screenshot in artifacts/screenshots/ (kept as a test artifact)."""
+    SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+    # written here, not by Playwright: its file writes start an executor thread that outlives
+    # the test (the suite fails tests on leaked threads)
+    (SCREENSHOTS / f"{name}.png").write_bytes(page.screenshot(full_page=True))
+
+
+def wait_ended(client: httpx.Client, run_id: int) -> dict:
+    """The run once it is no longer created or running."""
+    deadline = time.monotonic() + RUN_TIMEOUT_S
+    while time.monotonic() < deadline:
+        run = client.get(f"/api/v1/runs/{run_id}").json()
+        if run["status"] not in ("created", "running"):
+            return run
+        time.sleep(0.3)
+    raise AssertionError(f"run {run_id} did not end within {RUN_TIMEOUT_S:g} s")
+
+
+def point_counts(page: Page, plot_id: str) -> list[int]:
+    """How many points each trace of a plotly plot holds now."""
+    return page.evaluate(
+        "id => (document.getElementById(id).data || []).map(t => (t.x || []).length)", plot_id
+    )

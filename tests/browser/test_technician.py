@@ -1,0 +1,166 @@
+"""The technician's dashboard in a real browser: log in, set up, dry run, launch the paper plan's
+first stop on the twin, watch it live, e-stop it from the keyboard; validation beside its field;
+the e-stop without a run; the banner when the bench link is lost."""
+
+from __future__ import annotations
+
+import json
+import time
+
+from playwright.sync_api import Browser, Page, Route, expect
+
+from tests.browser.pages import log_in, point_counts, screenshot, wait_ended
+from tests.service import Service
+
+LIVE = "live-plots"  # one figure: torques, chamber torque and T_d, speeds and targets, R, E
+TRACES = 13
+
+
+def test_wrong_password_is_refused_on_the_login_page(browser: Browser, service: Service) -> None:
+    context = browser.new_context()
+    try:
+        page = context.new_page()
+        page.goto(f"{service.url}/")
+        page.get_by_label("User name").fill("tech")
+        page.get_by_label("Password").fill("not the password")
+        page.get_by_role("button", name="Log in").click()
+        expect(page.locator(".login .form-message")).to_have_text("Wrong user name or password.")
+        expect(page.get_by_role("button", name="E-STOP")).to_be_hidden()
+        screenshot(page, "login")
+    finally:
+        context.close()
+
+
+def test_console_shows_the_bench_and_the_setup(browser: Browser, service: Service) -> None:
+    context, page = log_in(browser, service, "tech")
+    try:
+        expect(page).to_have_url(f"{service.url}/#/console")
+        expect(page.locator('.bench [data-field="connected"]')).to_have_text("connected")
+        expect(page.locator('.bench [data-field="run"]')).to_have_text("none")
+        expect(page.get_by_role("button", name="Launch")).to_be_visible()
+        expect(page.get_by_role("button", name="Dry run")).to_be_visible()
+        expect(page.get_by_text("Stop 1: horizontal, 1 MPa, 1500 → 0 rpm")).to_be_visible()
+        page.get_by_label("Custom stops").check()
+        page.get_by_label("Road", exact=True).select_option("lateral")
+        expect(page.get_by_label("β lateral slope")).to_have_value("10")
+        expect(page.locator(".stop .road-diagram")).to_have_attribute(
+            "aria-label", "The vehicle on the road: φ1 0.45 (left), φ2 0.8 (right), α 0°, β 10°"
+        )
+        screenshot(page, "console")
+    finally:
+        context.close()
+
+
+def test_validation_message_shows_beside_its_field(browser: Browser, service: Service) -> None:
+    context, page = log_in(browser, service, "tech")
+    try:
+        page.get_by_label("Custom stops").check()
+        page.get_by_label("φ1 (left, low)").fill("0.9")  # above φ2: the server refuses it
+        page.get_by_role("button", name="Dry run").click()
+        phi = page.locator('[data-loc="plan.steps[1].road.phi"]')
+        expect(phi.locator(":scope > .field-error")).to_contain_text("φ1 ≤ φ2")
+        expect(phi.locator(":scope > .field-error")).to_be_visible()
+        expect(page.locator("form.setup > .form-message")).to_contain_text("see the marked field")
+        page.get_by_label("φ1 (left, low)").fill("0.45")
+        page.get_by_label("Initial speed").fill("15000")
+        page.get_by_role("button", name="Launch").click()
+        speed = page.locator('[data-loc="plan.steps[0].speed_rpm"] .field-error')
+        expect(speed).to_have_text("expected a number in [1, 3000], got 15000")
+        expect(phi.locator(":scope > .field-error")).to_be_empty()
+        screenshot(page, "console-validation")
+    finally:
+        context.close()
+
+
+def test_dry_run_shows_predicted_torques_and_limit_hits(browser: Browser, service: Service) -> None:
+    context, page = log_in(browser, service, "tech")
+    try:
+        page.get_by_role("button", name="Dry run").click()
+        panel = page.locator(".dry-run")
+        expect(panel.locator('[data-field="limit-hits"]')).to_be_visible(timeout=60_000)
+        expect(panel.locator("h3")).to_contain_text("completed")
+        page.wait_for_function("document.getElementById('dry-run-torque')?.data?.length === 3")
+        assert min(point_counts(page, "dry-run-torque")) > 100
+        expect(panel.locator("table.table3 tbody tr")).to_have_count(1)
+        screenshot(page, "console-dry-run")
+    finally:
+        context.close()
+
+
+def _busy_launch(page: Page, url: str, run_id: int) -> None:
+    """A second launch while the run holds the bench: the server's 409 sentence is shown."""
+    page.goto(f"{url}/#/console")
+    page.get_by_role("button", name="Launch").click()
+    expect(page.locator("form.setup > .form-message")).to_contain_text(
+        f"is running run {run_id}; abort it or wait", timeout=20_000
+    )
+
+
+def test_launch_watch_live_and_estop_from_the_keyboard(browser: Browser, service: Service) -> None:
+    context, page = log_in(browser, service, "tech")
+    try:
+        page.get_by_role("button", name="Launch").click()
+        page.wait_for_url("**/#/live/*")
+        run_id = int(page.url.rsplit("/", 1)[1])
+        # the live plots receive data: every trace grows while the run goes on
+        page.wait_for_function(
+            f"document.getElementById('{LIVE}')?.data?.[0]?.x?.length > 20", timeout=60_000
+        )
+        before = point_counts(page, LIVE)
+        time.sleep(1.0)
+        after = point_counts(page, LIVE)
+        assert len(before) == len(after) == TRACES
+        assert all(b < a for b, a in zip(before, after, strict=True)), (before, after)
+        expect(page.locator(".progress-text")).to_contain_text("of 3")
+        expect(page.locator('[data-field="radius"]')).to_have_text("R: straight")
+        # no screenshot while the run goes: on a 2-core machine a full-page capture starves the
+        # 1 kHz loop long enough to lose the bench link (20 ms) and abort the run
+        _busy_launch(context.new_page(), service.url, run_id)
+        page.bring_to_front()
+        page.keyboard.press("Escape")  # the global e-stop key
+        expect(page.locator("#estop-status")).to_contain_text(f"run {run_id}: safe state ordered")
+        expect(page.locator(".status")).to_have_attribute("data-status", "aborted", timeout=30_000)
+        estop = page.locator('.events [data-kind="safe_state"][data-cause="operator"]')
+        expect(estop).to_contain_text("e-stop from the operator")
+        expect(page.locator(".run-end")).to_contain_text(f"Run {run_id} ended: aborted")
+        screenshot(page, "live")
+        with service.client("tech") as client:
+            assert wait_ended(client, run_id)["status"] == "aborted"
+    finally:
+        context.close()
+
+
+def test_estop_button_without_a_run_tells_the_bench(browser: Browser, service: Service) -> None:
+    context, page = log_in(browser, service, "tech")
+    try:
+        button = page.get_by_role("button", name="E-STOP")
+        button.focus()
+        page.keyboard.press("Enter")  # reachable from the keyboard: a focusable button
+        expect(page.locator("#estop-status")).to_contain_text("bench-1: e-stop sent to the bench")
+        page.goto(f"{service.url}/#/runs")
+        expect(button).to_be_visible()  # on every page
+        screenshot(page, "estop-without-run")
+    finally:
+        context.close()
+
+
+def test_banner_when_the_bench_link_is_lost(browser: Browser, service: Service) -> None:
+    context, page = log_in(browser, service, "tech")
+    try:
+        expect(page.locator("#banner")).to_be_hidden()
+
+        def silent_bench(route: Route) -> None:
+            benches = route.fetch().json()
+            for bench in benches:
+                bench["status"].update(connected=False, heartbeat_age_s=12.0, detail="")
+            route.fulfill(status=200, content_type="application/json", body=json.dumps(benches))
+
+        page.route("**/api/v1/benches", silent_bench)
+        banner = page.locator("#banner")
+        expect(banner).to_contain_text("Bench link lost — bench-1: no link to the bench")
+        expect(page.locator('.bench [data-field="connected"]')).to_have_text("not connected")
+        screenshot(page, "banner-link-lost")
+        page.unroute("**/api/v1/benches")
+        expect(banner).to_be_hidden()
+    finally:
+        context.close()
