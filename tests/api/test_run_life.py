@@ -117,6 +117,10 @@ def test_exports_carry_the_run_and_the_hash_of_its_raw_data(finished, service, t
     path.write_bytes(mdf.content)
     meta = read_mdf4_metadata(path)
     assert meta["run_id"] == run_id and meta["raw_sha256"] == comments["raw_sha256"]
+    with service.client("boss") as manager:
+        report = manager.get(f"/api/v1/runs/{run_id}/report").json()
+    assert report["run"]["samples"] == run["samples"]
+    assert report["run"]["raw_sha256"] == comments["raw_sha256"]
     assert meta["plan_name"] == run["plan_name"] and str(meta["vehicle_version"]) == "1"
     assert set(meta["channels"]) == set(CHANNELS)
 

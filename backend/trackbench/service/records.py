@@ -4,14 +4,12 @@ from __future__ import annotations
 
 from datetime import datetime
 
-import numpy as np
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from trackbench.analysis.record import RunRecord
 from trackbench.store.models import BenchRow, EventRow, Run, VehicleVersion
 from trackbench.store.samples import read_samples
-from trackbench.worker.recorder import CHANNELS
 
 
 def _iso(at: datetime | None) -> str | None:
@@ -28,10 +26,9 @@ def events_of(session: Session, run_id: int) -> list[dict[str, object]]:
     ]
 
 
-def load_record(session: Session, run: Run, *, with_data: bool = True) -> RunRecord:
+def load_record(session: Session, run: Run) -> RunRecord:
     bench = session.get(BenchRow, run.bench_id)
     vehicle = session.get(VehicleVersion, run.vehicle_id)
-    data = read_samples(session, run.id) if with_data else np.empty((0, len(CHANNELS)))
     return RunRecord(
         run_id=run.id,
         plan_name=run.plan_name,
@@ -51,5 +48,5 @@ def load_record(session: Session, run: Run, *, with_data: bool = True) -> RunRec
         results=run.results or [],
         events=events_of(session, run.id),
         summary=run.summary or {},
-        data=data,
+        data=read_samples(session, run.id),
     )

@@ -344,20 +344,21 @@ def run_events(
 
 
 # -- reports and exports ------------------------------------------------------------------
-def _record(db: Store, run_id: int, *, with_data: bool = True) -> Any:
+def _record(db: Store, run_id: int) -> Any:
     with db.session() as s:
         run = _get(s, run_id)
         if run.status in ("created", "running"):
             raise HTTPException(
                 409, f"Run {run_id} is {run.status}; its report comes when it ends."
             )
-        return load_record(s, run, with_data=with_data)
+        return load_record(s, run)
 
 
 @router.get("/{run_id}/report")
 def report(run_id: Id, _: Reader, db: StoreDep) -> dict[str, Any]:
-    """The Table 3 style table, configuration, events and figures, as JSON."""
-    return report_json(_record(db, run_id, with_data=False))
+    """The Table 3 style table, configuration, events and figures, as JSON (with the sample
+    count and the raw data's SHA-256, so the samples are read)."""
+    return report_json(_record(db, run_id))
 
 
 @router.get("/{run_id}/report.html", response_class=HTMLResponse)
