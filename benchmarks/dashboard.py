@@ -6,12 +6,10 @@ Headless Chromium (Debian's, under Playwright) against a real service with its e
   time from the navigation's start to the first drawing of the bench status (the page marks it
   `trackbench:bench-status`), median of LOADS.
 - Live: the paper plan's first stop at 1 kHz, watched in #/live/ID with every plot. After each
-  drawing the page emits `trackbench:live-render` with the newest sample drawn (t_s) and when
-  its frame arrived. Rate: drawings per second while the run streams. Lag: how far the drawn
-  data trails the bench, with the page's clock: the bench is paced in real time, so a sample
-  t_s exists at wall time T0 + t_s; T0 is estimated from the earliest arrival relative to its
-  t_s (min over frames of arrival − t_s, which carries the fixed transport delay of that best
-  frame, a few ms on loopback); lag = drawn at − (T0 + t_s), p95 over the drawings.
+  drawing the page emits `trackbench:live-render` with the newest sample drawn and its frame's
+  `wall_s` (the UNIX time the worker handed that sample on). Rate: drawings per second while
+  the run streams. Lag: the drawing's wall clock minus `wall_s` (browser and bench on one
+  machine, one clock), p95 over the drawings.
 """
 
 from __future__ import annotations
@@ -35,7 +33,8 @@ RUN_TIMEOUT_MS = 120_000
 RECORDER = """
 window.__renders = [];
 document.addEventListener("trackbench:live-render", (e) => {
-  window.__renders.push([performance.now(), e.detail.t_s, e.detail.receivedAt]);
+  const wall = e.detail.wallS === null ? NaN : Date.now() - 1e3 * e.detail.wallS;
+  window.__renders.push([performance.now(), e.detail.t_s, e.detail.receivedAt, wall]);
 });
 """
 MARK = "trackbench:bench-status"
@@ -100,11 +99,10 @@ def live(browser: Browser, service: Service) -> Iterator[Figure]:
     finally:
         context.close()
     streaming = renders[renders[:, 1] > 0]  # drawings with bench data in them
-    drawn_at, t_s, arrived = streaming.T
+    drawn_at, t_s, _, lag = streaming.T
     span_s = (drawn_at[-1] - drawn_at[0]) / 1e3
     rate = (len(streaming) - 1) / span_s
-    t0 = np.min(arrived - 1e3 * t_s)
-    lag = drawn_at - (t0 + 1e3 * t_s)
+    lag = lag[np.isfinite(lag)]
     yield Figure(
         "live view: plot updates while the run streams",
         rate,
@@ -112,7 +110,7 @@ def live(browser: Browser, service: Service) -> Iterator[Figure]:
         10,
         better="higher",
         note=f"{len(streaming)} drawings in {span_s:.1f} s, {t_s[-1]:.1f} s of bench data at"
-        f" 20 frames/s; run {status}; at most {points} points per trace",
+        f" 25 frames/s; run {status}; at most {points} points per trace",
     )
     yield Figure(
         "live view: lag behind the bench, p95",

@@ -1,7 +1,8 @@
 // #/live/ID: a run as it happens, over WS /api/v1/runs/{id}/live ("window", then "frame"s at
-// 20 Hz, then "end"). Frames are kept (live-buffer.js) and drawn once per animation frame at
+// 25 Hz, then "end"). Frames are kept (live-buffer.js) and drawn once per animation frame at
 // most; after each drawing the event "trackbench:live-render" tells how far the plots are
-// ({t_s, receivedAt}: the newest sample drawn, and performance.now() when it arrived).
+// ({t_s, receivedAt, wallS}: the newest sample drawn, performance.now() when it arrived, and
+// the frame's wall_s: the UNIX time the worker handed that sample on).
 
 import { api } from "./api.js";
 import { problem } from "./banner.js";
@@ -44,6 +45,7 @@ export async function liveView(root, { params, onLeave, alive }) {
   let progress = run.progress;
   let ended = false;
   let receivedAt = 0;
+  let wallS = null;
   let dirty = false;
   let drawing = false;
 
@@ -94,6 +96,7 @@ export async function liveView(root, { params, onLeave, alive }) {
     if (message.progress) progress = message.progress;
     addEvents(message.events || []);
     receivedAt = performance.now();
+    wallS = message.wall_s ?? wallS;
     dirty = true;
     requestAnimationFrame(draw);
   }
@@ -116,10 +119,11 @@ export async function liveView(root, { params, onLeave, alive }) {
     drawing = true;
     const newest = channels.newest();
     const arrived = receivedAt;
+    const handedOn = wallS;
     try {
       drawText();
       await livePlots.draw(stopRoad(run.plan, progress));
-      document.dispatchEvent(new CustomEvent("trackbench:live-render", { detail: { t_s: newest, receivedAt: arrived } }));
+      document.dispatchEvent(new CustomEvent("trackbench:live-render", { detail: { t_s: newest, receivedAt: arrived, wallS: handedOn } }));
     } finally {
       drawing = false;
       if (dirty) requestAnimationFrame(draw);

@@ -100,8 +100,7 @@ def resolve(store: Store, secret: str | None) -> Principal | None:
         session = s.scalar(select(Session).where(Session.token_hash == key))
         if session is not None:
             user = s.get(User, session.user_id)
-            expires = session.expires_at.replace(tzinfo=session.expires_at.tzinfo or UTC)
-            if user is None or not user.active or expires < now:
+            if user is None or not user.active or session.expires_at < now:
                 return None
             return Principal(user.username, user.role, user.id, "session")
         token = s.scalar(select(ApiToken).where(ApiToken.token_hash == key))
@@ -128,7 +127,7 @@ def presented_secret(request: Request) -> str | None:
 
 def principal(request: Request) -> Principal:
     """FastAPI dependency: the authenticated caller, or 401."""
-    found = resolve(request.app.state.store, _secret(request.headers, request.cookies))
+    found = resolve(request.app.state.store, presented_secret(request))
     if found is None:
         raise _unauthorized()
     return found

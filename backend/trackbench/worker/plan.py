@@ -32,7 +32,7 @@ class PlanError(ValueError):
     """A plan that cannot run: `field` is the dotted path of the offending key."""
 
     def __init__(self, field: str, reason: str) -> None:
-        self.field = field
+        self.field, self.reason = field, reason
         super().__init__(f"{field}: {reason}")
 
 

@@ -25,15 +25,14 @@ Reader = Annotated[Principal, auth.require("read")]
 Configurer = Annotated[Principal, auth.require("configure")]
 
 
-def contract_error(exc: ContractError, prefix: str = "") -> Exception:
-    field = f"{prefix}.{exc.field}" if prefix and exc.field else (exc.field or prefix)
-    return unprocessable(field or "body", exc.reason)
+def contract_error(exc: ContractError) -> Exception:
+    """The physics contract's error as a 422 naming the same field."""
+    return unprocessable(exc.field or "body", exc.reason)
 
 
 def plan_error(exc: PlanError, prefix: str = "") -> Exception:
-    return unprocessable(
-        f"{prefix}.{exc.field}" if prefix else exc.field, str(exc).split(": ", 1)[-1]
-    )
+    """A plan's error as a 422; `prefix` is where the plan sits in the body ("plan")."""
+    return unprocessable(f"{prefix}.{exc.field}" if prefix else exc.field, exc.reason)
 
 
 # -- vehicles ---------------------------------------------------------------------------------
