@@ -129,6 +129,7 @@ export function setupForm({ benches, vehicles, plans, roads }) {
       selectField({ label: "Load-simulation controller", loc: "variant", name: "variant",
         options: [["a", "a"], ["b", "b"], ["c", "c"], ["d", "d (the paper's)"]], value: "d" }),
       numberField({ label: "Control period", loc: "period_s", name: "period_s", value: 0.001, unit: "s", range: [0.0001, 0.01], step: 0.0001 }),
+      numberField({ label: "Bench-link timeout", loc: "link_timeout_s", name: "link_timeout_s", value: 0.02, unit: "s", range: [0.0002, 1], step: 0.001 }),
     ),
     h("p", { class: "hint" },
       `Blending (paper Section 5.3, Fig. 27; fixed in the brake model, not settable through the API): retarder alone above ${BLENDING.retarderOnlyAboveRpm} rpm, both between, mechanical brake alone below ${BLENDING.mechanicalOnlyBelowRpm} rpm.`),
@@ -147,6 +148,7 @@ export function setupForm({ benches, vehicles, plans, roads }) {
       vehicle_id: Number(form.querySelector('[name="vehicle_id"]').value),
       variant: form.querySelector('[name="variant"]').value,
       period_s: numberOf(form, "period_s"),
+      link_timeout_s: numberOf(form, "link_timeout_s"),
     };
     if (form.querySelector('[name="source"]:checked').value === "paper") {
       const chosen = [...form.querySelectorAll('[name="stop"]:checked')].map((c) => Number(c.value));
