@@ -37,12 +37,14 @@ def paper_over_can() -> Iterator[Figure]:
         result = BenchRun(paper_plan(), settings, config).collect()
     pacing = result.pacing
     assert pacing is not None
+    safe = next((e for e in result.events if e.kind == "safe_state"), None)
+    ended = "completed" if result.outcome == "completed" else f"ABORTED: {safe and safe.detail}"
     yield Figure(
         "paper plan over CAN: period error p99",
         pacing.period_error_p99_us,
         "µs",
         200,
-        note=f"{pacing.periods} periods, p50 {pacing.period_p50_us:g} µs",
+        note=f"{pacing.periods} periods, p50 {pacing.period_p50_us:g} µs; run {ended}",
     )
     misses = 100.0 * pacing.deadline_misses / max(pacing.periods, 1)
     yield Figure(
