@@ -186,32 +186,27 @@ def _streamer(out: Any) -> Callable[[Chunk, BenchLoop], None]:
     return put
 
 
-def _worker_main(
-    plan: Plan,
-    settings: LoopSettings,
-    config: BusConfig | None,
-    out: Any,
-    control: Connection,
-    chunk_samples: int,
-) -> None:
+@dataclass(frozen=True)
+class _Job:
+    plan: Plan
+    settings: LoopSettings
+    config: BusConfig | None  # None: a dry run against the twin's model
+    chunk_samples: int
+
+
+def _worker_main(job: _Job, out: Any, control: Connection) -> None:
     """The worker process: open the bus (or the twin's model for a dry run), run the loop,
     stream chunks and events through `out`, then the summary."""
     parent = os.getppid()
     try:
-        _work(plan, settings, config, out, control, chunk_samples)
+        _work(job, out, control)
     finally:
         if os.getppid() != parent:  # orphaned: nobody reads `out`, do not wait to flush it
             out.cancel_join_thread()
 
 
-def _work(
-    plan: Plan,
-    settings: LoopSettings,
-    config: BusConfig | None,
-    out: Any,
-    control: Connection,
-    chunk_samples: int,
-) -> None:
+def _work(job: _Job, out: Any, control: Connection) -> None:
+    plan, settings, config, chunk_samples = job.plan, job.settings, job.config, job.chunk_samples
     if config is None:
         model = TwinModel(TwinParameters(axle=Axle(mode=settings.axle)))
         link: Link = DirectLink(model)
@@ -282,7 +277,7 @@ class BenchRun:
         self._control, child_control = context.Pipe()
         self.process = context.Process(
             target=_worker_main,
-            args=(plan, settings, config, self._queue, child_control, chunk_samples),
+            args=(_Job(plan, settings, config, chunk_samples), self._queue, child_control),
             name="trackbench-worker",
         )
         self._budget = _loop_budget_s(plan) + 30.0
