@@ -12,10 +12,10 @@ export function watchRun(runId) {
   watchedRun = runId;
 }
 
-function targets() {
+function targets(benches) {
   const runs = new Set(watchedRun ? [watchedRun] : []);
   const paths = [];
-  for (const bench of latest() || []) {
+  for (const bench of benches) {
     const run = bench.status.current_run_id;
     if (run) runs.add(run);
     else paths.push([`/benches/${bench.id}/estop`, bench.name]);
@@ -27,7 +27,12 @@ async function press() {
   const out = document.getElementById("estop-status");
   out.hidden = false;
   replace(out, "E-stop pressed…");
-  const list = targets();
+  let benches = latest() || [];
+  if (benches.length === 0) {
+    // pressed before the first bench poll came back: ask now rather than do nothing
+    benches = await api("/benches").catch(() => []);
+  }
+  const list = targets(benches);
   if (list.length === 0) {
     replace(out, h("span", { class: "bad" }, "E-stop: no bench known yet — use the bench's own e-stop."));
     return;
