@@ -114,9 +114,10 @@ def test_frozen_and_spiked_sensors(twin):
         "kind=spike,target=BrakeTorqueRight,at=0.3,duration=0.003,value=3000",
     )
     frames = exchange(bench.bus(), 0.6)
-    speed = series(frames, "MEAS_FAST_LEFT", "SpindleSpeedLeft")
-    late = [v for t, v in speed if t > 0.35]
-    assert len(set(late)) == 1  # frozen while the spindle accelerates
+    speed = [v for _, v in series(frames, "MEAS_FAST_LEFT", "SpindleSpeedLeft")]
+    # frozen while the spindle accelerates: the last readings (the window ends ≥ 0.4 s after the
+    # freeze, whatever this VM's stalls shift) all alike, after readings that changed
+    assert len(set(speed[-50:])) == 1 and len(set(speed[:-50])) > 1
     torque = [v for _, v in series(frames, "MEAS_FAST_RIGHT", "BrakeTorqueRight")]
     assert max(torque) > 2900 and sorted(torque)[len(torque) // 2] < 100
 
