@@ -2,19 +2,16 @@
 
 from __future__ import annotations
 
-import json
 import os
 import signal
-import subprocess
-import sys
 import time
 from collections.abc import Iterator
 
 from benchmarks.report import Figure
 from trackbench.analysis.stops import analyse_run
-from trackbench.bench.bus import BusConfig, open_bus
+from trackbench.bench.bus import open_bus
+from trackbench.bench.embedded import embedded_twin
 from trackbench.bench.protocol import Protocol
-from trackbench.cli.run import embedded_twin
 from trackbench.worker.loop import LoopSettings
 from trackbench.worker.plan import paper_plan, parse_plan
 from trackbench.worker.run import BenchRun, dry_run
@@ -81,27 +78,8 @@ def paper_over_can() -> Iterator[Figure]:
 def link_loss() -> Figure:
     """Twin silent mid-run: the age of the last bench frame when the loop went safe."""
     settings = LoopSettings()
-    twin = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "trackbench",
-            "twin",
-            "--port",
-            "0",
-            "--fault",
-            "kind=silence,at=1.0",
-        ],
-        stdout=subprocess.PIPE,
-        text=True,
-    )
-    try:
-        assert twin.stdout is not None
-        config = BusConfig.parse(json.loads(twin.stdout.readline())["bus"])
+    with embedded_twin(settings.axle, "--fault", "kind=silence,at=1.0") as config:
         result = BenchRun(SHORT, settings, config).collect()
-    finally:
-        twin.terminate()
-        twin.wait(10)
     lost = [e for e in result.events if e.cause == "link_lost" and e.value is not None]
     age_ms = 1e3 * lost[0].value if lost and lost[0].value is not None else float("inf")
     return Figure("bench frames lost → safe state commanded", age_ms, "ms", 20)

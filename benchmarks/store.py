@@ -50,21 +50,23 @@ def _recorded_second(k: int, rng: np.random.Generator) -> np.ndarray:
     return rows
 
 
-def _seed(store: Store) -> None:
+def _seeded(directory: Path) -> Store:
+    """A migrated database file in `directory` with four benches and one vehicle."""
+    url = sqlite_url(directory)
+    upgrade(url)
+    store = Store(url)
     with store.session() as session:
         session.add_all([BenchRow(name=f"bench-{k}", bus="interface=virtual") for k in range(4)])
         session.add(VehicleVersion(name="tracked", version=1, parameters={}))
+    return store
 
 
 def ingest(directory: Path) -> Figure:
     """One transaction per 1000-sample chunk, as the live run writes them."""
     rng = np.random.default_rng(5)
     chunks = [_recorded_second(k, rng) for k in range(INGEST_S)]
-    url = sqlite_url(directory)
-    upgrade(url)
-    store = Store(url)
+    store = _seeded(directory)
     try:
-        _seed(store)
         with store.session() as session:
             run = Run(bench_id=1, vehicle_id=1, plan_name="paper", plan={}, status="running")
             session.add(run)
@@ -126,11 +128,8 @@ def _run_rows(rng: np.random.Generator) -> list[dict[str, object]]:
 
 
 def run_list(directory: Path) -> Iterator[Figure]:
-    url = sqlite_url(directory)
-    upgrade(url)
-    store = Store(url)
+    store = _seeded(directory)
     try:
-        _seed(store)
         with store.session() as session:
             session.execute(insert(Run), _run_rows(np.random.default_rng(7)))
         for label, filters in (

@@ -14,8 +14,9 @@ from trackbench.bench.errors import BenchError
 
 
 @contextmanager
-def embedded_twin(axle: str) -> Iterator[BusConfig]:
-    """`trackbench twin` on a free loopback port for as long as the context lasts."""
+def embedded_twin(axle: str, *extra: str) -> Iterator[BusConfig]:
+    """`trackbench twin` on a free loopback port for as long as the context lasts; `extra` are
+    further arguments (fault injection for benchmarks)."""
     # stderr into a file: a pipe nobody reads during the run could fill and stall the twin
     with tempfile.TemporaryFile("w+") as errors:
         twin = subprocess.Popen(
@@ -29,6 +30,7 @@ def embedded_twin(axle: str) -> Iterator[BusConfig]:
                 "--axle",
                 axle,
                 "--exit-with-parent",
+                *extra,
             ],
             stdout=subprocess.PIPE,
             stderr=errors,
