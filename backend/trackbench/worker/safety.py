@@ -132,6 +132,8 @@ class AlarmMonitor:
         worst = OK
         for w in self._watches:
             lim, value = w.limit, getattr(source, w.attribute)
+            if value <= lim.warning and w.since_warning == NEVER:
+                continue  # the usual period: below both levels (warning < critical), at OK
             if value > lim.warning:
                 if w.since_warning == NEVER:
                     w.since_warning = now
