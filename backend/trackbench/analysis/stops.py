@@ -9,13 +9,14 @@ whose reference never leaves the sensor noise (T_d of a stop that locks nothing)
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from trackbench.analysis.error import relative_error
+from trackbench.analysis.error import lowpass, relative_error
 from trackbench.analysis.reference import ReferenceStop, reference_stop
 from trackbench.worker.loop import LoopSettings, StopWindow
 from trackbench.worker.recorder import COLUMN
@@ -33,6 +34,7 @@ MEANINGFUL_PEAK = {"torque": 50.0, "speed": 10.0}  # N·m (10× the meter's nois
 
 
 MAX_LAG_SAMPLES = 20  # the bench's measurements trail its commands by a few periods at most
+RESPONSE_S = 0.3  # a brake's torque has answered a command step within this (0.1 s pressure lag)
 VERDICT_CHANNELS = ("left_torque", "right_torque", "speed")  # the paper's Table 3
 BRAKE_COMMANDS = (  # the recorded brake commands that drive the reference
     "pressure_cmd_mpa_left",
@@ -43,29 +45,76 @@ BRAKE_COMMANDS = (  # the recorded brake commands that drive the reference
 
 
 def command_lag(bench: np.ndarray, reference: np.ndarray, max_lag: int = MAX_LAG_SAMPLES) -> float:
-    """Samples (fractional) by which `bench` trails `reference`: the best match of their edges.
+    """Samples (fractional) by which `bench` trails `reference`: the shift that best overlays them.
 
-    The bench measures a command one or more periods after the loop gave it (link and sensor
-    latency, and over CAN the phase between the worker's and the bench's periods); the reference
-    has none. The cross-correlation of the two series' differences peaks at the lag; a parabola
-    through the peak and its neighbours gives the fraction of a sample. Aligning on the brake
-    torque's edges puts both on one time axis before E is taken ("aligned in time", §5).
+    Least squares: the mean squared difference of bench[i + lag] and reference[i] over one span
+    for each whole lag, and a parabola through the smallest and its neighbours for the fraction
+    of a sample. The two series' independent noise adds the same to every lag's mean, so the
+    edges, where a shift shows, decide (correlating the series' differences instead, as an
+    earlier version did, weighs mostly the noise of the differences).
     """
-    n = min(len(bench), len(reference))
-    db, dr = np.diff(bench[:n]), np.diff(reference[:n])
-    scores = [float(np.dot(db[lag:], dr[: len(dr) - lag])) for lag in range(max_lag + 1)]
-    k = int(np.argmax(scores))
+    n = min(len(bench), len(reference)) - max_lag
+    if n < max_lag:
+        return 0.0
+    ref = reference[:n]
+    sse = [float(np.mean((bench[lag : lag + n] - ref) ** 2)) for lag in range(max_lag + 1)]
+    k = int(np.argmin(sse))
     if 0 < k < max_lag:
-        left, peak, right = scores[k - 1], scores[k], scores[k + 1]
-        curvature = left - 2.0 * peak + right
-        if curvature < 0.0:
+        left, low, right = sse[k - 1], sse[k], sse[k + 1]
+        curvature = left - 2.0 * low + right
+        if curvature > 0.0:
             return k + 0.5 * (left - right) / curvature
     return float(k)
 
 
-def shifted(x: np.ndarray, lag: float) -> np.ndarray:
-    """x read `lag` samples later (linear interpolation): x_shifted[i] = x(i + lag)."""
-    positions = np.arange(len(x) - math.ceil(lag), dtype=np.float64) + lag
+def command_steps(commands: np.ndarray, spacing: int) -> list[int]:
+    """Samples where the brake commands step, the stop's start first; steps closer than
+    `spacing` to the one before (the two sides switching a few periods apart) count as one."""
+    steps = [0]
+    changed = np.flatnonzero(np.any(np.diff(commands, axis=0) != 0.0, axis=1)) + 1
+    for k in changed.tolist():
+        if k - steps[-1] >= spacing:
+            steps.append(k)
+    return steps
+
+
+def aligned_positions(
+    bench: np.ndarray, reference: np.ndarray, commands: np.ndarray, period_s: float
+) -> np.ndarray:
+    """Where to read the bench for each reference sample: i + the lag of the command acting there.
+
+    Each brake command reaches the brakes after its own latency. The bench runs on its own clock,
+    so whether its answer shows in the worker's next sample or the one after depends on where the
+    two clocks stand when the command is sent: in one paper stop over CAN the mechanical brake's
+    onset came one period late and the retarder's release two. At the onset the torque rises by
+    some 45 N·m/ms, so one lag for the whole stop put up to 3.7 % of E there that is link phase,
+    not load simulation. Each command's lag is measured on the reference's answer to it, from
+    just before the step (a retarder answers in the step's own sample) to `RESPONSE_S` after; it
+    holds from midway after the step before to midway before the next. A step the torque does not
+    answer by more than the meter's noise (MEANINGFUL_PEAK) takes the median lag of those it does
+    (the whole stop's, if none).
+    """
+    n = min(len(bench), len(reference), len(commands))
+    smooth = lowpass(reference[:n], 1.0 / period_s)  # to tell an answer from the meter's noise
+    response = max(4 * MAX_LAG_SAMPLES, round(RESPONSE_S / period_s))
+    steps = command_steps(commands[:n], response)
+    lags: list[float | None] = []
+    for step in steps:
+        window = slice(max(0, step - MAX_LAG_SAMPLES), min(n, step + response))
+        answered = np.ptp(smooth[window]) > MEANINGFUL_PEAK["torque"]
+        lags.append(command_lag(bench[window], reference[window]) if answered else None)
+    known = [lag for lag in lags if lag is not None]
+    usual = float(np.median(known)) if known else command_lag(bench, reference)
+    positions = np.arange(n, dtype=np.float64)
+    bounds = [0, *((a + b) // 2 for a, b in itertools.pairwise(steps)), n]
+    for k, lag in enumerate(lags):
+        positions[bounds[k] : bounds[k + 1]] += usual if lag is None else lag
+    beyond = np.flatnonzero(positions > n - 1)
+    return positions[: beyond[0]] if beyond.size else positions
+
+
+def read_at(x: np.ndarray, positions: np.ndarray) -> np.ndarray:
+    """x at fractional sample positions (linear interpolation)."""
     return np.asarray(np.interp(positions, np.arange(len(x), dtype=np.float64), x))
 
 
@@ -137,16 +186,19 @@ def compare_stop(
     period_s: float,
     axle: str = "rigid",
 ) -> StopResult:
-    """E of one stop: bench samples [first, last) against the reference, aligned at brake start."""
+    """E of one stop: bench samples [first, last) against the reference, each brake command's
+    answer aligned on its own (`aligned_positions`)."""
     rows = data[first:last]
     rate = 1.0 / period_s
-    lag = command_lag(
+    positions = aligned_positions(
         rows[:, COLUMN["brake_torque_nm_left"]] + rows[:, COLUMN["brake_torque_nm_right"]],
         reference.brake_torque_nm_left + reference.brake_torque_nm_right,
+        rows[:, [COLUMN[name] for name in BRAKE_COMMANDS]],
+        period_s,
     )
 
     def col(name: str) -> np.ndarray:
-        return shifted(rows[:, COLUMN[name]], lag)
+        return read_at(rows[:, COLUMN[name]], positions)
 
     speed = [
         _channel(col(f"speed_rpm_{side}"), getattr(reference, f"speed_rpm_{side}"), rate, "speed")
