@@ -7,14 +7,19 @@ import signal
 import time
 from collections.abc import Iterator
 
-from benchmarks.report import Figure
+import numpy as np
+
+from benchmarks.report import Figure, host_steal_s
 from trackbench.analysis.stops import analyse_run
 from trackbench.bench.bus import open_bus
 from trackbench.bench.embedded import embedded_twin
 from trackbench.bench.protocol import Protocol
 from trackbench.worker.loop import LoopSettings
 from trackbench.worker.plan import paper_plan, parse_plan
+from trackbench.worker.recorder import COLUMN
 from trackbench.worker.run import BenchRun, dry_run
+
+STALL_S = 0.005  # five periods without a sample: the process was not run (docs/bench.md)
 
 SHORT = parse_plan(
     {
@@ -30,8 +35,17 @@ SHORT = parse_plan(
 def paper_over_can() -> Iterator[Figure]:
     """The `paper` plan at 1 kHz against the twin process: timing, E on the nine cells, the bus."""
     settings = LoopSettings()
+    steal_before = host_steal_s()
     with embedded_twin(settings.axle) as config:
         result = BenchRun(paper_plan(), settings, config).collect()
+    steal_after = host_steal_s()
+    steal = (
+        f"; the host stole {1e3 * (steal_after - steal_before):.0f} ms of CPU meanwhile"
+        if steal_before is not None and steal_after is not None
+        else ""
+    )
+    gaps = np.diff(result.data[:, COLUMN["t_s"]]) if len(result.data) else np.zeros(0)
+    stalls = int(np.count_nonzero(gaps > STALL_S))
     pacing = result.pacing
     assert pacing is not None
     safe = next((e for e in result.events if e.kind == "safe_state"), None)
@@ -49,7 +63,8 @@ def paper_over_can() -> Iterator[Figure]:
         misses,
         "%",
         0.1,
-        note=f"{pacing.deadline_misses} of {pacing.periods}",
+        note=f"{pacing.deadline_misses} of {pacing.periods}; {stalls} stalls over"
+        f" {STALL_S * 1e3:g} ms between samples{steal}",
     )
     yield Figure(
         "bus load measured (DBC worst case 47 %)",

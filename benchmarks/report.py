@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import os
 import statistics
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 
 @dataclass(frozen=True)
@@ -41,3 +43,14 @@ def median_seconds(fn: Callable[[], object], repeats: int = 7) -> float:
         fn()
         samples.append(time.perf_counter() - start)
     return statistics.median(samples)
+
+
+def host_steal_s() -> float | None:
+    """CPU time the hypervisor has taken from this machine's vCPUs since boot (the steal column
+    of /proc/stat), s; None where there is no such file. A real-time figure measured while the
+    host steals is the host's as much as the loop's."""
+    try:
+        fields = Path("/proc/stat").read_text(encoding="ascii").split("\n", 1)[0].split()
+        return int(fields[8]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return None
