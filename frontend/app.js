@@ -6,6 +6,7 @@ import { clearProblems } from "./banner.js";
 import { startPolling, stopPolling } from "./benches.js";
 import { compareView } from "./compare.js";
 import { consoleView } from "./console.js";
+import { loadConstants } from "./constants.js";
 import { h, replace } from "./dom.js";
 import { installEstop } from "./estop.js";
 import { liveView } from "./live.js";
@@ -85,6 +86,7 @@ function loggedOut() {
 async function start() {
   try {
     me = await api("/auth/me");
+    await loadConstants();
   } catch {
     me = null;
   }

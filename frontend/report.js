@@ -19,8 +19,14 @@ const PLOTS = [
 ];
 const DASHED = ["target_rpm_left", "target_rpm_right", "transfer_torque_nm"];
 
+/** [dotted key, value] of a mapping with mappings in it ("blending.retarder_only_above_rpm"). */
+function flat(mapping, prefix = "") {
+  return Object.entries(mapping || {}).flatMap(([k, v]) =>
+    (v && typeof v === "object" && !Array.isArray(v) ? flat(v, `${prefix}${k}.`) : [[`${prefix}${k}`, v]]));
+}
+
 function pairs(mapping) {
-  const entries = Object.entries(mapping || {});
+  const entries = flat(mapping);
   if (!entries.length) return h("p", { class: "muted" }, "None.");
   return h("table", { class: "pairs-table" }, h("tbody", null, entries.map(([k, v]) => h("tr", null, h("th", null, k), h("td", null, text(v))))));
 }

@@ -131,8 +131,15 @@ export function setupForm({ benches, vehicles, plans, roads }) {
       numberField({ label: "Control period", loc: "period_s", name: "period_s", value: 0.001, unit: "s", range: [0.0001, 0.01], step: 0.0001 }),
       numberField({ label: "Bench-link timeout", loc: "link_timeout_s", name: "link_timeout_s", value: 0.02, unit: "s", range: [0.0002, 1], step: 0.001 }),
     ),
-    h("p", { class: "hint" },
-      `Blending (paper Section 5.3, Fig. 27; fixed in the brake model, not settable through the API): retarder alone above ${BLENDING.retarderOnlyAboveRpm} rpm, both between, mechanical brake alone below ${BLENDING.mechanicalOnlyBelowRpm} rpm.`),
+    h("fieldset", { class: "row", dataset: { loc: "blending" } },
+      h("legend", null, "Blending by the emulated wheel's speed (paper Section 5.3, Fig. 27): the retarder alone above the upper speed, both brakes between, the mechanical brake alone below the lower"),
+      // a spindle speed, 0 to the loading motor's limit: the range of a brake step's until_rpm
+      numberField({ label: "Retarder alone above", loc: "blending.retarder_only_above_rpm", name: "retarder_only_above_rpm",
+        value: BLENDING.retarder_only_above_rpm, unit: "rpm (spindle)", range: STEP_RANGES.until_rpm }),
+      numberField({ label: "Mechanical brake alone below", loc: "blending.mechanical_only_below_rpm", name: "mechanical_only_below_rpm",
+        value: BLENDING.mechanical_only_below_rpm, unit: "rpm (spindle)", range: STEP_RANGES.until_rpm }),
+      h("span", { class: "field-error", "aria-live": "polite" }),
+    ),
   );
   form.addEventListener("change", (event) => {
     if (event.target.name === "source") {
@@ -149,6 +156,10 @@ export function setupForm({ benches, vehicles, plans, roads }) {
       variant: form.querySelector('[name="variant"]').value,
       period_s: numberOf(form, "period_s"),
       link_timeout_s: numberOf(form, "link_timeout_s"),
+      blending: {
+        retarder_only_above_rpm: numberOf(form, "retarder_only_above_rpm"),
+        mechanical_only_below_rpm: numberOf(form, "mechanical_only_below_rpm"),
+      },
     };
     if (form.querySelector('[name="source"]:checked').value === "paper") {
       const chosen = [...form.querySelectorAll('[name="stop"]:checked')].map((c) => Number(c.value));

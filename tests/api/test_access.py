@@ -6,6 +6,8 @@ import httpx
 import pytest
 
 from tests.api.helpers import FIRST_STOP, create
+from trackbench.analysis.stops import ACCEPTANCE_LIMIT, CHANNELS, TABLE3, VERDICT_CHANNELS
+from trackbench.worker.recorder import CHANNELS as RECORDED
 
 API = "/api/v1"
 
@@ -113,6 +115,18 @@ def test_api_tokens_carry_their_own_role_and_can_be_revoked(service):
             {"plan": {"name": "x", "steps": [{"kind": "brake", "road": {"phi": [0.9, 0.2]}}]}},
             ["body", "plan", "steps[0]", "road", "phi"],
         ),
+        (
+            {"blending": {"retarder_only_above_rpm": 400}},
+            ["body", "blending", "mechanical_only_below_rpm"],
+        ),
+        (
+            {"blending": {"mechanical_only_below_rpm": -1}},
+            ["body", "blending", "mechanical_only_below_rpm"],
+        ),
+        (
+            {"blending": {"retarder_only_above_rpm": None}},
+            ["body", "blending", "retarder_only_above_rpm"],
+        ),
     ],
 )
 def test_bad_run_input_is_a_422_naming_the_field(service, body, location):
@@ -175,3 +189,14 @@ def test_model_evaluate_has_the_cli_contract(service):
             "body",
             "brake_force_n[1]",
         ]
+
+
+def test_the_constants_are_the_servers_own(service):
+    """The dashboard draws and checks with these: each is the figure of the module that owns it."""
+    with service.client("boss") as boss:
+        c = boss.get(f"{API}/constants").json()
+    assert c["acceptance_limit"] == ACCEPTANCE_LIMIT and c["table3"] == TABLE3
+    assert c["error_channels"] == list(CHANNELS) and c["verdict_channels"] == list(VERDICT_CHANNELS)
+    assert c["blending"] == {"retarder_only_above_rpm": 1000.0, "mechanical_only_below_rpm": 500.0}
+    assert c["step_ranges"]["pressure_mpa"] == [0.0, 10.0]
+    assert list(c["channels"]) == list(RECORDED) and c["channels"]["brake_torque_nm_left"] == "N·m"

@@ -14,7 +14,7 @@ from websockets.sync.client import connect
 from tests.api.helpers import FIRST_STOP, create, launch, wait_end, wait_until
 from trackbench.analysis.export import read_mdf4_metadata
 from trackbench.analysis.record import raw_sha256
-from trackbench.worker.recorder import CHANNELS
+from trackbench.worker.recorder import CHANNELS, COLUMN
 
 
 def _live(service, token, run_id, frames_wanted=None):
@@ -188,3 +188,21 @@ def test_a_dry_run_predicts_the_stop_without_the_bench(service):
         detail = tech.get(f"/api/v1/runs/{run['id']}").json()
         assert detail["results"][0]["e_max"]["speed"] < 0.05
         assert detail["summary"]["loop"]["period_p99_us"] is None  # unpaced
+
+
+def test_the_blending_thresholds_of_a_run_decide_where_the_brakes_switch(service):
+    """A dry run with the mechanical brake from 1200 rpm and the retarder off below 700 rpm."""
+    blending = {"retarder_only_above_rpm": 1200.0, "mechanical_only_below_rpm": 700.0}
+    with service.client("tech") as tech:
+        source = create(tech, **FIRST_STOP, blending=blending)
+        assert tech.get(f"/api/v1/runs/{source}").json()["settings"]["blending"] == blending
+        run = wait_end(tech, tech.post(f"/api/v1/runs/{source}/dry-run").json()["id"], 60)
+        assert run["status"] == "completed"
+        data = _full_data(tech, run["id"])
+    braking = np.isfinite(data[:, COLUMN["target_rpm_left"]])  # the load simulation: the stop
+    target, pressure, retarder = (
+        data[braking, COLUMN[name]]
+        for name in ("target_rpm_left", "pressure_cmd_mpa_left", "retarder_cmd_pct_left")
+    )
+    assert target[np.argmax(pressure > 0)] == pytest.approx(1200.0, abs=2.0)
+    assert target[np.argmax(retarder == 0)] == pytest.approx(700.0, abs=2.0)

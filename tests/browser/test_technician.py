@@ -72,6 +72,25 @@ def test_validation_message_shows_beside_its_field(browser: Browser, service: Se
         context.close()
 
 
+def test_blending_thresholds_come_from_the_server_and_are_checked_by_it(
+    browser: Browser, service: Service
+) -> None:
+    context, page = log_in(browser, service, "tech")
+    try:
+        upper, lower = (
+            page.get_by_label("Retarder alone above"),
+            page.get_by_label("Mechanical brake alone below"),
+        )
+        expect(upper).to_have_value("1000")  # paper Section 5.3, from GET /constants
+        expect(lower).to_have_value("500")
+        lower.fill("1200")
+        page.get_by_role("button", name="Dry run").click()
+        error = page.locator('[data-loc="blending.mechanical_only_below_rpm"] .field-error')
+        expect(error).to_have_text("must be at or below retarder_only_above_rpm (1000 rpm)")
+    finally:
+        context.close()
+
+
 def test_dry_run_shows_predicted_torques_and_limit_hits(browser: Browser, service: Service) -> None:
     context, page = log_in(browser, service, "tech")
     try:

@@ -10,7 +10,7 @@ import functools
 import html
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from typing import Any
 
 import numpy as np
@@ -183,11 +183,20 @@ def _table(headers: list[str], rows: list[list[str]], caption: str = "") -> str:
     return f"<table>{cap}{thead}\n<tbody>\n{body}\n</tbody></table>"
 
 
+def _flat(mapping: Mapping[str, Any], prefix: str = "") -> Iterator[tuple[str, Any]]:
+    """(dotted key, value) of a mapping with mappings in it ("blending.retarder_only_above_rpm")."""
+    for key, value in mapping.items():
+        if isinstance(value, Mapping):
+            yield from _flat(value, f"{prefix}{key}.")
+        else:
+            yield f"{prefix}{key}", value
+
+
 def _pairs(mapping: Mapping[str, Any]) -> str:
     """A two-column table of a mapping, or a note when it is empty."""
     if not mapping:
         return "<p>None.</p>"
-    return _table(["", ""], [[_esc(k), _esc(v)] for k, v in mapping.items()])
+    return _table(["", ""], [[_esc(k), _esc(v)] for k, v in _flat(mapping)])
 
 
 def _nav() -> str:

@@ -8,6 +8,8 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from trackbench.physics.brakes import BrakeSystem
+
 ID_MAX = 2**63 - 1  # SQLite's INTEGER
 Role = Literal["technician", "manager", "admin"]
 NAME = r"^[A-Za-z0-9][A-Za-z0-9 ._-]{0,63}$"
@@ -116,6 +118,22 @@ class InlinePlan(Strict):
     steps: list[dict[str, Any]] = Field(min_length=1, max_length=1000)
 
 
+_BRAKES = BrakeSystem()
+SPEED_MAX_RPM = 3000.0  # the loading motor's speed limit (loadsim/plant.py)
+
+
+class BlendingIn(Strict):
+    """Fig. 27 of the paper: the retarder alone above the upper speed, both brakes between, the
+    mechanical brake alone below the lower; speeds of the emulated wheel, at the spindle."""
+
+    retarder_only_above_rpm: float = Field(
+        _BRAKES.retarder_only_above_rpm, ge=0.0, le=SPEED_MAX_RPM
+    )
+    mechanical_only_below_rpm: float = Field(
+        _BRAKES.mechanical_only_below_rpm, ge=0.0, le=SPEED_MAX_RPM
+    )
+
+
 class RunIn(Strict):
     plan: str | InlinePlan = Field(
         "paper", description="a stored plan's name, or a plan given inline"
@@ -131,6 +149,9 @@ class RunIn(Strict):
     period_s: float = Field(0.001, ge=1e-4, le=1e-2)
     link_timeout_s: float = Field(
         0.02, ge=2e-4, le=1.0, description="bench frames missing this long: safe state"
+    )
+    blending: BlendingIn = Field(
+        default_factory=BlendingIn, description="retarder / mechanical brake by wheel speed"
     )
     dry_run: bool = False
 

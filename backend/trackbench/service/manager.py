@@ -10,6 +10,7 @@ result, the verdict and the loop and bus figures are stored with the run.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import multiprocessing as mp
@@ -114,6 +115,7 @@ def run_settings(run: Run, bench: BenchRow, vehicle: VehicleVersion) -> LoopSett
         period_s=float(run.settings.get("period_s", 0.001)),
         link_timeout_s=float(run.settings.get("link_timeout_s", LINK_TIMEOUT_S)),
         limits=limits,
+        brakes=dataclasses.replace(BrakeSystem(), **run.settings.get("blending", {})),
     )
 
 
@@ -220,7 +222,7 @@ class RunManager:
                     worker,
                     plan,
                     settings,
-                    step_estimates_s(plan, settings.vehicle, BrakeSystem(), settings.bench),
+                    step_estimates_s(plan, settings.vehicle, settings.brakes, settings.bench),
                 )
                 self._active[run_id] = active
             run.status, run.started_at = "running", datetime.now(UTC)

@@ -97,7 +97,7 @@ _STEP_KEYS = {
     "brake": ("kind", "pressure_mpa", "until_rpm", "road", "timeout_s"),
     "wait": ("kind", "duration_s", "hold_pressure_mpa", "timeout_s"),
 }
-_RANGES = {
+STEP_RANGES = {
     "speed_rpm": (STANDSTILL_RPM, 3000.0),  # the loading motor's speed limit
     "tolerance_rpm": (0.1, 100.0),
     "settle_s": (0.0, 60.0),
@@ -129,7 +129,7 @@ def parse_step(data: object, where: str) -> Step:
             except ContractError as exc:
                 raise PlanError(exc.field, exc.reason) from None
             continue
-        low, high = _RANGES[key]
+        low, high = STEP_RANGES[key]
         ok = isinstance(value, int | float) and not isinstance(value, bool)
         if not (ok and math.isfinite(value) and low <= value <= high):
             raise PlanError(

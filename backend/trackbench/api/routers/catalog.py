@@ -1,4 +1,5 @@
-"""Vehicles (versioned parameter sets), roads, test plans, the model contract, health."""
+"""Vehicles (versioned parameter sets), roads, test plans, the model contract, the constants
+the dashboard draws and checks against, health."""
 
 from __future__ import annotations
 
@@ -8,16 +9,19 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Body, Depends, HTTPException, Request
 from sqlalchemy import func, select, text
 
+from trackbench.analysis.export import unit_of
+from trackbench.analysis.stops import ACCEPTANCE_LIMIT, CHANNELS, TABLE3, VERDICT_CHANNELS
 from trackbench.api import auth
 from trackbench.api.auth import Principal
 from trackbench.api.deps import Id, not_found, store
 from trackbench.api.errors import unprocessable
-from trackbench.api.schemas import PlanIn, PlanOut, VehicleIn, VehicleOut
+from trackbench.api.schemas import BlendingIn, PlanIn, PlanOut, VehicleIn, VehicleOut
 from trackbench.physics.contract import ContractError, evaluate_request, parse_vehicle
 from trackbench.physics.parameters import TABLE2_ROADS, Vehicle
 from trackbench.store.db import Store
 from trackbench.store.models import PlanRow, VehicleVersion
-from trackbench.worker.plan import PlanError, parse_plan, plan_body, road_body
+from trackbench.worker.plan import STEP_RANGES, PlanError, parse_plan, plan_body, road_body
+from trackbench.worker.recorder import CHANNELS as RECORDED
 
 router = APIRouter(tags=["catalog"])
 StoreDep = Annotated[Store, Depends(store)]
@@ -170,6 +174,23 @@ def model_evaluate(_: Reader, request: Annotated[dict[str, Any], Body()]) -> dic
         return evaluate_request(request)
     except ContractError as exc:
         raise contract_error(exc) from None
+
+
+@router.get("/constants")
+def constants(_: Reader) -> dict[str, Any]:
+    """What a client needs to draw and check a run as the server does, from the modules that
+    own each figure: the acceptance limit and the paper's Table 3 (physics.md §5), the error
+    and verdict channels, the default blending (paper Section 5.3), the ranges of plan steps,
+    and every recorded channel with its unit."""
+    return {
+        "acceptance_limit": ACCEPTANCE_LIMIT,
+        "table3": TABLE3,
+        "error_channels": list(CHANNELS),
+        "verdict_channels": list(VERDICT_CHANNELS),
+        "blending": BlendingIn().model_dump(),
+        "step_ranges": {name: list(bounds) for name, bounds in STEP_RANGES.items()},
+        "channels": {name: unit_of(name) for name in RECORDED},
+    }
 
 
 @router.get("/health")

@@ -100,6 +100,12 @@ def create_run(body: RunIn, who: Launcher, db: StoreDep, runs: ManagerDep) -> Ru
     """A run configured and stored (status "created"); `launch` starts it."""
     if body.link_timeout_s < 2 * body.period_s:
         raise unprocessable("link_timeout_s", "must be at least two control periods")
+    blend = body.blending
+    if blend.mechanical_only_below_rpm > blend.retarder_only_above_rpm:
+        raise unprocessable(
+            "blending.mechanical_only_below_rpm",
+            f"must be at or below retarder_only_above_rpm ({blend.retarder_only_above_rpm:g} rpm)",
+        )
     with db.session() as s:
         plan = _resolve_plan(s, body)
         if body.bench_id is None:
@@ -125,6 +131,7 @@ def create_run(body: RunIn, who: Launcher, db: StoreDep, runs: ManagerDep) -> Ru
                 "variant": body.variant,
                 "period_s": body.period_s,
                 "link_timeout_s": body.link_timeout_s,
+                "blending": blend.model_dump(),
                 "axle": bench.axle,
             },
             operator=who.username,
