@@ -151,6 +151,7 @@ def test_a_late_joiner_first_gets_the_recent_window(service):
     assert window["type"] == "window" and window["status"] == "running"
     assert window["t_s"][0] < 1.0 and window["t_s"][-1] >= 2.5
     assert window["progress"]["step"] >= 1
+    assert len(window["e_history"]["t_s"]) > 50  # one E per frame (tests/api/test_live_merge.py)
 
 
 def test_launching_on_a_busy_bench_is_a_409_and_estop_ends_the_run_safely(service):

@@ -1,7 +1,8 @@
 """WS /api/v1/runs/{id}/live: the run's live frames at 25 Hz.
 
 First message `{"type": "window", …}`: the last 30 s merged into one frame (a late joiner sees the
-recent past at once), with the run's status; then `{"type": "frame", …}` per worker chunk (t_s and
+recent past at once, E's history in `e_history`: t_s and one value per channel and frame), with
+the run's status; then `{"type": "frame", …}` per worker chunk (t_s and
 the plotted channels reduced to their min and max, the current E per channel, progress, new
 events) and `{"type": "end", …}` with the status and the Table 3 results. A run that is not
 running sends its status and `end` at once. Log in first: the session cookie or `Authorization:
@@ -26,7 +27,8 @@ NOT_FOUND = 4404
 
 
 def merge(frames: list[dict[str, Any]]) -> dict[str, Any]:
-    """Consecutive frames as one (channels concatenated, the latest progress and E)."""
+    """Consecutive frames as one: channels concatenated, the latest progress and E, and E as it
+    was at each frame's last sample (`e_history`), so that a late joiner draws E's past too."""
     channels: dict[str, list[Any]] = {}
     t_s: list[Any] = []
     events: list[Any] = []
@@ -35,12 +37,19 @@ def merge(frames: list[dict[str, Any]]) -> dict[str, Any]:
         events += frame["events"]
         for name, values in frame["channels"].items():
             channels.setdefault(name, []).extend(values)
+    stamped = [frame for frame in frames if frame["t_s"]]
+    names = sorted({name for frame in stamped for name in frame.get("e", {})})
+    history = {
+        "t_s": [frame["t_s"][-1] for frame in stamped],
+        **{name: [frame.get("e", {}).get(name) for frame in stamped] for name in names},
+    }
     last = frames[-1] if frames else {}
     return {
         "t_s": t_s,
         "channels": channels,
         "events": events,
         "e": last.get("e", {}),
+        "e_history": history,
         "progress": last.get("progress"),
     }
 
