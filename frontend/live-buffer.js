@@ -1,8 +1,10 @@
-// The live view's memory: the last 30 s of every channel, and a view of it decimated (per bucket
-// the minimum and the maximum, in their order, as the server's decimate.py) to at most 2 000
-// points per trace — plotly's SVG traces slow down past that.
+// The live view's memory: the last 30 s of every channel (and up to STEP_S more: the plots' time
+// axis steps by that, see live-plots.js), and a view of it decimated (per bucket the minimum and
+// the maximum, in their order, as the server's decimate.py) to at most 2 000 points per trace —
+// plotly's SVG traces slow down past that.
 
 export const WINDOW_S = 30;
+export const STEP_S = 1;
 export const MAX_POINTS = 2000;
 
 /** First index of sorted `t` with t[k] >= value. */
@@ -53,7 +55,7 @@ function minmax(t, series, points) {
   return { t: outT, series: out };
 }
 
-/** Channels over time, the last WINDOW_S seconds of them. */
+/** Channels over time, the last WINDOW_S + STEP_S seconds of them. */
 export class ChannelWindow {
   constructor(names) {
     this.names = names;
@@ -73,7 +75,7 @@ export class ChannelWindow {
       for (let k = 0; k < t.length; k += 1) target.push(column ? column[k] ?? null : null);
     }
     for (const time of t) this.t.push(time);
-    const cut = lowerBound(this.t, this.newest() - WINDOW_S);
+    const cut = lowerBound(this.t, this.newest() - WINDOW_S - STEP_S);
     if (cut > 0) {
       this.t.splice(0, cut);
       for (const name of this.names) this.values[name].splice(0, cut);
