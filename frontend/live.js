@@ -88,8 +88,11 @@ export async function liveView(root, { params, onLeave, alive }) {
 
   function take(message) {
     const t = message.t_s || [];
-    if (t.length) {
-      channels.push(t, message.channels || {});
+    if (t.length) channels.push(t, message.channels || {});
+    const history = message.e_history; // the window's: E as it was at each of its frames
+    if (history && history.t_s.length) {
+      errors.push(history.t_s, history);
+    } else if (t.length) {
       const e = message.e || {};
       errors.push([t[t.length - 1]], Object.fromEntries(E_CHANNELS.map(([key]) => [key, [e[key] ?? null]])));
     }

@@ -9,11 +9,13 @@ import time
 
 from playwright.sync_api import Browser, Page, Route, expect
 
+from tests.api.helpers import launch, wait_until
 from tests.browser.pages import log_in, point_counts, screenshot, wait_ended
 from tests.service import Service
 
 LIVE = "live-plots"  # one figure: torques, chamber torque and T_d, speeds and targets, R, E
 TRACES = 13
+E_TRACES = 4  # the last traces: E of left, right torque, speed, chamber torque
 
 
 def test_wrong_password_is_refused_on_the_login_page(browser: Browser, service: Service) -> None:
@@ -149,6 +151,31 @@ def test_launch_watch_live_and_estop_from_the_keyboard(browser: Browser, service
             assert wait_ended(client, run_id)["status"] == "aborted"
     finally:
         context.close()
+
+
+def test_a_late_joiner_sees_the_recent_e_at_once(browser: Browser, service: Service) -> None:
+    """Opened 3 s into the brake, the live view draws E's past from the window message, not
+    only the E of the frames that arrive after it."""
+    with service.client("tech") as client:
+        run_id = launch(client)
+        wait_until(client, run_id, lambda r: (r["progress"] or {}).get("step_kind") == "brake")
+        time.sleep(3.0)
+        context, page = log_in(browser, service, "tech")
+        try:
+            page.goto(f"{service.url}/#/live/{run_id}")
+            page.wait_for_function(
+                f"document.getElementById('{LIVE}')?.data?.[0]?.x?.length > 0", timeout=30_000
+            )
+            e_points = page.evaluate(
+                f"document.getElementById('{LIVE}').data.slice(-{E_TRACES})"
+                ".map(t => t.y.filter(v => v !== null).length)"
+            )
+        finally:
+            context.close()
+            client.post(f"/api/v1/runs/{run_id}/abort")
+            wait_ended(client, run_id)
+    assert len(e_points) == E_TRACES
+    assert min(e_points[:3]) > 25, e_points  # torques and speed: over 1 s of frames with E
 
 
 def test_estop_button_without_a_run_tells_the_bench(browser: Browser, service: Service) -> None:
