@@ -10,14 +10,16 @@ from collections.abc import Iterator
 import numpy as np
 
 from benchmarks.report import Figure, host_steal_s
-from trackbench.analysis.stops import analyse_run
+from trackbench.analysis.error import relative_error
+from trackbench.analysis.reference import reference_stop
+from trackbench.analysis.stops import BRAKE_COMMANDS, analyse_run
 from trackbench.bench.bus import open_bus
 from trackbench.bench.embedded import embedded_twin
 from trackbench.bench.protocol import Protocol
 from trackbench.worker.loop import LoopSettings
 from trackbench.worker.plan import paper_plan, parse_plan
 from trackbench.worker.recorder import COLUMN
-from trackbench.worker.run import BenchRun, dry_run
+from trackbench.worker.run import BenchRun, RunResult, dry_run
 
 STALL_S = 0.005  # five periods without a sample: the process was not run (docs/bench.md)
 
@@ -135,10 +137,10 @@ def worker_killed() -> Figure:
     )
 
 
-def dry_run_speed() -> Figure:
+def dry_run_speed() -> Iterator[Figure]:
     result = dry_run(paper_plan())
     ratio = result.duration_s / result.wall_s
-    return Figure(
+    yield Figure(
         "dry run of the paper plan, faster than real time",
         ratio,
         "×",
@@ -146,10 +148,46 @@ def dry_run_speed() -> Figure:
         better="higher",
         note=f"{result.duration_s:.0f} s in {result.wall_s:.1f} s",
     )
+    yield e_noise_floor(result)
+
+
+def e_noise_floor(result: RunResult, draws: int = 30) -> Figure:
+    """Torque E_max of a perfect bench: the paper stops' references against themselves, each
+    side measured by its own torque meter with the twin's noise (two independent draws added to
+    the reference, whose own noise then cancels) and nothing else wrong. The worst of the 18
+    torque cells is what the meters' noise alone costs the Table 3 target."""
+    settings, rng = LoopSettings(), np.random.default_rng(0)
+    noise_nm = settings.bench.sensors.torque_noise_nm
+    references = [
+        reference_stop(
+            settings,
+            w.step.road,
+            w.step.pressure_mpa,
+            w.initial_speed_rpm,
+            result.data[w.first_sample : w.last_sample][:, [COLUMN[c] for c in BRAKE_COMMANDS]],
+        )
+        for w in result.stops
+    ]
+    worst = [
+        max(
+            relative_error(*(torque + rng.normal(0.0, noise_nm, (2, len(torque)))), 1e3).e_max
+            for ref in references
+            for torque in (ref.brake_torque_nm_left, ref.brake_torque_nm_right)
+        )
+        for _ in range(draws)
+    ]
+    return Figure(
+        "Table 3 torque E_max of a perfect bench (meter noise)",
+        100 * float(np.median(worst)),
+        "%",
+        1.0,
+        note=f"worst of 18 cells, median of {draws} draws, max {100 * max(worst):.2f} %,"
+        f" over 1 % in {sum(w > 0.01 for w in worst)}: the floor under the E figures below",
+    )
 
 
 def figures() -> Iterator[Figure]:
-    yield dry_run_speed()
+    yield from dry_run_speed()
     yield link_loss()
     yield worker_killed()
     yield from paper_over_can()
