@@ -50,16 +50,6 @@ function eventsTable(events) {
   return el;
 }
 
-function flatten(summary) {
-  const flat = {};
-  for (const [key, value] of Object.entries(summary || {})) {
-    if (value && typeof value === "object" && !Array.isArray(value)) {
-      for (const [k, v] of Object.entries(value)) flat[`${key}.${k}`] = v;
-    } else flat[key] = value;
-  }
-  return flat;
-}
-
 function downloads(id) {
   const link = (path, label, query) => h("a", { class: "button secondary", href: apiUrl(`/runs/${id}${path}`, query).href, download: "" }, label);
   return h("div", { class: "actions no-print" },
@@ -146,7 +136,7 @@ export async function reportView(root, { params, me }) {
     h("h2", { id: "events" }, "Alarms and events"),
     eventsTable(report.events),
     h("h2", { id: "loop" }, "Loop and bus"),
-    pairs(flatten(report.summary)),
+    pairs(report.summary),
   );
   await drawPlots(plots, id);
 }
