@@ -88,7 +88,9 @@ def test_blending_thresholds_come_from_the_server_and_are_checked_by_it(
         lower.fill("1200")
         page.get_by_role("button", name="Dry run").click()
         error = page.locator('[data-loc="blending.mechanical_only_below_rpm"] .field-error')
-        expect(error).to_have_text("must be at or below retarder_only_above_rpm (1000 rpm)")
+        expect(error).to_have_text(
+            "expected a threshold at or below retarder_only_above_rpm (1000.0), got 1200.0"
+        )
     finally:
         context.close()
 

@@ -8,7 +8,8 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from trackbench.physics.brakes import BrakeSystem
+from trackbench.loadsim.plant import Motor
+from trackbench.physics.brakes import RPM_PER_RAD_S, BrakeSystem
 
 ID_MAX = 2**63 - 1  # SQLite's INTEGER
 Role = Literal["technician", "manager", "admin"]
@@ -119,12 +120,13 @@ class InlinePlan(Strict):
 
 
 _BRAKES = BrakeSystem()
-SPEED_MAX_RPM = 3000.0  # the loading motor's speed limit (loadsim/plant.py)
+SPEED_MAX_RPM = Motor().speed_limit_rad_s * RPM_PER_RAD_S  # no spindle turns faster
 
 
 class BlendingIn(Strict):
     """Fig. 27 of the paper: the retarder alone above the upper speed, both brakes between, the
-    mechanical brake alone below the lower; speeds of the emulated wheel, at the spindle."""
+    mechanical brake alone below the lower; speeds of the emulated wheel, at the spindle. Their
+    order is BrakeSystem's to check."""
 
     retarder_only_above_rpm: float = Field(
         _BRAKES.retarder_only_above_rpm, ge=0.0, le=SPEED_MAX_RPM

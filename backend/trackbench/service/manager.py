@@ -103,6 +103,11 @@ class BusyError(Exception):
     """The bench already runs another run."""
 
 
+def brakes_with(blending: dict[str, float]) -> BrakeSystem:
+    """The brakes with a run's blending thresholds (ParameterError when they are out of order)."""
+    return dataclasses.replace(BrakeSystem(), **blending)
+
+
 def run_settings(run: Run, bench: BenchRow, vehicle: VehicleVersion) -> LoopSettings:
     """The loop's settings from what the run was created with (all validated at creation)."""
     rig = Bench()
@@ -115,7 +120,7 @@ def run_settings(run: Run, bench: BenchRow, vehicle: VehicleVersion) -> LoopSett
         period_s=float(run.settings.get("period_s", 0.001)),
         link_timeout_s=float(run.settings.get("link_timeout_s", LINK_TIMEOUT_S)),
         limits=limits,
-        brakes=dataclasses.replace(BrakeSystem(), **run.settings.get("blending", {})),
+        brakes=brakes_with(run.settings.get("blending", {})),
     )
 
 

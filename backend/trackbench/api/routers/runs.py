@@ -24,7 +24,8 @@ from trackbench.api.deps import ID_MAX, Id, IdQuery, audit, manager, not_found, 
 from trackbench.api.errors import unprocessable
 from trackbench.api.routers.catalog import plan_error
 from trackbench.api.schemas import EventOut, RunDetail, RunIn, RunList, RunOut, StopOrder
-from trackbench.service.manager import BusyError, RunManager
+from trackbench.physics.parameters import ParameterError
+from trackbench.service.manager import BusyError, RunManager, brakes_with
 from trackbench.service.records import events_of, load_record
 from trackbench.store.db import Store
 from trackbench.store.models import RUN_KINDS, RUN_STATUSES, BenchRow, PlanRow, Run, VehicleVersion
@@ -100,12 +101,12 @@ def create_run(body: RunIn, who: Launcher, db: StoreDep, runs: ManagerDep) -> Ru
     """A run configured and stored (status "created"); `launch` starts it."""
     if body.link_timeout_s < 2 * body.period_s:
         raise unprocessable("link_timeout_s", "must be at least two control periods")
-    blend = body.blending
-    if blend.mechanical_only_below_rpm > blend.retarder_only_above_rpm:
+    try:  # the brake model checks its thresholds' order
+        brakes_with(body.blending.model_dump())
+    except ParameterError as exc:
         raise unprocessable(
-            "blending.mechanical_only_below_rpm",
-            f"must be at or below retarder_only_above_rpm ({blend.retarder_only_above_rpm:g} rpm)",
-        )
+            f"blending.{exc.field}", f"expected {exc.expected}, got {exc.got!r}"
+        ) from None
     with db.session() as s:
         plan = _resolve_plan(s, body)
         if body.bench_id is None:
@@ -131,7 +132,7 @@ def create_run(body: RunIn, who: Launcher, db: StoreDep, runs: ManagerDep) -> Ru
                 "variant": body.variant,
                 "period_s": body.period_s,
                 "link_timeout_s": body.link_timeout_s,
-                "blending": blend.model_dump(),
+                "blending": body.blending.model_dump(),
                 "axle": bench.axle,
             },
             operator=who.username,
