@@ -15,8 +15,10 @@ async function launch(form, body) {
   try {
     await api(`/runs/${run.id}/launch`, { method: "POST" });
   } catch (error) {
-    // 409: the bench is busy; the sentence says which run holds it
-    form.querySelector(".form-message").textContent = `Run ${run.id} not launched: ${error.message}`;
+    // 409: the bench is busy; the sentence says which run holds it. The run never started:
+    // it is deleted, so that the run list holds no runs that never ran.
+    await api(`/runs/${run.id}`, { method: "DELETE" }).catch(() => null);
+    form.querySelector(".form-message").textContent = `Not launched: ${error.message}`;
     return;
   }
   go(`/live/${run.id}`);

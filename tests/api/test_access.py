@@ -44,6 +44,7 @@ def test_a_manager_reads_but_cannot_launch_or_abort(service):
         ):
             r = boss.post(f"{API}{path}", json=FIRST_STOP)
             assert r.status_code == 403 and "manager" in r.json()["detail"], path
+        assert boss.delete(f"{API}/runs/{run_id}").status_code == 403
         assert boss.get(f"{API}/users").status_code == 403
         # e-stop is never blocked by anything but authentication
         assert boss.post(f"{API}/runs/{run_id}/estop").status_code == 200

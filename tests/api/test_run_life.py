@@ -160,6 +160,12 @@ def test_launching_on_a_busy_bench_is_a_409_and_estop_ends_the_run_safely(servic
         second = create(tech, **FIRST_STOP)
         busy = tech.post(f"/api/v1/runs/{second}/launch")
         assert busy.status_code == 409 and f"run {first}" in busy.json()["detail"]
+        # the refused run never started: it may be deleted; a started one may not
+        assert tech.delete(f"/api/v1/runs/{second}").status_code == 204
+        assert tech.get(f"/api/v1/runs/{second}").status_code == 404
+        assert tech.delete(f"/api/v1/runs/{second}").status_code == 404
+        kept = tech.delete(f"/api/v1/runs/{first}")
+        assert kept.status_code == 409 and "only a run never launched" in kept.json()["detail"]
         wait_until(tech, first, lambda r: (r["progress"] or {}).get("step_kind") == "brake")
         order = tech.post(f"/api/v1/runs/{first}/estop")
         assert order.status_code == 200 and order.json()["status"] == "stopping"
@@ -176,7 +182,7 @@ def test_launching_on_a_busy_bench_is_a_409_and_estop_ends_the_run_safely(servic
         assert relaunch.status_code == 409
     with service.client("admin") as admin:
         actions = [a["action"] for a in admin.get("/api/v1/audit").json()]
-        assert "estop" in actions and "launch" in actions and "login" in actions
+        assert {"estop", "launch", "login", "delete"} <= set(actions)
 
 
 def test_a_dry_run_predicts_the_stop_without_the_bench(service):

@@ -110,13 +110,16 @@ def test_dry_run_shows_predicted_torques_and_limit_hits(browser: Browser, servic
         context.close()
 
 
-def _busy_launch(page: Page, url: str, run_id: int) -> None:
-    """A second launch while the run holds the bench: the server's 409 sentence is shown."""
-    page.goto(f"{url}/#/console")
+def _busy_launch(page: Page, service: Service, run_id: int) -> None:
+    """A second launch while the run holds the bench: the server's 409 sentence is shown, and
+    the run made for it, never started, is gone again."""
+    page.goto(f"{service.url}/#/console")
     page.get_by_role("button", name="Launch").click()
-    expect(page.locator("form.setup > .form-message")).to_contain_text(
-        f"is running run {run_id}; abort it or wait", timeout=20_000
-    )
+    message = page.locator("form.setup > .form-message")
+    expect(message).to_contain_text(f"is running run {run_id}; abort it or wait", timeout=20_000)
+    expect(message).to_contain_text("Not launched: ")
+    with service.client("tech") as client:
+        assert client.get("/api/v1/runs").json()["items"][0]["id"] == run_id
 
 
 def test_launch_watch_live_and_estop_from_the_keyboard(browser: Browser, service: Service) -> None:
@@ -140,7 +143,7 @@ def test_launch_watch_live_and_estop_from_the_keyboard(browser: Browser, service
         expect(page.locator('[data-field="radius"]')).to_have_text("R: straight")
         # no screenshot while the run goes: on a 2-core machine a full-page capture starves the
         # 1 kHz loop long enough to lose the bench link (20 ms) and abort the run
-        _busy_launch(context.new_page(), service.url, run_id)
+        _busy_launch(context.new_page(), service, run_id)
         page.bring_to_front()
         page.keyboard.press("Escape")  # the global e-stop key
         expect(page.locator("#estop-status")).to_contain_text(f"run {run_id}: safe state ordered")

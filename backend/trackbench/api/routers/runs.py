@@ -13,7 +13,7 @@ import numpy as np
 from fastapi import APIRouter, Depends, HTTPException, Query, Response
 from fastapi.responses import HTMLResponse, JSONResponse
 from pydantic import Field
-from sqlalchemy import select
+from sqlalchemy import delete, select
 
 from trackbench.analysis.decimate import minmax
 from trackbench.analysis.export import to_csv, to_mdf4
@@ -217,6 +217,21 @@ def run_detail(run_id: Id, _: Reader, db: StoreDep, runs: ManagerDep) -> RunDeta
             results=run.results or [],
             summary=run.summary or {},
         )
+
+
+@router.delete("/{run_id}", status_code=204, responses={409: {"description": "launched"}})
+def delete_run(run_id: Id, who: Launcher, db: StoreDep) -> Response:
+    """A run that was never launched (its launch refused as busy, or made by mistake) is deleted.
+    A run that has started keeps its record: its samples and events are the test's evidence."""
+    with db.session() as s:
+        deleted = s.execute(delete(Run).where(Run.id == run_id, Run.status == "created"))
+        if not deleted.rowcount:
+            status = _get(s, run_id).status
+            raise HTTPException(
+                409, f"Run {run_id} is {status}: only a run never launched can be deleted."
+            )
+    audit(db, who.username, "delete", f"run {run_id}")
+    return Response(status_code=204)
 
 
 @router.post(
