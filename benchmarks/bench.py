@@ -11,8 +11,7 @@ import numpy as np
 
 from benchmarks.report import Figure, host_steal_s
 from trackbench.analysis.error import relative_error
-from trackbench.analysis.reference import reference_stop
-from trackbench.analysis.stops import BRAKE_COMMANDS, analyse_run
+from trackbench.analysis.stops import analyse_run, simulated_reference
 from trackbench.bench.bus import open_bus
 from trackbench.bench.embedded import embedded_twin
 from trackbench.bench.protocol import Protocol
@@ -158,16 +157,7 @@ def e_noise_floor(result: RunResult, draws: int = 30) -> Figure:
     torque cells is what the meters' noise alone costs the Table 3 target."""
     settings, rng = LoopSettings(), np.random.default_rng(0)
     noise_nm = settings.bench.sensors.torque_noise_nm
-    references = [
-        reference_stop(
-            settings,
-            w.step.road,
-            w.step.pressure_mpa,
-            w.initial_speed_rpm,
-            result.data[w.first_sample : w.last_sample][:, [COLUMN[c] for c in BRAKE_COMMANDS]],
-        )
-        for w in result.stops
-    ]
+    references = [simulated_reference(result.data, w, settings) for w in result.stops]
     worst = [
         max(
             relative_error(*(torque + rng.normal(0.0, noise_nm, (2, len(torque)))), 1e3).e_max

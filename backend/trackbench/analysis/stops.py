@@ -44,6 +44,22 @@ BRAKE_COMMANDS = (  # the recorded brake commands that drive the reference
 )
 
 
+def brake_commands(rows: np.ndarray) -> np.ndarray:
+    """The recorded brake commands of `rows`, columns in BRAKE_COMMANDS order."""
+    return rows[:, [COLUMN[name] for name in BRAKE_COMMANDS]]
+
+
+def simulated_reference(
+    data: np.ndarray, window: StopWindow, settings: LoopSettings
+) -> ReferenceStop:
+    """The reference of one recorded stop: the true vehicle driven by the stop's own commands."""
+    rows = data[window.first_sample : window.last_sample]
+    step = window.step
+    return reference_stop(
+        settings, step.road, step.pressure_mpa, window.initial_speed_rpm, brake_commands(rows)
+    )
+
+
 def command_lag(bench: np.ndarray, reference: np.ndarray, max_lag: int = MAX_LAG_SAMPLES) -> float:
     """Samples (fractional) by which `bench` trails `reference`: the shift that best overlays them.
 
@@ -193,7 +209,7 @@ def compare_stop(
     positions = aligned_positions(
         rows[:, COLUMN["brake_torque_nm_left"]] + rows[:, COLUMN["brake_torque_nm_right"]],
         reference.brake_torque_nm_left + reference.brake_torque_nm_right,
-        rows[:, [COLUMN[name] for name in BRAKE_COMMANDS]],
+        brake_commands(rows),
         period_s,
     )
 
@@ -246,17 +262,12 @@ def analyse_run(
                 )
             )
             continue
-        rows = data[window.first_sample : window.last_sample]
-        commands = rows[:, [COLUMN[name] for name in BRAKE_COMMANDS]]
-        reference = reference_stop(
-            settings, window.step.road, window.step.pressure_mpa, window.initial_speed_rpm, commands
-        )
         results.append(
             compare_stop(
                 data,
                 window.first_sample,
                 window.last_sample,
-                reference,
+                simulated_reference(data, window, settings),
                 settings.period_s,
                 settings.axle,
             )

@@ -26,7 +26,7 @@ import numpy as np
 
 from trackbench.analysis.decimate import minmax
 from trackbench.analysis.reference import reference_stop
-from trackbench.analysis.stops import BRAKE_COMMANDS, analyse_run, compare_stop
+from trackbench.analysis.stops import analyse_run, brake_commands, compare_stop
 from trackbench.bench.bus import BusConfig
 from trackbench.bench.errors import BenchError
 from trackbench.loadsim.plant import Bench
@@ -92,7 +92,7 @@ def stop_error(settings: LoopSettings, step: Step, rows: np.ndarray) -> dict[str
     if len(rows) < 128:
         return {}
     speeds = rows[0, [COLUMN["speed_rpm_left"], COLUMN["speed_rpm_right"]]]
-    commands = rows[:, [COLUMN[name] for name in BRAKE_COMMANDS]]
+    commands = brake_commands(rows)
     reference = reference_stop(
         settings, step.road, step.pressure_mpa, float(speeds.mean()), commands
     )
