@@ -32,3 +32,11 @@ export function text(value) {
   if (typeof value === "object") return JSON.stringify(value);
   return String(value);
 }
+
+/** A run's clock as the operator reads it: "lockstep, paced to real time, seed 0". */
+export function clockOf(settings) {
+  const clock = settings.clock || "realtime";
+  if (clock !== "lockstep") return "realtime (the bench's own clock)";
+  const pace = settings.pace === "max" ? "as fast as the link allows" : "paced to real time";
+  return `lockstep, ${pace}, seed ${settings.seed ?? 0}`;
+}

@@ -3,7 +3,7 @@
 
 import { api, apiUrl } from "./api.js";
 import { h, replace } from "./dom.js";
-import { dateTime, text } from "./format.js";
+import { clockOf, dateTime, text } from "./format.js";
 import { drawnRadius } from "./live-plots.js";
 import { CONFIG, layout, line, loadPlotly } from "./plots.js";
 import { go } from "./router.js";
@@ -107,7 +107,8 @@ export async function reportView(root, { params, me }) {
   const verdict = report.verdict;
   heading.append(" ", h("span", { class: `verdict ${verdict === "pass" ? "pass" : verdict === "fail" ? "fail" : "reported"}`, dataset: { field: "verdict" } }, verdict));
   const info = {
-    Kind: run.kind === "dry_run" ? "dry run (the twin's model, unpaced)" : "bench",
+    Kind: run.kind === "dry_run" ? "dry run (the twin in-process, unpaced)" : "bench",
+    Clock: run.kind === "dry_run" ? "lockstep (dry run)" : clockOf(run.settings),
     Status: run.status,
     Outcome: run.outcome_detail,
     Operator: run.operator,
@@ -116,7 +117,10 @@ export async function reportView(root, { params, me }) {
     Ended: dateTime(run.ended_at),
     Samples: run.samples,
   };
-  if (report.run.samples) info["Raw data SHA-256"] = report.run.raw_sha256;
+  if (report.run.samples) {
+    info["Raw data SHA-256"] = report.run.raw_sha256;
+    info["Bench data SHA-256"] = report.run.bench_sha256;
+  }
   const config = report.configuration;
   replace(
     root,

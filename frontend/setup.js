@@ -131,6 +131,7 @@ export function setupForm({ benches, vehicles, plans, roads }) {
       numberField({ label: "Control period", loc: "period_s", name: "period_s", value: 0.001, unit: "s", range: [0.0001, 0.01], step: 0.0001 }),
       numberField({ label: "Bench-link timeout", loc: "link_timeout_s", name: "link_timeout_s", value: 0.02, unit: "s", range: [0.0002, 1], step: 0.001 }),
     ),
+    clockFields(benches[0]),
     h("fieldset", { class: "row", dataset: { loc: "blending" } },
       h("legend", null, "Blending by the emulated wheel's speed (paper Section 5.3, Fig. 27): the retarder alone above the upper speed, both brakes between, the mechanical brake alone below the lower"),
       // a spindle speed, 0 to the loading motor's limit: the range of a brake step's until_rpm
@@ -142,6 +143,14 @@ export function setupForm({ benches, vehicles, plans, roads }) {
     ),
   );
   form.addEventListener("change", (event) => {
+    if (event.target.name === "bench_id") {
+      const bench = benches.find((b) => String(b.id) === event.target.value);
+      form.querySelector(".clock").replaceWith(clockFields(bench));
+    }
+    if (event.target.name === "clock") {
+      form.querySelector('[name="pace"]').disabled = event.target.value !== "lockstep";
+      form.querySelector('[name="seed"]').disabled = event.target.value !== "lockstep";
+    }
     if (event.target.name === "source") {
       const custom = event.target.value === "custom";
       paperPanel.hidden = custom;
@@ -160,6 +169,9 @@ export function setupForm({ benches, vehicles, plans, roads }) {
         retarder_only_above_rpm: numberOf(form, "retarder_only_above_rpm"),
         mechanical_only_below_rpm: numberOf(form, "mechanical_only_below_rpm"),
       },
+      clock: form.querySelector('[name="clock"]').value,
+      pace: form.querySelector('[name="pace"]').value,
+      seed: numberOf(form, "seed"),
     };
     if (form.querySelector('[name="source"]:checked').value === "paper") {
       const chosen = [...form.querySelectorAll('[name="stop"]:checked')].map((c) => Number(c.value));
@@ -173,6 +185,22 @@ export function setupForm({ benches, vehicles, plans, roads }) {
     return { plan: { name: form.querySelector('[name="plan_name"]').value, steps }, ...common };
   }
   return { form, body };
+}
+
+/** The run's clock (issue 11): lockstep on the twin, so that a stall of this computer pauses
+ * the run instead of failing it and the same seed gives the same numbers; a hardware bench
+ * offers only its own clock. */
+function clockFields(bench) {
+  const clocks = (bench && bench.clocks) || ["realtime"];
+  const lockstep = clocks[0] === "lockstep";
+  const names = { lockstep: "lockstep (the twin steps with the loop)", realtime: "realtime (the bench's own clock)" };
+  return h("fieldset", { class: "row clock" },
+    h("legend", null, "Clock"),
+    selectField({ label: "Clock", loc: "clock", name: "clock", options: clocks.map((c) => [c, names[c]]), value: clocks[0] }),
+    selectField({ label: "Pace", loc: "pace", name: "pace", disabled: !lockstep,
+      options: [["realtime", "real time"], ["max", "as fast as the link allows"]], value: "realtime" }),
+    numberField({ label: "Noise seed", loc: "seed", name: "seed", value: 0, range: [0, 4294967295], step: 1, disabled: !lockstep }),
+  );
 }
 
 function planNameField() {

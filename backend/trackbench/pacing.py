@@ -1,23 +1,32 @@
-"""Periodic pacing that measures itself: period and latency histograms, deadline misses.
+"""Periodic pacing that measures itself: period and latency histograms, misses, stalls.
 
 `Pacer.wait()` returns at the start of each period: it sleeps until shortly before the deadline
 and spins the rest (time.sleep alone wakes 50–100 µs late on Linux). Deadlines stay on one grid:
 a period that starts late is counted as a miss and the next ones follow at once until the loop
 has caught up, so that a model stepped once per period keeps the wall clock's time (only beyond
-RESYNC_PERIODS behind does the grid restart). Histograms are fixed arrays of 10 µs bins, so
-measuring allocates nothing in the loop.
+RESYNC_PERIODS behind does the grid restart). That is the realtime clock, a real bench's.
+
+`StepPacer` paces a lockstep run, where the bench waits for the worker: there is no deadline to
+miss. At `realtime` pace it sleeps until the period's time on the wall clock (a live run looks
+real); a period that starts more than one period late is a stall (the host did not run the
+worker or the twin): counted with its length, and the grid restarts from there instead of
+bursting to catch up. At `max` pace it does not sleep. Both pacers count stalls the same way.
+Histograms are fixed arrays of 10 µs bins, so measuring allocates nothing in the loop.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import time
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, field
+from typing import Any, Literal
 
 BIN_US = 10
 BINS = 2000  # 0–20 ms; later values land in the last bin
 RESYNC_PERIODS = 20  # behind by more than this, catching up would only burst: restart the grid
+Clock = Literal["lockstep", "realtime"]
+Pace = Literal["realtime", "max"]
 
 
 class Histogram:
@@ -46,16 +55,35 @@ class Histogram:
         return float(BINS * BIN_US)
 
 
+@dataclass
+class Stalls:
+    """Periods that began more than one period late: how many, their lateness in all, the
+    longest (s). A stall is the host's, not the bench's: in lockstep the bench waited too."""
+
+    count: int = 0
+    total_s: float = 0.0
+    longest_s: float = 0.0
+
+    def add(self, late_s: float) -> None:
+        self.count += 1
+        self.total_s += late_s
+        self.longest_s = max(self.longest_s, late_s)
+
+
 @dataclass(frozen=True)
 class PacingReport:
-    """What the pacer measured: period percentiles, |period − nominal| p99, misses."""
+    """What the pacer measured: period percentiles, |period − nominal| p99, misses (realtime
+    only: None in lockstep, which has no deadlines), stalls."""
 
     periods: int
     period_p50_us: float
     period_p99_us: float
     period_error_p99_us: float
     latency_p99_us: float
-    deadline_misses: int
+    deadline_misses: int | None
+    clock: Clock = "realtime"
+    pace: Pace = "realtime"
+    stalls: Stalls = field(default_factory=Stalls)
 
 
 def pacing_json(report: PacingReport | None, periods: int | None = None) -> dict[str, Any]:
@@ -63,6 +91,12 @@ def pacing_json(report: PacingReport | None, periods: int | None = None) -> dict
     names = ("period_p50_us", "period_p99_us", "period_error_p99_us", "deadline_misses")
     figures: dict[str, Any] = {name: getattr(report, name, None) for name in names}
     figures["periods"] = report.periods if report is not None else periods
+    figures["clock"] = report.clock if report is not None else None
+    figures["pace"] = report.pace if report is not None else None
+    stalls = report.stalls if report is not None else None
+    figures["stalls"] = stalls.count if stalls else None
+    figures["stall_s"] = round(stalls.total_s, 6) if stalls else None
+    figures["longest_stall_s"] = round(stalls.longest_s, 6) if stalls else None
     return figures
 
 
@@ -77,6 +111,7 @@ class Pacer:
         self.latency = Histogram()  # wake-up time after the deadline
         self.misses = 0
         self.resyncs = 0
+        self.stalls = Stalls()
         self._deadline = 0.0
         self._last = 0.0
 
@@ -99,14 +134,20 @@ class Pacer:
         self.period.add(actual)
         self.error.add(abs(actual - self.period_s))
         self._last = now
-        if late > self.period_s:  # this period began after the next one was due
+        self._late(now, late)
+        return now
+
+    def _late(self, now: float, late: float) -> None:
+        """Realtime: a period begun after the next was due is a miss; keep to the grid unless
+        far behind."""
+        if late > self.period_s:
             self.misses += 1
+            self.stalls.add(late)
         if late > RESYNC_PERIODS * self.period_s:
             self.resyncs += 1
             self._deadline = now + self.period_s
         else:
-            self._deadline = deadline + self.period_s
-        return now
+            self._deadline += self.period_s
 
     def report(self) -> PacingReport:
         return PacingReport(
@@ -116,6 +157,39 @@ class Pacer:
             period_error_p99_us=self.error.percentile_us(0.99),
             latency_p99_us=self.latency.percentile_us(0.99),
             deadline_misses=self.misses,
+            stalls=self.stalls,
+        )
+
+
+class StepPacer(Pacer):
+    """Lockstep pacing: the period's time on the wall clock at `realtime` pace, none at `max`;
+    a period more than one period late is a stall and restarts the grid (no catch-up burst)."""
+
+    def __init__(self, period_s: float, pace: Pace, spin_s: float = 0.0002) -> None:
+        super().__init__(period_s, spin_s)
+        self.pace = pace
+
+    def wait(self) -> float:
+        if self.pace == "realtime":
+            return super().wait()
+        now = time.perf_counter()
+        actual = now - self._last
+        self.period.add(actual)
+        self._last = now
+        if actual > 2 * self.period_s:  # as late as a realtime period one period behind
+            self.stalls.add(actual - self.period_s)
+        return now
+
+    def _late(self, now: float, late: float) -> None:
+        if late > self.period_s:
+            self.stalls.add(late)
+            self._deadline = now + self.period_s
+        else:
+            self._deadline += self.period_s
+
+    def report(self) -> PacingReport:
+        return dataclasses.replace(
+            super().report(), deadline_misses=None, clock="lockstep", pace=self.pace
         )
 
 

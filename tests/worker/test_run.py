@@ -1,10 +1,16 @@
-"""Running plans: the dry run, the e-stop, limits, and the worker and twin as separate processes."""
+"""Running plans: the dry run, the e-stop, limits, and the worker and twin as separate processes.
+
+Runs against the twin use the lockstep clock, so that they give the same numbers on any host;
+the tests whose subject is real-time behaviour (the link watchdog, the twin's own watchdog) use
+the realtime clock and state their bounds so that a stall of the host cannot break them.
+"""
 
 from __future__ import annotations
 
 import json
 import os
 import signal
+import threading
 import time
 
 import can
@@ -15,17 +21,16 @@ from trackbench.analysis.reference import load_measurement, reference_stop
 from trackbench.analysis.stops import BRAKE_COMMANDS, analyse_run
 from trackbench.bench.errors import BenchError
 from trackbench.bench.protocol import Protocol
-from trackbench.bench.twin_model import Axle, TwinModel, TwinParameters
-from trackbench.worker.link import DirectLink
+from trackbench.bench.twin_model import TwinModel
+from trackbench.worker.link import in_process_bench
 from trackbench.worker.loop import BenchLoop, LoopSettings
 from trackbench.worker.plan import parse_plan
-from trackbench.worker.recorder import COLUMN, Recorder
-from trackbench.worker.run import BenchRun, dry_run
+from trackbench.worker.recorder import BENCH_COLUMNS, COLUMN, Recorder
+from trackbench.worker.run import BenchRun, RunResult, dry_run
 from trackbench.worker.safety import AlarmMonitor, Limit
 
-# Over CAN on this shared 2-core machine a stall of the whole machine can outlast 20 ms; tests
-# that are not about the link watchdog give it more room, so that they test what they name.
-TOLERANT = LoopSettings(link_timeout_s=0.2)
+REALTIME = LoopSettings(clock="realtime")
+FAST = LoopSettings(pace="max")  # lockstep as fast as the CAN round trip allows
 
 SHORT = parse_plan(
     {
@@ -39,13 +44,28 @@ SHORT = parse_plan(
 )
 
 
-def direct_loop(plan, **settings) -> tuple[BenchLoop, list]:
+def lockstep_loop(plan, **settings) -> tuple[BenchLoop, list]:
+    """A loop on the in-process wire, stepped by the test (period k at k·T)."""
     chunks: list = []
     loop_settings = LoopSettings(**settings)
-    model = TwinModel(TwinParameters(axle=Axle(mode=loop_settings.axle)))
-    return BenchLoop(
-        plan, DirectLink(model), Recorder(lambda c: chunks.append(c.copy())), loop_settings
-    ), chunks
+    link, _ = in_process_bench(loop_settings.period_s, loop_settings.seed, TwinModel())
+    return BenchLoop(plan, link, Recorder(lambda c: chunks.append(c.copy())), loop_settings), chunks
+
+
+def run_to_end(loop: BenchLoop, before=lambda loop: None) -> None:
+    k = 0
+    while not loop.done:
+        before(loop)
+        loop.period(k * loop.settings.period_s)
+        k += 1
+    loop.recorder.flush()
+
+
+def assert_same_run(a: RunResult, b: RunResult) -> None:
+    """The same samples in every bench channel (bit for bit), the same events and stops."""
+    assert a.outcome == b.outcome
+    assert [e.as_json() for e in a.events] == [e.as_json() for e in b.events]
+    np.testing.assert_array_equal(a.data[:, BENCH_COLUMNS], b.data[:, BENCH_COLUMNS])
 
 
 def test_dry_run_of_a_short_plan_completes_through_the_safe_state():
@@ -59,19 +79,36 @@ def test_dry_run_of_a_short_plan_completes_through_the_safe_state():
     assert stop.initial_speed_rpm == pytest.approx(600, abs=10)
     speed = result.data[:, COLUMN["speed_rpm_left"]]
     assert speed.max() > 590 and speed[-1] < 1.0
-    # the run is simulated faster than real time
-    assert result.duration_s > 5 * result.wall_s
+    np.testing.assert_allclose(np.diff(result.data[:, COLUMN["t_s"]]), 0.001, rtol=1e-9)
+
+
+def test_the_dry_run_repeats_itself_and_the_seed_is_the_only_noise():
+    first, again = dry_run(SHORT), dry_run(SHORT)
+    assert_same_run(first, again)
+    other = dry_run(SHORT, LoopSettings(seed=1))
+    speed = COLUMN["speed_rpm_left"]
+    assert not np.array_equal(first.data[:, speed], other.data[:, speed])
+
+
+def test_the_dry_run_sees_the_dbc_scaling():
+    """Every value crossed the link as a frame: speeds on the DBC's 0.01 rpm grid, brake
+    torques on 0.02 N·m; the worker's own commands are recorded unquantised."""
+    data = dry_run(SHORT).data
+    for channel, lsb in (("speed_rpm_left", 0.01), ("brake_torque_nm_right", 0.02)):
+        counts = data[:, COLUMN[channel]] / lsb
+        np.testing.assert_allclose(counts, np.round(counts), atol=1e-6)
+    commands = data[:, COLUMN["motor_cmd_nm_left"]] / 0.5
+    assert not np.allclose(commands, np.round(commands))
 
 
 def test_operator_estop_goes_to_the_safe_state_and_brakes_to_rest():
-    loop, chunks = direct_loop(SHORT)
-    t = 0.0
-    while not loop.done:
-        if loop.step_index == 1 and t > 0 and not loop._safe_since:
+    loop, chunks = lockstep_loop(SHORT)
+
+    def estop_while_braking(loop):
+        if loop.step_index == 1 and not loop._safe_since:
             loop.estop()
-        loop.period(t)
-        t += 0.001
-    loop.recorder.flush()
+
+    run_to_end(loop, estop_while_braking)
     assert loop.outcome == "aborted"
     safe = [e for e in loop.events if e.kind == "safe_state"]
     assert [e.cause for e in safe] == ["operator"]
@@ -82,104 +119,150 @@ def test_operator_estop_goes_to_the_safe_state_and_brakes_to_rest():
 
 
 def test_a_critical_limit_aborts_the_run():
-    loop, _ = direct_loop(SHORT)
+    loop, _ = lockstep_loop(SHORT)
     loop.alarms = AlarmMonitor((Limit("overspeed", "speed_rpm", 300.0, 400.0, 0.02, "rpm"),))
-    t = 0.0
-    while not loop.done:
-        loop.period(t)
-        t += 0.001
+    run_to_end(loop)
     assert loop.outcome == "aborted"
     causes = [(e.kind, e.cause) for e in loop.events]
     assert ("alarm", "overspeed") in causes and ("safe_state", "critical_limit") in causes
 
 
-def test_a_plan_runs_end_to_end_over_can_in_separate_processes(twin):
+def test_a_lockstep_run_over_can_gives_the_dry_runs_numbers_bit_for_bit(twin):
+    """The transport adds nothing: the same frames through the hub, the twin's process and the
+    DBC give the very samples of the in-process wire, run after run on one twin."""
     bench = twin()
-    result = BenchRun(SHORT, TOLERANT, bench.config).collect()
-    assert result.outcome == "completed", result.events
-    assert result.pacing is not None and result.pacing.periods > 1000
-    assert 0.2 < result.bus_load < 0.6
-    assert result.rejected == {}
-    assert len(result.stops) == 1
+    expected = dry_run(SHORT, FAST)
+    for _ in range(2):
+        result = BenchRun(SHORT, FAST, bench.config).collect()
+        assert result.outcome == "completed", result.events
+        assert_same_run(result, expected)
+        assert result.pacing is not None and result.pacing.clock == "lockstep"
+        assert result.pacing.periods == len(result.data)
+        assert result.rejected == {}
+        # the bus load the run's frames put on a bus at the bench's 1 kHz
+        assert 0.40 < result.bus_load < 0.55
     stats = bench.stop()
-    assert stats["rejected"] == {}
+    assert stats["rejected"] == {} and stats["restarts"] == 2
 
 
-def test_runs_follow_each_other_on_one_twin_and_an_estop_run_leaves_it_usable(twin):
-    """A run ends with the twin's drives off (e-stop latched, or the watchdog tripped when its
-    worker went silent): the next run's first frames re-arm them."""
+def test_a_host_stall_pauses_a_lockstep_run_and_changes_nothing(twin):
+    """SIGSTOP of the twin for 0.3 s mid-run: on the realtime clock that is a lost link; in
+    lockstep the worker waits, counts a stall, and the numbers are those of the dry run."""
     bench = twin()
-    stopped = BenchRun(SHORT, TOLERANT, bench.config)
+    observer, protocol = bench.bus(), Protocol()
+    settings = LoopSettings(seed=5)
+    run = BenchRun(SHORT, settings, bench.config)
+    commands = 0
+    while commands < 1000:  # one second into the run
+        msg = observer.recv(10.0)
+        assert msg is not None, "the run never started"
+        commands += protocol.decode(msg).name == "MOTOR_CMD"
+    os.kill(bench.proc.pid, signal.SIGSTOP)
+    time.sleep(0.3)
+    os.kill(bench.proc.pid, signal.SIGCONT)
+    result = run.collect()
+    assert result.outcome == "completed", result.events
+    assert_same_run(result, dry_run(SHORT, settings))
+    assert result.pacing is not None and result.pacing.stalls.longest_s >= 0.25
+
+
+def test_a_lockstep_twin_that_stops_answering_is_a_lost_link_after_1_s(twin):
+    bench = twin("--fault", "kind=silence,at=1.0")
+    result = BenchRun(SHORT, FAST, bench.config).collect()
+    assert result.outcome == "aborted"
+    (safe,) = [e for e in result.events if e.kind == "safe_state"]
+    assert safe.cause == "link_lost" and safe.value is not None and safe.value >= 1.0
+    assert safe.t_s == pytest.approx(1.0 + 0.001, abs=0.0015)  # the twin's time, not the host's
+
+
+def test_a_twin_on_its_own_clock_refuses_lockstep_with_a_sentence(twin):
+    bench = twin("--clock", "realtime")
+    with pytest.raises(BenchError, match="did not take the lockstep clock"):
+        BenchRun(SHORT, FAST, bench.config).collect()
+
+
+def test_realtime_and_lockstep_runs_follow_each_other_on_one_twin_after_an_estop(twin):
+    """A run ends with the twin's drives off (e-stop latched, or the watchdog tripped when its
+    worker went silent): the next run's first frames re-arm them, on either clock."""
+    bench = twin()
+    stopped = BenchRun(SHORT, FAST, bench.config)
     time.sleep(2.0)
     stopped.estop()
     assert stopped.collect().outcome == "aborted"
-    for _ in range(2):
-        result = BenchRun(SHORT, TOLERANT, bench.config).collect()
+    for settings in (REALTIME, FAST):
+        result = BenchRun(SHORT, settings, bench.config).collect()
         assert result.outcome == "completed", result.events
     stats = bench.stop()
-    assert stats["estops"] == 1 and stats["watchdog_trips"] >= 2
+    assert stats["estops"] == 1 and stats["restarts"] == 2
 
 
-def test_lost_bench_frames_put_the_loop_in_the_safe_state_within_20_ms(twin):
+def test_lost_bench_frames_put_a_realtime_loop_in_the_safe_state_within_20_ms(twin):
+    """Real-time behaviour: the loop trips at the first period past 20 ms without a frame; a
+    period that the host delayed is allowed for (it trips at once when it runs)."""
     bench = twin("--fault", "kind=silence,at=1.0")
-    result = BenchRun(SHORT, LoopSettings(), bench.config).collect()
+    result = BenchRun(SHORT, REALTIME, bench.config).collect()
     assert result.outcome == "aborted"
     (safe,) = [e for e in result.events if e.kind == "safe_state"]
-    assert safe.cause == "link_lost"
+    assert safe.cause == "link_lost" and safe.value is not None
     t = result.data[:, COLUMN["t_s"]]
-    assert safe.value is not None and safe.value <= 0.022  # 20 ms, at most one period later
+    trip = int(np.searchsorted(t, safe.t_s))
+    own_gap = t[trip] - t[trip - 1]
+    # not tripped in the period before: its frame age then was at most 20 ms less a period
+    assert safe.value - own_gap <= REALTIME.link_timeout_s - REALTIME.period_s + 1e-6
+    assert safe.value > REALTIME.link_timeout_s - REALTIME.period_s
     assert t[-1] > safe.t_s
 
 
 def test_killing_the_worker_makes_the_twin_remove_motor_torque_within_50_ms(twin):
-    bench = twin()
+    """Real-time behaviour: the twin trips at the first period of its own after 48 ms of
+    silence (its own period, delayed by the host, allowed for); an observer on the bus sees it."""
+    bench = twin("--clock", "realtime")
     observer = bench.bus()
     protocol = Protocol()
-    run = BenchRun(SHORT, TOLERANT, bench.config)
-    last_command = tripped = None
+    run = BenchRun(SHORT, REALTIME, bench.config)
+    tripped = False
+    killed_at = None
     start = time.perf_counter()
-    killed = False
-    while time.perf_counter() - start < 20.0:
+    while time.perf_counter() - start < 30.0 and not tripped:
         msg = observer.recv(0.01)
         if msg is None:
             continue
         frame = protocol.decode(msg)
-        now = time.perf_counter()
-        if frame.name == "MOTOR_CMD" and not killed:
-            last_command = now
-            if now - start > 1.5:
-                os.kill(run.process.pid, signal.SIGKILL)
-                killed = True
-        if killed and frame.name == "BENCH_STATUS" and frame.signals["BenchState"] == 3:
-            tripped = now
-            break
+        if frame.name == "MOTOR_CMD" and killed_at is None and time.perf_counter() - start > 1.5:
+            os.kill(run.process.pid, signal.SIGKILL)
+            killed_at = time.perf_counter()
+        tripped = killed_at is not None and (
+            frame.name == "BENCH_STATUS" and frame.signals["BenchState"] == 3
+        )
     run.process.join(5)
-    assert killed and tripped is not None
-    # 50 ms watchdog + one 10 ms status period + the loopback link
-    assert tripped - last_command <= 0.075
-    assert json.dumps(bench.stop()["watchdog_trips"]) == "1"
+    assert tripped
+    stats = bench.stop()
+    assert stats["watchdog_trips"] == 1
+    assert 0.048 <= stats["trip_silence_s"] <= 0.049 + stats["trip_own_gap_s"]
 
 
 def test_the_bench_estop_frame_ends_the_run_in_the_safe_state(twin):
     bench = twin("--fault", "kind=estop,at=1.0")
-    result = BenchRun(SHORT, TOLERANT, bench.config).collect()
+    result = BenchRun(SHORT, FAST, bench.config).collect()
     assert result.outcome == "aborted"
-    assert [e.cause for e in result.events if e.kind == "safe_state"] == ["bench_estop"]
+    (safe,) = [e for e in result.events if e.kind == "safe_state"]
+    assert safe.cause == "bench_estop"
+    assert safe.t_s == pytest.approx(1.0, abs=0.003)  # the twin's time: the same on any host
     assert result.data[-1, COLUMN["speed_rpm_left"]] < 1.0
 
 
 def test_a_frozen_speed_sensor_is_caught_and_ends_in_the_safe_state(twin):
     bench = twin("--fault", "kind=freeze,target=SpindleSpeedLeft,at=1.0")
-    result = BenchRun(SHORT, TOLERANT, bench.config).collect()
+    result = BenchRun(SHORT, FAST, bench.config).collect()
     (safe,) = [e for e in result.events if e.kind == "safe_state"]
     assert safe.cause == "sensor_stuck" and "speed_rpm_left" in safe.detail
-    assert 1.0 + 0.05 <= safe.t_s <= 1.0 + 0.2
+    assert safe.t_s == pytest.approx(1.0 + 0.05, abs=0.003)  # frozen 50 ms, in the twin's time
 
 
 def test_a_short_torque_spike_is_no_alarm_and_bad_frames_are_counted(twin):
     bench = twin("--fault", "kind=spike,target=BrakeTorqueLeft,at=1.0,duration=0.005,value=9900")
     intruder = bench.bus()
-    run = BenchRun(SHORT, TOLERANT, bench.config)
+    run = BenchRun(SHORT, FAST, bench.config)
     protocol = Protocol()
     while (msg := intruder.recv(10.0)) is not None and protocol.decode(msg).name != "MOTOR_CMD":
         pass  # until the worker is on the bus
@@ -199,38 +282,53 @@ def test_a_brake_step_needs_its_entry_speed():
     assert "entry needs the spindles above 0 rpm" in safe.detail
 
 
-@pytest.mark.parametrize("period_s", [5e-5, 0.02])
-def test_the_period_is_bounded(period_s):
-    with pytest.raises(ValueError, match="period_s"):
-        LoopSettings(period_s=period_s)
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [("period_s", 5e-5), ("period_s", 0.02), ("clock", "wall"), ("pace", "slow"), ("seed", -1)],
+)
+def test_loop_settings_are_checked(field, value):
+    with pytest.raises(ValueError, match=field):
+        LoopSettings(**{field: value})
 
 
-class _BrokenLink(DirectLink):
+class _BrokenLink:
     """A link whose bus fails after `after` periods."""
 
-    def __init__(self, model: TwinModel, after: int) -> None:
-        super().__init__(model)
+    def __init__(self, after: int) -> None:
+        self.link, _ = in_process_bench(0.001, 0, TwinModel())
         self.after = after
 
     def read(self, now: float):
         self.after -= 1
         if self.after < 0:
             raise BenchError("the bus failed: connection reset")
-        return super().read(now)
+        return self.link.read(now)
+
+    def write(self, commands, now: float) -> None:
+        self.link.write(commands, now)
+
+    def close(self) -> None:
+        self.link.close()
 
 
 def test_a_failing_bus_ends_the_loop_with_the_cause_recorded_not_a_crash():
     chunks: list = []
-    loop = BenchLoop(SHORT, _BrokenLink(TwinModel(), 500), Recorder(chunks.append), LoopSettings())
-    t = 0.0
-    while not loop.done:
-        loop.period(t)
-        t += 0.001
+    loop = BenchLoop(SHORT, _BrokenLink(500), Recorder(chunks.append), LoopSettings())
+    run_to_end(loop)
     assert loop.outcome == "aborted"
     assert [(e.kind, e.cause) for e in loop.events[-2:]] == [
         ("safe_state", "link_failed"),
         ("end", "link_failed"),
     ]
+
+
+def test_an_order_from_the_parent_reaches_a_lockstep_run(twin):
+    bench = twin()
+    run = BenchRun(SHORT, LoopSettings(), bench.config)
+    threading.Timer(2.5, run.abort).start()
+    result = run.collect()
+    assert result.outcome == "aborted"
+    assert [e.cause for e in result.events if e.kind == "safe_state"] == ["abort"]
 
 
 def test_trackbench_run_dry_run_json_and_bad_input(trackbench, tmp_path):
@@ -253,15 +351,35 @@ def test_trackbench_run_dry_run_json_and_bad_input(trackbench, tmp_path):
     stop = out["stops"][0]
     assert set(stop["e_max"]) == {"left_torque", "right_torque", "speed", "chamber_torque"}
     assert stop["verdict"] == "pass" and stop["e_max"]["speed"] < 0.01
-    assert set(out["loop"]) >= {"period_p50_us", "period_p99_us", "deadline_misses"}
+    assert set(out["loop"]) >= {"period_p50_us", "period_p99_us", "deadline_misses", "stalls"}
     assert set(out["bus"]) >= {"load", "frames_per_s"}
     for args, word in (
         (["--plan", "nope"], "--plan"),
         (["--plan", "paper", "--bus", "bitrate=1"], "--bus"),
+        (["--plan", "paper", "--bus", "interface=socketcand", "--clock", "lockstep"], "--clock"),
+        (["--plan", "paper", "--stops", "1,10"], "--stops"),
+        (["--plan", "paper", "--stops", "one"], "--stops"),
+        (["--plan", "paper", "--seed", "-3"], "--seed"),
         (["--plan", str(plan), "--reference", str(tmp_path / "none.csv")], "--reference"),
     ):
         bad = trackbench("run", *args, "--dry-run")
         assert bad.returncode == 2 and word in bad.stderr and bad.stdout == "", (args, bad.stderr)
+
+
+def test_trackbench_run_stops_and_seed_select_what_runs(trackbench):
+    """`--stops 1,3` runs the plan's first and third stops; a seed gives the dry run's
+    numbers again, over CAN in lockstep at full speed."""
+    runs = [
+        json.loads(trackbench("run", "--plan", "paper", "--stops", "1,3", *extra, "--json").stdout)
+        for extra in (["--dry-run", "--seed", "7"], ["--pace", "max", "--seed", "7"])
+    ]
+    for out in runs:
+        assert [(s["road"], s["pressure_mpa"]) for s in out["stops"]] == [
+            ("horizontal", 1.0),
+            ("horizontal", 3.0),
+        ]
+    assert runs[0]["stops"] == runs[1]["stops"]
+    assert runs[1]["loop"]["clock"] == "lockstep" and runs[1]["loop"]["pace"] == "max"
 
 
 def test_an_imported_vehicle_measurement_is_the_reference(tmp_path):

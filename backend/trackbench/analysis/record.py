@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from trackbench.worker.recorder import CHANNELS
+from trackbench.worker.recorder import BENCH_COLUMNS, CHANNELS
 
 
 @dataclass(frozen=True, eq=False)  # eq=False: an ndarray field has no truth-valued ==
@@ -51,3 +51,9 @@ def raw_sha256(data: np.ndarray) -> str:
     The CSV and MDF4 exports carry it, so a copy can be checked against the run it came from.
     """
     return hashlib.sha256(np.ascontiguousarray(data, dtype="<f8").tobytes()).hexdigest()
+
+
+def bench_sha256(data: np.ndarray) -> str:
+    """raw_sha256 of the bench's channels alone (all but HOST_CHANNELS, which time the host):
+    the fingerprint two lockstep runs of the same plan, settings and seed share on any host."""
+    return raw_sha256(data[:, list(BENCH_COLUMNS)])

@@ -18,7 +18,7 @@ from plotly.offline import get_plotlyjs  # type: ignore[import-untyped]
 
 from trackbench.analysis.decimate import minmax
 from trackbench.analysis.export import unit_of
-from trackbench.analysis.record import RunRecord, raw_sha256
+from trackbench.analysis.record import RunRecord, bench_sha256, raw_sha256
 from trackbench.analysis.stops import ACCEPTANCE_LIMIT, CHANNELS, TABLE3, VERDICT_CHANNELS
 from trackbench.worker.recorder import COLUMN
 
@@ -92,6 +92,7 @@ def report_json(record: RunRecord) -> dict[str, Any]:
             "ended_at": record.ended_at,
             "samples": int(record.data.shape[0]),
             "raw_sha256": raw_sha256(record.data),
+            "bench_sha256": bench_sha256(record.data),
         },
         "verdict": verdict(record),
         "configuration": {
@@ -220,6 +221,9 @@ def _header(record: RunRecord, overall: str) -> str:
         "Ended": record.ended_at,
         "Samples": record.data.shape[0],
         "Raw data SHA-256": raw_sha256(record.data),
+        "Bench data SHA-256 (the same for the same inputs on the lockstep clock)": bench_sha256(
+            record.data
+        ),
     }
     return (
         f"<h1>Run {_esc(record.run_id)}: {_esc(record.plan_name)} — {_esc(record.status)}"

@@ -56,7 +56,7 @@ def create_app(
                 config = BusConfig.parse(settings.bus)
             else:
                 config = stack.enter_context(embedded_twin(settings.axle))
-            bench_id = ensure_catalog(store, config.describe(), settings.axle)
+            bench_id = ensure_catalog(store, config.describe(), settings.axle, not settings.bus)
             monitor = BenchMonitor(bench_id, config).start()
             stack.callback(monitor.stop)
             live_hub = LiveHub()

@@ -155,6 +155,16 @@ class RunIn(Strict):
     blending: BlendingIn = Field(
         default_factory=BlendingIn, description="retarder / mechanical brake by wheel speed"
     )
+    clock: Literal["lockstep", "realtime"] | None = Field(
+        None,
+        description="lockstep: the twin steps with the worker (a host stall pauses both, the "
+        "same seed gives the same numbers); realtime: the bench's own clock. Default: lockstep "
+        "on the twin; a hardware bench is always realtime",
+    )
+    pace: Literal["realtime", "max"] = Field(
+        "realtime", description="lockstep only: paced to the wall clock, or as fast as it goes"
+    )
+    seed: int = Field(0, ge=0, le=2**32 - 1, description="the twin's sensor noise (lockstep)")
     dry_run: bool = False
 
 

@@ -11,13 +11,13 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import resources
-from typing import Any
 
 import can
 import cantools
 from cantools.database.can import Database, Message
 
-from trackbench.bench.errors import OutOfRangeError, UnknownFrameError, WrongLengthError
+from trackbench.bench.codec import FrameCodec
+from trackbench.bench.errors import UnknownFrameError, WrongLengthError
 
 DBC_FILE = "protocol.dbc"
 CLASSIC_CAN_BITRATE = 1_000_000  # the bench's bus: classic CAN at 1 Mbit/s
@@ -45,7 +45,7 @@ class Decoded:
 
 
 class Protocol:
-    """The bench protocol, loaded once from the DBC."""
+    """The bench protocol, loaded once from the DBC; frames go through compiled codecs."""
 
     def __init__(self, database: Database | None = None) -> None:
         if database is None:
@@ -56,6 +56,8 @@ class Protocol:
         self.database = database
         self._by_id: dict[int, Message] = {m.frame_id: m for m in database.messages}
         self._by_name: dict[str, Message] = {m.name: m for m in database.messages}
+        self._codecs = {m.name: FrameCodec(m) for m in database.messages}
+        self._codec_by_id = {c.frame_id: c for c in self._codecs.values()}
 
     def message(self, name: str) -> Message:
         """The DBC message definition `name`."""
@@ -67,18 +69,19 @@ class Protocol:
     def encode(self, name: str, values: Mapping[str, float], saturate: bool = False) -> can.Message:
         """A python-can message for frame `name`.
 
-        Values outside the DBC's ranges raise, unless `saturate`: then they are clipped to the
-        range, as a sensor's output saturates at its full scale.
+        Values outside the DBC's ranges raise EncodeError, unless `saturate`: then they are
+        clipped to the range, as a sensor's output saturates at its full scale.
         """
-        m = self._by_name[name]
-        data = dict(values)
-        if saturate:
-            for signal in m.signals:
-                low, high = signal.minimum, signal.maximum
-                if low is not None and high is not None and signal.name in data:
-                    data[signal.name] = min(max(data[signal.name], low), high)
-        payload = m.encode(data, scaling=True, strict=True)
-        return can.Message(arbitration_id=m.frame_id, data=payload, is_extended_id=False)
+        codec = self._codecs[name]
+        return can.Message(
+            arbitration_id=codec.frame_id,
+            data=codec.encode(values, saturate),
+            is_extended_id=False,
+        )
+
+    def quantise(self, name: str, values: Mapping[str, float], saturate: bool = False) -> Decoded:
+        """Frame `name` as its receiver decodes it, without the bytes (the in-process link)."""
+        return Decoded(name, self._codecs[name].quantise(values, saturate), 0.0)
 
     def alive_counter(self, name: str) -> tuple[str, int] | None:
         """(signal, modulus) of frame `name`'s alive counter, the signal named *Counter*/*Alive*."""
@@ -89,20 +92,23 @@ class Protocol:
 
     def decode(self, msg: can.Message) -> Decoded:
         """Named physical values of a received frame; raises a ProtocolError subclass if bad."""
-        m = self._by_id.get(msg.arbitration_id)
-        if m is None or msg.is_extended_id != m.is_extended_frame:
+        codec = self._codec_by_id.get(msg.arbitration_id)
+        if codec is None or msg.is_extended_id:
             raise UnknownFrameError(f"unknown frame id 0x{msg.arbitration_id:X}")
-        if msg.dlc != m.length:
-            raise WrongLengthError(f"{m.name}: expected DLC {m.length}, got {msg.dlc}")
-        values: dict[str, Any] = m.decode(bytes(msg.data), decode_choices=False, scaling=True)
-        for signal in m.signals:
-            value = values[signal.name]
-            low, high = signal.minimum, signal.maximum
-            if (low is not None and value < low) or (high is not None and value > high):
-                raise OutOfRangeError(
-                    f"{m.name}.{signal.name}: expected a value in [{low}, {high}], got {value}"
-                )
-        return Decoded(m.name, values, msg.timestamp)
+        if msg.dlc != codec.length:
+            raise WrongLengthError(f"{codec.name}: expected DLC {codec.length}, got {msg.dlc}")
+        return Decoded(codec.name, codec.decode(bytes(msg.data)), msg.timestamp)
+
+    def lockstep_answers(self) -> tuple[str, ...]:
+        """The frames a lockstep twin sends in answer to each MOTOR_CMD, their counters
+        repeating its counter: the bench's frames of the shortest cycle (TWIN_CLOCK's comment)."""
+        sent = [m.name for m in self.database.messages if m.senders == ["BENCH"]]
+        fastest = min(self.cycle_time_s(name) for name in sent)
+        return tuple(name for name in sent if self.cycle_time_s(name) == fastest)
+
+    def length(self, name: str) -> int:
+        """Frame `name`'s data bytes (DLC)."""
+        return self._codecs[name].length
 
     def bus_load(self, bitrate: int = CLASSIC_CAN_BITRATE) -> float:
         """Fraction of the bus the cyclic frames take, worst-case stuffing: Σ bits/cycle / rate."""

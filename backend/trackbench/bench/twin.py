@@ -13,16 +13,15 @@ freeze or spike a sensor signal, stop answering, press the e-stop button.
 from __future__ import annotations
 
 import collections
+import dataclasses
 import gc
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Literal
 
-import can
-
-from trackbench.bench.errors import BenchError, ProtocolError
-from trackbench.bench.protocol import Decoded, Protocol
+from trackbench.bench.port import Port
+from trackbench.bench.protocol import Decoded
 from trackbench.bench.twin_model import TwinModel
 from trackbench.pacing import Pacer, prefer_realtime
 from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S
@@ -35,6 +34,10 @@ ESTOP_PRESSURE_PA = 3e6  # assumption: the bench's emergency brake pressure, top
 GC_EVERY_TICKS = 1000  # one young-generation collection a second
 TWIN_PRIORITY = 10  # SCHED_FIFO where allowed, below the hub's and the worker's
 ON_CHANGE = ("BENCH_STATUS", "ESTOP_BENCH")  # cyclic, and at once when a value changes
+# issue 11: a lockstep twin whose worker sent no MOTOR_CMD for 1 s of wall time has lost it
+LOCKSTEP_IDLE_S = 1.0
+LOCKSTEP_POLL_S = 0.05  # a waiting lockstep twin looks at its stop flag this often
+REST_RPM = 1.0  # the twin restarts only with both spindles below this (10× the speed noise)
 FaultKind = Literal["drop", "delay", "freeze", "spike", "silence", "estop"]
 FAULT_KINDS: tuple[FaultKind, ...] = ("drop", "delay", "freeze", "spike", "silence", "estop")
 STATE = {"init": 0, "ready": 1, "running": 2, "safe_torque_off": 3, "fault": 4}
@@ -79,31 +82,48 @@ class NodeStats:
 
     sent: int = 0
     received: int = 0
-    rejected: collections.Counter[str] = field(default_factory=collections.Counter)
     watchdog_trips: int = 0
+    # the last trip: the silence it saw, and how long its own previous period took (a twin the
+    # host did not run trips late by that much; on time it trips at the first period past 48 ms)
+    trip_silence_s: float | None = None
+    trip_own_gap_s: float | None = None
     estops: int = 0
+    restarts: int = 0  # lockstep restarts on TWIN_CLOCK
 
 
 class TwinNode:
-    """The twin on a bus. `run_for(seconds)` or `run_until(stop)`; `step()` is one period."""
+    """The twin on a port. `run_until(stop)` in its own process; `take(frame)` is one received
+    frame (in lockstep a MOTOR_CMD steps one period); `step(now)` is one realtime period."""
 
     def __init__(
         self,
-        bus: can.BusABC,
+        port: Port,
         model: TwinModel | None = None,
         faults: tuple[Fault, ...] = (),
-        protocol: Protocol | None = None,
+        lockstep: bool = True,
     ) -> None:
-        self.bus = bus
+        self.port = port
+        self.protocol = port.protocol
         self.model = model or TwinModel()
-        self.protocol = protocol or Protocol()
         self.faults = faults
         self.stats = NodeStats()
+        self.lockstep = False
+        self._lockstep_allowed = lockstep
+        sent = [m for m in self.protocol.database.messages if m.senders == ["BENCH"]]
+        self.answers = frozenset(self.protocol.lockstep_answers())
+        # the status leads a period's frames: a restarted twin's Lockstep bit before its values
+        self._names = sorted((m.name for m in sent), key=lambda name: name != "BENCH_STATUS")
+        self._alive = {name: self.protocol.alive_counter(name) for name in self._names}
+        self._last_command_wall = 0.0
+        self.pacer = Pacer(self.model.period_s, spin_s=0.0)
+        self._start_clock()
+
+    def _start_clock(self) -> None:
+        """Period count, counters and the time bases from zero (at start, on each switch)."""
         self.period_s = self.model.period_s
         self._every = {
-            m.name: max(1, round(self.protocol.cycle_time_s(m.name) / self.period_s))
-            for m in self.protocol.database.messages
-            if m.senders == ["BENCH"]
+            name: max(1, round(self.protocol.cycle_time_s(name) / self.period_s))
+            for name in self._names
         }
         self._tick = 0
         self._counters: collections.Counter[str] = collections.Counter()
@@ -111,19 +131,33 @@ class TwinNode:
         self._last_command = 0.0
         self._sto = False
         self._estop_worker = False
+        self._previous_period = 0.0
         self._frozen: dict[str, float] = {}
-        self._delayed: collections.deque[tuple[float, can.Message]] = collections.deque()
+        self._delayed: collections.deque[tuple[float, Decoded]] = collections.deque()
         self._last_sent: dict[str, dict[str, float]] = {}
-        self.pacer = Pacer(self.period_s, spin_s=0.0)
+
+    @property
+    def now(self) -> float:
+        """The twin's clock: periods stepped in lockstep, the wall clock in realtime (s)."""
+        return self._tick * self.period_s if self.lockstep else time.perf_counter()
 
     # -- receiving --------------------------------------------------------------------------
     def _receive(self, now: float) -> None:
-        while (msg := self.bus.recv(0.0)) is not None:
-            self.stats.received += 1
-            try:
-                self._apply(self.protocol.decode(msg), now)
-            except ProtocolError as exc:
-                self.stats.rejected[exc.kind] += 1
+        """Realtime: every frame that has arrived (a TWIN_CLOCK into lockstep stops the drain)."""
+        while not self.lockstep and (frame := self.port.recv(0.0)) is not None:
+            self.take(frame, now)
+
+    def take(self, frame: Decoded, now: float | None = None) -> None:
+        """One received frame; in lockstep a MOTOR_CMD then steps one period and answers."""
+        now = self.now if now is None else now
+        self.stats.received += 1
+        if frame.name == "TWIN_CLOCK":
+            self._switch_clock(frame.signals)
+            return
+        self._apply(frame, now)
+        if self.lockstep and frame.name == "MOTOR_CMD":
+            self._last_command_wall = time.perf_counter()
+            self._period(now, echo=int(frame.signals["MotorCmdCounter"]))
 
     def _apply(self, frame: Decoded, now: float) -> None:
         s, cmd = frame.signals, self.model.commands
@@ -150,6 +184,35 @@ class TwinNode:
         elif frame.name == "ESTOP_WORKER":
             self._estop_worker = bool(s["EStopCommand"])
 
+    # -- the two clocks ---------------------------------------------------------------------
+    def _switch_clock(self, s: dict[str, float]) -> None:
+        if not self._lockstep_allowed:
+            return  # a bench on its own clock, as a real one
+        if not s["TwinClock"]:
+            if self.lockstep:
+                self._leave_lockstep(idle=False)
+            return
+        if max(self.model.speeds_rad_s) * RPM_PER_RAD_S >= REST_RPM:
+            return  # a bench cannot be restarted while it turns; the worker sees no lockstep
+        params = self.model.params
+        bench = dataclasses.replace(params.bench, period_s=s["TwinPeriodUs"] * 1e-6)
+        self.model = TwinModel(dataclasses.replace(params, bench=bench, seed=int(s["TwinSeed"])))
+        self.lockstep = True
+        self.stats.restarts += 1
+        self._start_clock()
+        self._last_command_wall = time.perf_counter()
+        self._send_due(0.0, echo=0, everything=True)  # its state: what period 0 reads
+
+    def _leave_lockstep(self, idle: bool) -> None:
+        """Back to the wall clock; a worker silent this long has tripped the watchdog."""
+        self.lockstep = False
+        self._start_clock()
+        self._last_command = time.perf_counter()
+        if idle:
+            self._sto = True
+            self.stats.watchdog_trips += 1
+        self.pacer.start()
+
     # -- safety -------------------------------------------------------------------------------
     def _elapsed(self, now: float) -> float:
         return -1.0 if self._first_command is None else now - self._first_command
@@ -169,6 +232,8 @@ class TwinNode:
         starved = self._first_command is not None and silent >= WATCHDOG_S - WATCHDOG_MARGIN_S
         if starved and not self._sto:
             self.stats.watchdog_trips += 1
+            self.stats.trip_silence_s = silent
+            self.stats.trip_own_gap_s = now - self._previous_period
         if self._estop_active(now) and not self._sto:
             self.stats.estops += 1
         if starved or self._estop_active(now):
@@ -178,56 +243,58 @@ class TwinNode:
             cmd.pressure_pa = [ESTOP_PRESSURE_PA, ESTOP_PRESSURE_PA]
 
     # -- sending ------------------------------------------------------------------------------
-    def _measurements(self, now: float) -> dict[str, dict[str, float]]:
-        m = self.model
-        left, right = m.sides
-        cmd = m.commands
-        state = (
-            "safe_torque_off"
-            if self._sto
-            else (
-                "init"
-                if self._first_command is None
-                else ("running" if cmd.motor_enable else "ready")
-            )
-        )
+    def _state(self) -> str:
+        if self._sto:
+            return "safe_torque_off"
+        if self._first_command is None:
+            return "init"
+        return "running" if self.model.commands.motor_enable else "ready"
+
+    def _fast(self, side: bool) -> dict[str, float]:
+        plant, suffix = self.model.sides[side].plant, ("Left", "Right")[side]
         return {
-            "MEAS_FAST_LEFT": {
-                "SpindleSpeedLeft": left.plant.measured_speed * RPM_PER_RAD_S,
-                "BrakeTorqueLeft": -left.plant.measured_torque,
-            },
-            "MEAS_FAST_RIGHT": {
-                "SpindleSpeedRight": right.plant.measured_speed * RPM_PER_RAD_S,
-                "BrakeTorqueRight": -right.plant.measured_torque,
-            },
-            "CHAMBER": {"ChamberTorque": m.measured_axle_nm},
-            "MEAS_SLOW_LEFT": {
-                "LinePressureLeft": left.lag.pressure_pa / PA_PER_MPA,
-                "RetarderTorqueLeft": left.retarder_nm,
-                "MotorTorqueFbLeft": left.plant.motor_torque,
-                "DiscTempLeft": left.disc_c,
-            },
-            "MEAS_SLOW_RIGHT": {
-                "LinePressureRight": right.lag.pressure_pa / PA_PER_MPA,
-                "RetarderTorqueRight": right.retarder_nm,
-                "MotorTorqueFbRight": right.plant.motor_torque,
-                "DiscTempRight": right.disc_c,
-            },
-            "BENCH_STATUS": {
-                "BenchState": STATE[state],
-                "FaultWatchdog": self._sto,
-                "FaultEStop": self._estop_active(now),
-                "FaultDriveLeft": 0,
-                "FaultDriveRight": 0,
-                "FaultSensor": 0,
-                "FaultOverTemp": 0,
-                "AxleCoupled": m.params.axle.mode == "rigid",
-                "FlywheelsLeft": cmd.flywheels[0],
-                "FlywheelsRight": cmd.flywheels[1],
-            },
-            "HEARTBEAT_BENCH": {},
-            "ESTOP_BENCH": {"EStopPressed": self._fault("estop", now) is not None},
+            "SpindleSpeed" + suffix: plant.measured_speed * RPM_PER_RAD_S,
+            "BrakeTorque" + suffix: -plant.measured_torque,
         }
+
+    def _slow(self, side: bool) -> dict[str, float]:
+        s, suffix = self.model.sides[side], ("Left", "Right")[side]
+        return {
+            "LinePressure" + suffix: s.lag.pressure_pa / PA_PER_MPA,
+            "RetarderTorque" + suffix: s.retarder_nm,
+            "MotorTorqueFb" + suffix: s.plant.motor_torque,
+            "DiscTemp" + suffix: s.disc_c,
+        }
+
+    def _status(self, now: float) -> dict[str, float]:
+        cmd = self.model.commands
+        return {
+            "BenchState": STATE[self._state()],
+            "FaultWatchdog": self._sto,
+            "FaultEStop": self._estop_active(now),
+            "FaultDriveLeft": 0,
+            "FaultDriveRight": 0,
+            "FaultSensor": 0,
+            "FaultOverTemp": 0,
+            "AxleCoupled": self.model.params.axle.mode == "rigid",
+            "Lockstep": self.lockstep,
+            "FlywheelsLeft": cmd.flywheels[0],
+            "FlywheelsRight": cmd.flywheels[1],
+        }
+
+    def _values(self, name: str, now: float) -> dict[str, float]:
+        """Frame `name`'s signals as the bench reads them now (its counter not yet filled)."""
+        if name in ("MEAS_FAST_LEFT", "MEAS_FAST_RIGHT"):
+            return self._fast(name == "MEAS_FAST_RIGHT")
+        if name in ("MEAS_SLOW_LEFT", "MEAS_SLOW_RIGHT"):
+            return self._slow(name == "MEAS_SLOW_RIGHT")
+        if name == "CHAMBER":
+            return {"ChamberTorque": self.model.measured_axle_nm}
+        if name == "BENCH_STATUS":
+            return self._status(now)
+        if name == "ESTOP_BENCH":
+            return {"EStopPressed": self._fault("estop", now) is not None}
+        return {}  # HEARTBEAT_BENCH: its alive counter only
 
     def _with_faults(self, values: dict[str, float], now: float) -> None:
         """Freeze or spike the signals a fault names, in place."""
@@ -240,46 +307,65 @@ class TwinNode:
             if spike:
                 values[signal] += spike.value
 
-    def _send_due(self, now: float) -> None:
-        if self._fault("silence", now):
+    def _send_due(self, now: float, echo: int | None = None, everything: bool = False) -> None:
+        """The frames due this period; in lockstep (`echo`: the command's counter) the fast
+        frames answer it; `everything`: every frame at once (a restarted bench's state)."""
+        if self.faults and self._fault("silence", now):
             return
-        for name, values in self._measurements(now).items():
-            changed = name in ON_CHANGE and values != self._last_sent.get(name)
-            if self._tick % self._every[name] and not changed:
-                continue
+        for name in self._names:
+            answer = echo is not None and name in self.answers
+            due = everything or answer or self._tick % self._every[name] == 0
             if name in ON_CHANGE:
-                self._last_sent[name] = dict(values)
-            if self._fault("drop", now, name):
-                continue
-            self._with_faults(values, now)
-            counter = self.protocol.alive_counter(name)
-            if counter:
-                self._counters[name] += 1
-                values[counter[0]] = self._counters[name] % counter[1]
-            msg = self.protocol.encode(name, values, saturate=True)
-            delay = self._fault("delay", now, name)
-            if delay:
-                self._delayed.append((now + delay.value, msg))
-            else:
-                self._send(msg)
+                values = self._values(name, now)
+                due = due or values != self._last_sent.get(name)
+                if due:
+                    self._last_sent[name] = dict(values)
+            elif due:
+                values = self._values(name, now)
+            if due:
+                self._emit(name, values, now, echo if answer else None)
         while self._delayed and self._delayed[0][0] <= now:
-            self._send(self._delayed.popleft()[1])
+            frame = self._delayed.popleft()[1]
+            self._send(frame.name, frame.signals)
 
-    def _send(self, msg: can.Message) -> None:
-        try:
-            self.bus.send(msg)
-            self.stats.sent += 1
-        except can.CanError as exc:
-            raise BenchError(f"twin: the bus refused a frame: {exc}") from exc
+    def _emit(self, name: str, values: dict[str, float], now: float, echo: int | None) -> None:
+        """One frame out, with its faults and its alive counter (`echo`, if it answers)."""
+        if self.faults:
+            if self._fault("drop", now, name):
+                return
+            self._with_faults(values, now)
+        counter = self._alive[name]
+        if counter is not None:
+            if echo is None:
+                self._counters[name] += 1
+                echo = self._counters[name] % counter[1]
+            values[counter[0]] = echo
+        delay = self._fault("delay", now, name) if self.faults else None
+        if delay:
+            self._delayed.append((now + delay.value, Decoded(name, values, now)))
+        else:
+            self._send(name, values)
+
+    def _send(self, name: str, values: dict[str, float]) -> None:
+        self.port.send(name, values, saturate=True)
+        self.stats.sent += 1
 
     # -- the loop -----------------------------------------------------------------------------
-    def step(self, now: float) -> None:
-        """One period: receive, watchdog and e-stop, physics, send."""
-        self._receive(now)
+    def _period(self, now: float, echo: int | None = None) -> None:
+        """Watchdog and e-stop, physics, the frames due; then the next period."""
         self._safety(now)
+        self._previous_period = now
         self.model.step(safe_torque_off=self._sto)
-        self._send_due(now)
+        self._send_due(now, echo)
         self._tick += 1
+        if self._tick % GC_EVERY_TICKS == 0 and not gc.isenabled():
+            gc.collect(0)
+
+    def step(self, now: float) -> None:
+        """One realtime period: receive, then watchdog, e-stop, physics, send."""
+        self._receive(now)
+        if not self.lockstep:
+            self._period(now)
 
     def run_for(self, seconds: float, stop: Callable[[], bool] = lambda: False) -> None:
         """Paced periods for `seconds` of wall time (or until `stop()`)."""
@@ -287,11 +373,11 @@ class TwinNode:
         self.run_until(lambda: stop() or time.perf_counter() >= end)
 
     def run_until(self, stop: Callable[[], bool]) -> None:
-        """Paced periods until `stop()` is true.
+        """Periods until `stop()` is true: paced on the wall clock, or one per MOTOR_CMD.
 
-        The collector is frozen and runs only its youngest generation, once a second at a
-        known point: a full collection can stall a process for tens of milliseconds, longer
-        than the worker's 20 ms link watchdog.
+        The collector is frozen and runs only its youngest generation, once a second of
+        periods at a known point: a full collection can stall a process for tens of
+        milliseconds, longer than the worker's 20 ms link watchdog.
         """
         prefer_realtime(TWIN_PRIORITY)
         gc.collect()
@@ -300,8 +386,11 @@ class TwinNode:
         self.pacer.start()
         try:
             while not stop():
-                self.step(self.pacer.wait())
-                if self._tick % GC_EVERY_TICKS == 0:
-                    gc.collect(0)
+                if not self.lockstep:
+                    self.step(self.pacer.wait())
+                elif (frame := self.port.recv(LOCKSTEP_POLL_S)) is not None:
+                    self.take(frame)
+                elif time.perf_counter() - self._last_command_wall > LOCKSTEP_IDLE_S:
+                    self._leave_lockstep(idle=True)
         finally:
             gc.enable()

@@ -1,7 +1,8 @@
-"""`trackbench run --plan paper|FILE [--dry-run] [--bus CONFIG] [--json]`: run a test plan.
+"""`trackbench run --plan paper|FILE [--stops 1,3] [--dry-run] [--bus CONFIG] [--json]`: run a plan.
 
 Without `--bus` the embedded bench twin is started as its own process on 127.0.0.1 and stopped
-afterwards. Exit 0 when the run completed (pass or fail), 1 when it aborted, 2 on bad input.
+afterwards; it runs on the lockstep clock unless `--clock realtime` (a real bench, `--bus`, is
+always realtime). Exit 0 when the run completed (pass or fail), 1 when it aborted, 2 on bad input.
 """
 
 from __future__ import annotations
@@ -20,8 +21,8 @@ from trackbench.bench.errors import BenchError, BusConfigError
 from trackbench.cli.errors import UsageError
 from trackbench.pacing import pacing_json
 from trackbench.physics.parameters import ParameterError
-from trackbench.worker.loop import LoopSettings
-from trackbench.worker.plan import Plan, PlanError, load_plan
+from trackbench.worker.loop import CLOCKS, PACES, LoopSettings
+from trackbench.worker.plan import Plan, PlanError, load_plan, select_stops
 from trackbench.worker.run import BenchRun, RunResult, dry_run
 
 EXIT_ABORTED = 1
@@ -61,6 +62,23 @@ def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
         type=float,
         default=0.001,
         help="control period, 0.0001 to 0.01 s (default 0.001)",
+    )
+    run.add_argument("--stops", help="run only these stops of the plan, numbered from 1 (e.g. 1,3)")
+    run.add_argument(
+        "--clock",
+        choices=CLOCKS,
+        help="lockstep (default with the twin): the twin steps with the worker, so a host stall "
+        "pauses both; realtime (always with --bus): the bench's own clock",
+    )
+    run.add_argument(
+        "--pace",
+        choices=PACES,
+        default="realtime",
+        help="lockstep only: realtime (default) paces the run to the wall clock, max runs it as "
+        "fast as the CAN round trip allows",
+    )
+    run.add_argument(
+        "--seed", type=int, default=0, help="the twin's sensor noise seed (lockstep, dry run)"
     )
     run.add_argument("--json", action="store_true", help="print one JSON object")
     run.set_defaults(func=run_plan, prog=run.prog)
@@ -110,22 +128,54 @@ def _table(data: dict[str, Any]) -> str:
             + " ".join(cells)
             + f"  {stop['verdict']}"
         )
-    lines.append(
-        f"limit {ACCEPTANCE_LIMIT:.0%}; loop p99 {data['loop']['period_p99_us']} µs, "
-        f"misses {data['loop']['deadline_misses']}; bus load {data['bus']['load']}"
-    )
+    loop = data["loop"]
+    if loop["period_p99_us"] is None:
+        timing = f"a dry run of {loop['periods']} periods in {data['wall_s']:.1f} s"
+    elif loop["clock"] == "realtime":
+        timing = f"loop p99 {loop['period_p99_us']} µs, misses {loop['deadline_misses']}"
+    else:
+        timing = f"lockstep at pace {loop['pace']}, {loop['stalls']} stalls"
+    lines.append(f"limit {ACCEPTANCE_LIMIT:.0%}; {timing}; bus load {data['bus']['load']}")
     return "\n".join(lines)
 
 
-def run_plan(args: argparse.Namespace) -> int:
+def _stops(text: str | None) -> list[int]:
+    if text is None:
+        return []
     try:
-        settings = LoopSettings(variant=args.variant, axle=args.axle, period_s=args.period_s)
+        return [int(part) for part in text.split(",")]
+    except ValueError:
+        raise UsageError(f"--stops: expected stop numbers like 1,3, got {text!r}") from None
+
+
+def _settings(args: argparse.Namespace) -> LoopSettings:
+    if args.bus and args.clock == "lockstep":
+        raise UsageError("--clock: a bench on --bus keeps its own clock: expected realtime")
+    clock = args.clock or ("realtime" if args.bus else "lockstep")
+    try:
+        return LoopSettings(
+            variant=args.variant,
+            axle=args.axle,
+            period_s=args.period_s,
+            clock=clock,
+            pace=args.pace,
+            seed=args.seed,
+        )
     except ParameterError as exc:
-        raise UsageError(f"--period-s: expected {exc.expected}, got {exc.got!r}") from None
+        flag = {"period_s": "--period-s"}.get(exc.field, f"--{exc.field}")
+        raise UsageError(f"{flag}: expected {exc.expected}, got {exc.got!r}") from None
+
+
+def run_plan(args: argparse.Namespace) -> int:
+    settings = _settings(args)
     try:
         plan = load_plan(args.plan)
+        numbers = _stops(args.stops)
+        if numbers:
+            plan = select_stops(plan, numbers)
     except PlanError as exc:
-        raise UsageError(f"--plan: {exc}") from None
+        message = f"--stops: {exc.reason}" if exc.field == "stops" else f"--plan: {exc}"
+        raise UsageError(message) from None
     try:
         bus = BusConfig.parse(args.bus) if args.bus else None
     except BusConfigError as exc:

@@ -13,6 +13,7 @@ from typing import Any
 
 from trackbench.bench.bus import DEFAULT_HUB_PORT, BusConfig, open_bus
 from trackbench.bench.errors import BenchError, BusConfigError
+from trackbench.bench.port import CanPort
 from trackbench.bench.twin import Fault, TwinNode
 from trackbench.bench.twin_model import Axle, TwinModel, TwinParameters
 from trackbench.cli.errors import UsageError
@@ -35,7 +36,16 @@ def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
         "value=V (seconds after the first command); repeatable",
     )
     twin.add_argument("--duration-s", type=float, help="stop after this long (default: on signal)")
-    twin.add_argument("--seed", type=int, default=0, help="sensor noise seed")
+    twin.add_argument(
+        "--seed", type=int, default=0, help="sensor noise seed (a lockstep run brings its own)"
+    )
+    twin.add_argument(
+        "--clock",
+        choices=("lockstep", "realtime"),
+        default="lockstep",
+        help="lockstep (default): a worker may ask the twin to step once per command; "
+        "realtime: always on its own clock, as a real bench",
+    )
     twin.add_argument(
         "--exit-with-parent",
         action="store_true",
@@ -107,7 +117,7 @@ def run_twin(args: argparse.Namespace) -> int:
         _stop(hub)
         raise UsageError(str(exc)) from None
     print(json.dumps({"twin": "ready", "bus": config.describe()}), flush=True)
-    node = TwinNode(bus, TwinModel(params), faults)
+    node = TwinNode(CanPort(bus), TwinModel(params), faults, lockstep=args.clock == "lockstep")
     try:
         if args.duration_s:
             node.run_for(args.duration_s, stop.is_set)
@@ -123,9 +133,12 @@ def run_twin(args: argparse.Namespace) -> int:
                 "twin": "stopped",
                 "sent": stats.sent,
                 "received": stats.received,
-                "rejected": dict(stats.rejected),
+                "rejected": dict(node.port.rejected),
                 "watchdog_trips": stats.watchdog_trips,
+                "trip_silence_s": stats.trip_silence_s,
+                "trip_own_gap_s": stats.trip_own_gap_s,
                 "estops": stats.estops,
+                "restarts": stats.restarts,
             }
         ),
         flush=True,

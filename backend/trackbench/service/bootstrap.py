@@ -28,9 +28,9 @@ def ensure_admin(store: Store, password: str | None) -> str | None:
     return password if generated else None
 
 
-def ensure_catalog(store: Store, bus: str, axle: str) -> int:
-    """Built-in plans, the default vehicle, and the bench (its bus as configured this start);
-    returns the bench id."""
+def ensure_catalog(store: Store, bus: str, axle: str, twin: bool) -> int:
+    """Built-in plans, the default vehicle, and the bench (its bus as configured this start,
+    and whether it is the embedded twin); returns the bench id."""
     with store.session() as s:
         for name, make in BUILT_IN.items():
             row = s.scalar(select(PlanRow).where(PlanRow.name == name))
@@ -49,6 +49,6 @@ def ensure_catalog(store: Store, bus: str, axle: str) -> int:
         if bench is None:
             bench = BenchRow(name=DEFAULT_BENCH, bus=bus, axle=axle, limits={})
             s.add(bench)
-        bench.bus, bench.axle = bus, axle
+        bench.bus, bench.axle, bench.twin = bus, axle, twin
         s.flush()
         return bench.id

@@ -121,6 +121,9 @@ def run_settings(run: Run, bench: BenchRow, vehicle: VehicleVersion) -> LoopSett
         link_timeout_s=float(run.settings.get("link_timeout_s", LINK_TIMEOUT_S)),
         limits=limits,
         brakes=brakes_with(run.settings.get("blending", {})),
+        clock=run.settings.get("clock", "realtime"),  # runs made before the clocks: realtime
+        pace=run.settings.get("pace", "realtime"),
+        seed=int(run.settings.get("seed", 0)),
     )
 
 

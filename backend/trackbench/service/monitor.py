@@ -20,6 +20,7 @@ from typing import Any
 from trackbench.bench.bus import BusConfig, open_bus
 from trackbench.bench.client import BenchClient
 from trackbench.bench.errors import BenchError
+from trackbench.bench.port import CanPort
 
 PROBE_S = 0.1  # long enough for 10 BENCH_STATUS frames (10 ms cycle) and a heartbeat
 PROBE_EVERY_S = 1.0
@@ -63,7 +64,7 @@ def probe(config: BusConfig, window_s: float = PROBE_S) -> BenchStatus:
     except BenchError as exc:
         return BenchStatus(detail=str(exc))
     try:
-        client = BenchClient(bus)
+        client = BenchClient(CanPort(bus))
         end = time.perf_counter() + window_s
         while time.perf_counter() < end:
             client.poll()
@@ -91,7 +92,7 @@ def send_estop(config: BusConfig) -> str:
     except BenchError as exc:
         return str(exc)
     try:
-        client = BenchClient(bus)
+        client = BenchClient(CanPort(bus))
         for _ in range(ESTOP_REPEATS):
             client.send("ESTOP_WORKER", {"EStopCommand": 1, "EStopCause": 1})
         return ""

@@ -117,6 +117,8 @@ class BenchRow(Base):
     name: Mapped[str] = mapped_column(String(64), unique=True)
     bus: Mapped[str] = mapped_column(Text)  # a BusConfig spec (key=value,… or JSON)
     axle: Mapped[str] = mapped_column(String(16), default="rigid")
+    # the digital twin (lockstep or realtime clock) rather than hardware (realtime only)
+    twin: Mapped[bool] = mapped_column(Boolean, default=False)
     limits: Mapped[dict[str, Any]] = mapped_column(JSON, default=dict)  # overrides by limit name
     created_at: Mapped[datetime] = mapped_column(UtcDateTime, default=utcnow)
 

@@ -1,8 +1,14 @@
-"""The worker's view of the bench: measurements in, commands out, over CAN or in-process.
+"""The worker's view of the bench: measurements in, commands out, on either of two clocks.
 
-`CanLink` talks the bench protocol through a BenchClient, sending each command frame at its
-DBC cycle time. `DirectLink` drives a TwinModel in the same process with no bus and no pacing:
-the dry run, which predicts torques and limit hits as fast as the CPU allows.
+`CanLink` talks the bench protocol through a BenchClient on the bench's own clock (realtime, as
+every real bench): each period it takes whatever frames have arrived and sends each command
+frame at its DBC cycle time. `LockstepLink` runs the twin on the worker's clock: it asks the
+twin for lockstep (TWIN_CLOCK, with the run's period and noise seed), ends every period's
+commands with MOTOR_CMD, and at the start of the next period waits for that command's answer —
+the fast frames carrying its counter — so that period k always reads the bench's state after
+exactly k steps, however long the host took. No answer within `ANSWER_TIMEOUT_S` of wall time
+is a lost link. `in_process_bench` joins a LockstepLink to a twin on an in-process wire: the dry
+run, the same frames through the same DBC scaling, as fast as the CPU allows.
 """
 
 from __future__ import annotations
@@ -13,12 +19,14 @@ from typing import Protocol
 
 from trackbench.bench.client import BenchClient
 from trackbench.bench.errors import BenchError
-from trackbench.bench.twin import ESTOP_PRESSURE_PA
+from trackbench.bench.port import wire
+from trackbench.bench.twin import TwinNode
 from trackbench.bench.twin_model import Commands as BenchCommands
 from trackbench.bench.twin_model import TwinModel
-from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S
+from trackbench.physics.brakes import PA_PER_MPA
 
 BENCH_WAIT_S = 5.0  # how long a run waits for the bench's first frames before it gives up
+ANSWER_TIMEOUT_S = 1.0  # issue 11: a lockstep twin silent for 1 s of wall time is a lost link
 
 
 @dataclass(slots=True)
@@ -67,6 +75,10 @@ class Link(Protocol):
 
     def write(self, commands: Commands, now: float) -> None: ...
 
+    def close(self) -> None:
+        """After the last period: hand the bench back (a lockstep twin to its own clock)."""
+        ...
+
 
 #: DBC signal → Measurements field, for the frames the bench sends.
 _SIGNALS = {
@@ -90,10 +102,12 @@ _SIGNALS = {
 
 
 class CanLink:
-    """The bench over CAN: the worker's frames at their DBC rates, the bench's taken in."""
+    """The bench over CAN on its own clock: the worker's frames at their DBC rates, the
+    bench's taken in as they come."""
 
     def __init__(self, client: BenchClient, period_s: float) -> None:
         self.client = client
+        self.period_s = period_s
         self.measurements = Measurements()
         protocol = client.protocol
         self._every = {
@@ -125,8 +139,11 @@ class CanLink:
         )
 
     def read(self, now: float) -> Measurements:
+        self.client.poll(now)
+        return self._measured(now)
+
+    def _measured(self, now: float) -> Measurements:
         client, m = self.client, self.measurements
-        client.poll(now)
         for signal, value in client.latest.items():
             attribute = _SIGNALS.get(signal)
             if attribute is not None:
@@ -137,17 +154,13 @@ class CanLink:
     def write(self, commands: Commands, now: float) -> None:
         if self._tick == 0:
             self._rearm()
+        self._send_commands(commands)
+        self._tick += 1
+
+    def _send_commands(self, c: Commands) -> int | None:
+        """The period's frames, MOTOR_CMD last (in lockstep it is the step); its counter."""
         due = {name: self._tick % every == 0 for name, every in self._every.items()}
-        c = commands
         send = self.client.send
-        send(
-            "MOTOR_CMD",
-            {
-                "MotorTorqueCmdLeft": c.motor_torque_nm[0],
-                "MotorTorqueCmdRight": c.motor_torque_nm[1],
-                "MotorEnable": c.motor_enable,
-            },
-        )
         brakes = (*c.pressure_pa, *c.retarder_excitation)
         if due["BRAKE_CMD"] or brakes != self._brakes_sent:  # cyclic, and at once on a change
             self._brakes_sent = brakes
@@ -174,38 +187,105 @@ class CanLink:
         if due["ESTOP_WORKER"] or c.estop != self._estop_sent:  # at once on a change
             send("ESTOP_WORKER", {"EStopCommand": c.estop, "EStopCause": c.estop_cause})
             self._estop_sent = c.estop
-        self._tick += 1
+        return send(
+            "MOTOR_CMD",
+            {
+                "MotorTorqueCmdLeft": c.motor_torque_nm[0],
+                "MotorTorqueCmdRight": c.motor_torque_nm[1],
+                "MotorEnable": c.motor_enable,
+            },
+        )
+
+    def close(self) -> None:
+        """A bench on its own clock needs nothing at the end."""
 
 
-class DirectLink:
-    """The twin's model in this process: commands applied, one model step per period."""
+class LockstepLink(CanLink):
+    """The twin on the worker's clock: each MOTOR_CMD is one step, answered before the next
+    period reads (docs/bench.md, "Two clocks"; ../shared/design/lockstep.md)."""
 
-    def __init__(self, model: TwinModel) -> None:
-        self.model = model
-        self.measurements = Measurements(fast_age_s=0.0)
+    def __init__(self, client: BenchClient, period_s: float, seed: int) -> None:
+        super().__init__(client, period_s)
+        self.seed = seed
+        protocol = client.protocol
+        self._answers = {
+            name: counter[0]
+            for name in protocol.lockstep_answers()
+            if (counter := protocol.alive_counter(name)) is not None
+        }
+        self._awaiting: int | None = None  # the counter of the MOTOR_CMD not yet answered
+        self._sent_at = 0.0  # its wall time
+        self._answered_at = time.perf_counter()
+        self._lost = False
+
+    def wait_for_bench(self, timeout_s: float = BENCH_WAIT_S) -> None:
+        """Ask for lockstep; the twin restarts and sends its state (answer 0) after a status
+        with Lockstep set. Frames from before the restart are dropped."""
+        self.client.send(
+            "TWIN_CLOCK",
+            {
+                "TwinClock": 1,
+                "TwinPeriodUs": round(self.period_s * 1e6),
+                "TwinSeed": self.seed,
+            },
+        )
+        end = time.perf_counter() + timeout_s
+        port = self.client.port
+        while (frame := port.recv(max(end - time.perf_counter(), 0.0))) is not None:
+            if frame.name == "BENCH_STATUS" and frame.signals["Lockstep"]:
+                self.client.take(frame, 0.0)
+                self._awaiting, self._sent_at = 0, time.perf_counter()
+                if self._wait_answer(0.0, end):
+                    return
+                break
+        raise BenchError(
+            f"the bench did not take the lockstep clock within {timeout_s:g} s: a real bench, "
+            "a twin on its own clock (trackbench twin --clock realtime) or one whose spindles "
+            "still turn; run on the realtime clock"
+        )
+
+    def _wait_answer(self, now: float, end: float) -> bool:
+        """Take frames until every fast frame answering `_awaiting` is in, or wall time `end`."""
+        client, port, awaiting = self.client, self.client.port, self._awaiting
+        missing = set(self._answers)
+        while missing:
+            frame = port.recv(max(end - time.perf_counter(), 0.0))
+            if frame is None:
+                return False
+            client.take(frame, now)
+            counter = self._answers.get(frame.name)
+            if counter is not None and frame.signals[counter] == awaiting:
+                missing.discard(frame.name)
+        self._awaiting = None
+        self._answered_at = time.perf_counter()
+        return True
 
     def read(self, now: float) -> Measurements:
-        m, model = self.measurements, self.model
-        left, right = model.sides
-        m.speed_rpm_left = left.plant.measured_speed * RPM_PER_RAD_S
-        m.speed_rpm_right = right.plant.measured_speed * RPM_PER_RAD_S
-        m.brake_torque_nm_left = -left.plant.measured_torque
-        m.brake_torque_nm_right = -right.plant.measured_torque
-        m.chamber_torque_nm = model.measured_axle_nm
-        m.line_pressure_mpa_left = left.lag.pressure_pa / PA_PER_MPA
-        m.line_pressure_mpa_right = right.lag.pressure_pa / PA_PER_MPA
-        m.retarder_torque_nm_left, m.retarder_torque_nm_right = left.retarder_nm, right.retarder_nm
-        m.motor_torque_nm_left = left.plant.motor_torque
-        m.motor_torque_nm_right = right.plant.motor_torque
-        m.disc_temp_c_left, m.disc_temp_c_right = left.disc_c, right.disc_c
+        if self._awaiting is not None and not self._lost:
+            self._lost = not self._wait_answer(now, self._sent_at + ANSWER_TIMEOUT_S)
+        else:
+            self.client.poll(now)
+        m = self._measured(now)
+        # answered: the state after exactly the steps commanded; else the link's silence
+        m.fast_age_s = time.perf_counter() - self._answered_at if self._lost else 0.0
         return m
 
     def write(self, commands: Commands, now: float) -> None:
-        c, target = commands, self.model.commands
-        if c.flywheels != target.flywheels:
-            self.model.engage_flywheels(list(c.flywheels))
-        target.motor_torque_nm[:] = c.motor_torque_nm
-        target.motor_enable = c.motor_enable and not c.estop
-        target.pressure_pa[:] = [ESTOP_PRESSURE_PA] * 2 if c.estop else c.pressure_pa
-        target.retarder_excitation[:] = c.retarder_excitation
-        self.model.step(safe_torque_off=c.estop)
+        self._awaiting = self._send_commands(commands)
+        self._sent_at = time.perf_counter()
+        self._tick += 1
+
+    def close(self) -> None:
+        """The twin back to its own clock at once (it would go by itself after 1 s)."""
+        self.client.send("TWIN_CLOCK", {"TwinClock": 0, "TwinPeriodUs": 1000, "TwinSeed": 0})
+
+
+def in_process_bench(period_s: float, seed: int, model: TwinModel) -> tuple[LockstepLink, TwinNode]:
+    """A LockstepLink to a twin (stepping `model`) on an in-process wire: the dry run. The twin
+    steps inside the worker's MOTOR_CMD; its answer is in the worker's inbox when it returns."""
+    worker_end, bench_end = wire()
+    twin = TwinNode(bench_end, model)
+    bench_end.listen(twin.take)
+    link = LockstepLink(BenchClient(worker_end), period_s, seed)
+    link.wait_for_bench()
+    return link, twin

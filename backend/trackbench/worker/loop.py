@@ -20,6 +20,7 @@ from trackbench.bench.errors import BenchError
 from trackbench.loadsim.controllers import Variant
 from trackbench.loadsim.coupled import AxleLayout, Pair, make_pair
 from trackbench.loadsim.plant import Bench
+from trackbench.pacing import Clock, Pace
 from trackbench.physics import brakes as brk
 from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S, BrakeSystem
 from trackbench.physics.parameters import ParameterError, Vehicle
@@ -33,6 +34,10 @@ SAFE_PRESSURE_MPA = 2.0  # assumption: brakes the spindles to rest in seconds wi
 SAFE_REST_S = 0.5  # both spindles below STANDSTILL_RPM this long: the safe state is reached
 SAFE_STATE_MAX_S = 30.0  # assumption: 2 MPa stops 3000 rpm in < 15 s; beyond, rest is unconfirmed
 SPEED_LOOP_BANDWIDTH_RAD_S = 5.0  # assumption: spin-up speed loop, slow against the motor lag
+
+CLOCKS: tuple[Clock, ...] = ("lockstep", "realtime")
+PACES: tuple[Pace, ...] = ("realtime", "max")
+SEED_MAX = 2**32 - 1  # TWIN_CLOCK's TwinSeed: 32 bits
 
 Outcome = Literal["completed", "aborted"]
 #: ESTOP_WORKER's EStopCause (the DBC's value table); any other cause is a worker fault (4)
@@ -82,8 +87,18 @@ class LoopSettings:
     period_s: float = 0.001  # issue 4: 1 ms by default, 100 µs to 10 ms allowed
     link_timeout_s: float = LINK_TIMEOUT_S
     limits: tuple[Limit, ...] | None = None  # None: default_limits(bench)
+    # issue 11: the twin steps with the worker by default; a real bench is always realtime
+    clock: Clock = "lockstep"
+    pace: Pace = "realtime"  # lockstep only: live runs look real; "max" as fast as the link
+    seed: int = 0  # the twin's sensor noise in a lockstep run (and a dry run)
 
     def __post_init__(self) -> None:
+        if self.clock not in CLOCKS:
+            raise ParameterError("clock", f"one of {', '.join(CLOCKS)}", self.clock)
+        if self.pace not in PACES:
+            raise ParameterError("pace", f"one of {', '.join(PACES)}", self.pace)
+        if not (isinstance(self.seed, int) and 0 <= self.seed <= SEED_MAX):
+            raise ParameterError("seed", f"a whole number in [0, {SEED_MAX}]", self.seed)
         if not (isinstance(self.period_s, float) and 1e-4 <= self.period_s <= 1e-2):
             raise ParameterError("period_s", "a control period in [0.0001, 0.01] s", self.period_s)
         if not (

@@ -44,6 +44,10 @@ CHANNELS: tuple[str, ...] = (
     "loop_us",
 )
 COLUMN = {name: k for k, name in enumerate(CHANNELS)}
+#: channels that measure the host, not the bench: the only ones in which two lockstep runs of
+#: the same plan, settings and seed may differ (issue 11)
+HOST_CHANNELS = ("loop_us",)
+BENCH_COLUMNS = tuple(k for k, name in enumerate(CHANNELS) if name not in HOST_CHANNELS)
 
 
 class Recorder:

@@ -1,11 +1,12 @@
-"""Running a plan: paced against a bench over CAN in its own process, or as a dry run.
+"""Running a plan: over CAN in its own process on either clock, or as a dry run.
 
-`dry_run` steps the loop against the twin's model in this process as fast as the CPU allows.
+`dry_run` runs the loop in this process against the twin on an in-process wire, unpaced: the
+same frames and the same arithmetic as a lockstep run over CAN, as fast as the CPU allows.
 `BenchRun` starts the worker as its own OS process (multiprocessing, spawn): it opens the
-configured bus (or, for a dry run in the service, the twin's model), paces the loop, and hands
-every chunk of samples with the events since the last one, then the final summary, to the parent
-through a queue; the parent's e-stop and abort orders come back through a pipe. Garbage
-collection is frozen and disabled for the loop and runs again between runs.
+configured bus (or, for a dry run in the service, the wire), paces the loop on the run's clock,
+and hands every chunk of samples with the events since the last one, then the final summary, to
+the parent through a queue; the parent's e-stop and abort orders come back through a pipe.
+Garbage collection is frozen and disabled for the loop and runs again between runs.
 """
 
 from __future__ import annotations
@@ -28,10 +29,11 @@ import numpy as np
 from trackbench.bench.bus import BusConfig, open_bus
 from trackbench.bench.client import BenchClient
 from trackbench.bench.errors import BenchError
+from trackbench.bench.port import CanPort
 from trackbench.bench.protocol import CLASSIC_CAN_BITRATE
 from trackbench.bench.twin_model import Axle, TwinModel, TwinParameters
-from trackbench.pacing import Pacer, PacingReport, prefer_realtime
-from trackbench.worker.link import CanLink, DirectLink, Link
+from trackbench.pacing import Pacer, PacingReport, StepPacer, prefer_realtime
+from trackbench.worker.link import CanLink, Link, LockstepLink, in_process_bench
 from trackbench.worker.loop import BenchLoop, Event, LoopSettings, StopWindow
 from trackbench.worker.plan import Plan
 from trackbench.worker.recorder import CHANNELS, Chunk, Recorder
@@ -71,45 +73,53 @@ def execute(
     settings: LoopSettings,
     sink: Callable[[Chunk, BenchLoop], None],
     *,
-    paced: bool,
+    pacer: Pacer | None,
     control: Connection | None = None,
     chunk_samples: int = CHUNK_SAMPLES,
 ) -> tuple[BenchLoop, PacingReport | None]:
     """Run the loop to its end (always through the safe state); chunks go to `sink` with the
-    loop; orders from `control` (a pipe end) are listened to in a thread."""
+    loop; orders from `control` (a pipe end) are listened to in a thread.
+
+    The loop's time is period k·T unless a realtime `Pacer` gives it the wall clock's: in
+    lockstep (a StepPacer) and unpaced (None: the dry run) time is the periods stepped.
+    """
     recorder = Recorder(lambda chunk: sink(chunk, loop), chunk_samples)
     loop = BenchLoop(plan, link, recorder, settings)
     if control is not None:
         threading.Thread(target=_listen, args=(control, loop), daemon=True).start()
     budget = _loop_budget_s(plan)
+    wall_clock = pacer is not None and not isinstance(pacer, StepPacer)
     # SIGTERM / Ctrl-C are an operator's e-stop: the loop ends through its safe state
     previous = _on_signals(lambda *_: loop.estop())
     gc.collect()
     gc.freeze()
     gc.disable()
-    pacer = Pacer(settings.period_s, SPIN_S) if paced else None
     try:
         if pacer is not None:
             pacer.start()
-            start = time.perf_counter()
-            while not loop.done:
-                now = pacer.wait()
-                if now - start > budget:
-                    loop.estop()
-                loop.period(now)
-        else:
-            t = 0.0
-            while not loop.done:
-                if t > budget:
-                    loop.estop()
-                loop.period(t)
-                t += settings.period_s
+        start, k = time.perf_counter(), 0
+        while not loop.done:
+            wall = pacer.wait() if pacer is not None else 0.0
+            now = wall if wall_clock else k * settings.period_s
+            if (now - start if wall_clock else now) > budget:
+                loop.estop()
+            loop.period(now)
+            k += 1
     finally:
         recorder.flush()
+        with contextlib.suppress(BenchError):  # a failed bus has nothing to hand back
+            link.close()
         gc.enable()
         gc.unfreeze()
         _on_signals(previous)
     return loop, (pacer.report() if pacer else None)
+
+
+def pacer_for(settings: LoopSettings) -> Pacer:
+    """The run's clock: lockstep periods at its pace, or a real bench's deadlines."""
+    if settings.clock == "lockstep":
+        return StepPacer(settings.period_s, settings.pace, SPIN_S)
+    return Pacer(settings.period_s, SPIN_S)
 
 
 _SIGNALS = (signal.SIGTERM, signal.SIGINT)
@@ -128,15 +138,14 @@ def _on_signals(handlers: Any) -> dict[int, Any]:
     return previous
 
 
-def dry_run(plan: Plan, settings: LoopSettings | None = None, seed: int = 0) -> RunResult:
-    """The plan against the twin's model in this process, unpaced."""
+def dry_run(plan: Plan, settings: LoopSettings | None = None) -> RunResult:
+    """The plan against the twin on an in-process wire in this process, unpaced, with the
+    settings' noise seed: the numbers of a lockstep run over CAN."""
     settings = settings or LoopSettings()
-    model = TwinModel(TwinParameters(axle=Axle(mode=settings.axle), seed=seed))
     chunks: list[Chunk] = []
     started = time.perf_counter()
-    loop, _ = execute(
-        plan, DirectLink(model), settings, lambda c, _: chunks.append(c.copy()), paced=False
-    )
+    link, _ = in_process_bench(settings.period_s, settings.seed, _twin_model(settings))
+    loop, _ = execute(plan, link, settings, lambda c, _: chunks.append(c.copy()), pacer=None)
     return RunResult(
         outcome=loop.outcome or "aborted",
         events=loop.events,
@@ -144,6 +153,11 @@ def dry_run(plan: Plan, settings: LoopSettings | None = None, seed: int = 0) -> 
         data=_stack(chunks),
         wall_s=time.perf_counter() - started,
     )
+
+
+def _twin_model(settings: LoopSettings) -> TwinModel:
+    """The twin of a dry run: its period and seed come from the run (TWIN_CLOCK)."""
+    return TwinModel(TwinParameters(axle=Axle(mode=settings.axle)))
 
 
 def _stack(chunks: list[Chunk]) -> np.ndarray:
@@ -208,14 +222,13 @@ def _worker_main(job: _Job, out: Any, control: Connection) -> None:
 def _work(job: _Job, out: Any, control: Connection) -> None:
     plan, settings, config, chunk_samples = job.plan, job.settings, job.config, job.chunk_samples
     if config is None:
-        model = TwinModel(TwinParameters(axle=Axle(mode=settings.axle)))
-        link: Link = DirectLink(model)
+        link: Link = in_process_bench(settings.period_s, settings.seed, _twin_model(settings))[0]
         loop, pacing = execute(
             plan,
             link,
             settings,
             _streamer(out),
-            paced=False,
+            pacer=None,
             control=control,
             chunk_samples=chunk_samples,
         )
@@ -228,8 +241,11 @@ def _work(job: _Job, out: Any, control: Connection) -> None:
         out.put(("error", str(exc)))
         return
     try:
-        client = BenchClient(bus)
-        link = CanLink(client, settings.period_s)
+        client = BenchClient(CanPort(bus))
+        if settings.clock == "lockstep":
+            link = LockstepLink(client, settings.period_s, settings.seed)
+        else:
+            link = CanLink(client, settings.period_s)
         try:
             link.wait_for_bench()
         except BenchError as exc:
@@ -240,11 +256,15 @@ def _work(job: _Job, out: Any, control: Connection) -> None:
             link,
             settings,
             _streamer(out),
-            paced=True,
+            pacer=pacer_for(settings),
             control=control,
             chunk_samples=chunk_samples,
         )
-        load, fps = client.load(config.bitrate or CLASSIC_CAN_BITRATE)
+        simulated = loop.recorder.samples * settings.period_s
+        load, fps = client.load(
+            config.bitrate or CLASSIC_CAN_BITRATE,
+            simulated if settings.clock == "lockstep" else None,
+        )
         out.put(
             (
                 "done",
@@ -257,8 +277,8 @@ def _work(job: _Job, out: Any, control: Connection) -> None:
 
 
 class BenchRun:
-    """A worker process running a plan over `config`'s bus, or (config None) a dry run against
-    the twin's model, unpaced, so that it never shares the caller's GIL.
+    """A worker process running a plan over `config`'s bus on the settings' clock, or (config
+    None) a dry run on an in-process wire, unpaced, so that it never shares the caller's GIL.
 
     `next()` returns what the worker sent next: ("chunk", samples, new events, wall s), ("done",
     summary) or ("error", message); `collect()` waits for the end and returns the RunResult.

@@ -54,6 +54,9 @@ def _bench_json(request: Request, bench: BenchRow, runs: RunManager) -> dict[str
         "name": bench.name,
         "axle": bench.axle,
         "bus": bench.bus,
+        "twin": bench.twin,
+        # issue 11: a hardware bench keeps its own clock; the twin can step with the worker
+        "clocks": ["lockstep", "realtime"] if bench.twin else ["realtime"],
         "status": status,
         "limits": _limits(bench),
     }

@@ -115,6 +115,9 @@ def create_run(body: RunIn, who: Launcher, db: StoreDep, runs: ManagerDep) -> Ru
             bench = s.get(BenchRow, body.bench_id)
         if bench is None:
             raise unprocessable("bench_id", f"no bench has id {body.bench_id}")
+        if body.clock == "lockstep" and not bench.twin:
+            raise unprocessable("clock", "a hardware bench keeps its own clock: realtime")
+        clock = body.clock or ("lockstep" if bench.twin else "realtime")
         if body.vehicle_id is None:
             vehicle = s.scalar(select(VehicleVersion).order_by(VehicleVersion.id.desc()).limit(1))
         else:
@@ -134,6 +137,9 @@ def create_run(body: RunIn, who: Launcher, db: StoreDep, runs: ManagerDep) -> Ru
                 "link_timeout_s": body.link_timeout_s,
                 "blending": body.blending.model_dump(),
                 "axle": bench.axle,
+                "clock": clock,
+                "pace": body.pace,
+                "seed": body.seed,
             },
             operator=who.username,
             steps_total=len(plan.steps),

@@ -1,0 +1,127 @@
+"""A node's end of the bench link: named frames out, decoded frames in, over CAN or in-process.
+
+`CanPort` puts frames on a python-can bus (encoded with the DBC) and decodes what arrives; it
+counts the bits both ways (the measured bus load) and the frames the protocol rejects, by kind,
+without raising. `wire()` joins two nodes in one process: each frame's values pass through the
+DBC's scaling (`Protocol.quantise`, bit for bit what a bus would carry) and reach the other end
+at once, with no bytes, threads or clock. The dry run is the worker and the twin on a wire.
+"""
+
+from __future__ import annotations
+
+import collections
+import time
+from collections.abc import Callable, Mapping
+from typing import Protocol as Interface
+
+import can
+
+from trackbench.bench.errors import BenchError, ProtocolError
+from trackbench.bench.protocol import Decoded, Protocol, frame_bits
+
+
+class Port(Interface):
+    """Where a node sends and receives the bench protocol's frames."""
+
+    protocol: Protocol
+    rejected: collections.Counter[str]
+
+    def send(self, name: str, values: Mapping[str, float], saturate: bool = False) -> None:
+        """Frame `name` with `values` (physical units); BenchError if the link refuses it."""
+        ...
+
+    def recv(self, timeout_s: float = 0.0) -> Decoded | None:
+        """The next accepted frame, waiting up to `timeout_s`; None if none came."""
+        ...
+
+    def traffic(self) -> tuple[int, int]:
+        """(frames, bits on the wire) sent and received so far."""
+        ...
+
+
+class CanPort:
+    """A python-can bus speaking the DBC."""
+
+    def __init__(self, bus: can.BusABC, protocol: Protocol | None = None) -> None:
+        self.bus = bus
+        self.protocol = protocol or Protocol()
+        self.rejected: collections.Counter[str] = collections.Counter()
+        self.frames = 0
+        self.bits = 0
+
+    def send(self, name: str, values: Mapping[str, float], saturate: bool = False) -> None:
+        msg = self.protocol.encode(name, values, saturate)
+        try:
+            self.bus.send(msg)
+        except (can.CanError, OSError) as exc:
+            raise BenchError(f"the bus refused {name}: {exc}") from exc
+        self._count(msg)
+
+    def recv(self, timeout_s: float = 0.0) -> Decoded | None:
+        end = time.perf_counter() + timeout_s
+        while True:
+            try:
+                msg = self.bus.recv(max(end - time.perf_counter(), 0.0))
+            except (can.CanError, OSError) as exc:
+                raise BenchError(f"the bus failed: {exc}") from exc
+            if msg is None:
+                return None
+            self._count(msg)
+            try:
+                return self.protocol.decode(msg)
+            except ProtocolError as exc:
+                self.rejected[exc.kind] += 1
+
+    def traffic(self) -> tuple[int, int]:
+        return self.frames, self.bits
+
+    def _count(self, msg: can.Message) -> None:
+        self.frames += 1
+        self.bits += frame_bits(msg.dlc, msg.is_extended_id)
+
+
+class WireEnd:
+    """One end of an in-process wire: what the other end sends is taken here, or handed at
+    once to the handler given to `listen` (the twin steps inside the worker's send)."""
+
+    def __init__(self, protocol: Protocol) -> None:
+        self.protocol = protocol
+        self.rejected: collections.Counter[str] = collections.Counter()
+        self.peer: WireEnd | None = None
+        self.frames = 0
+        self.bits = 0
+        self._inbox: collections.deque[Decoded] = collections.deque()
+        self._handler: Callable[[Decoded], None] | None = None
+
+    def listen(self, handler: Callable[[Decoded], None]) -> None:
+        self._handler = handler
+
+    def send(self, name: str, values: Mapping[str, float], saturate: bool = False) -> None:
+        assert self.peer is not None
+        frame = self.protocol.quantise(name, values, saturate)
+        bits = frame_bits(self.protocol.length(name))
+        for end in (self, self.peer):
+            end.frames += 1
+            end.bits += bits
+        self.peer.deliver(frame)
+
+    def deliver(self, frame: Decoded) -> None:
+        if self._handler is not None:
+            self._handler(frame)
+        else:
+            self._inbox.append(frame)
+
+    def recv(self, timeout_s: float = 0.0) -> Decoded | None:
+        """Nothing arrives later on a wire: an empty inbox is None at once."""
+        return self._inbox.popleft() if self._inbox else None
+
+    def traffic(self) -> tuple[int, int]:
+        return self.frames, self.bits
+
+
+def wire(protocol: Protocol | None = None) -> tuple[WireEnd, WireEnd]:
+    """Two joined ends (worker's, bench's) sharing one protocol."""
+    protocol = protocol or Protocol()
+    a, b = WireEnd(protocol), WireEnd(protocol)
+    a.peer, b.peer = b, a
+    return a, b
