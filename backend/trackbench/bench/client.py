@@ -26,6 +26,9 @@ class BenchClient:
         self.seen: dict[str, float] = {}
         self.received: collections.Counter[str] = collections.Counter()
         self._counters: collections.Counter[str] = collections.Counter()
+        self._alive = {
+            m.name: self.protocol.alive_counter(m.name) for m in self.protocol.database.messages
+        }
         self._started = time.perf_counter()
 
     @property
@@ -54,13 +57,13 @@ class BenchClient:
 
     def send(self, name: str, values: Mapping[str, float]) -> int | None:
         """Send frame `name`, its alive counter filled in; returns that counter (None: none)."""
-        data = dict(values)
-        counter = self.protocol.alive_counter(name)
-        value = None
-        if counter:
-            self._counters[name] += 1
-            value = data[counter[0]] = self._counters[name] % counter[1]
-        self.port.send(name, data)
+        counter = self._alive[name]
+        if counter is None:
+            self.port.send(name, values)
+            return None
+        self._counters[name] += 1
+        value = self._counters[name] % counter[1]
+        self.port.send(name, {**values, counter[0]: value})
         return value
 
     def load(self, bitrate: int, elapsed_s: float | None = None) -> tuple[float, float]:

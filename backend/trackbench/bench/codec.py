@@ -56,13 +56,17 @@ class SignalLayout:
 class FrameCodec:
     """One DBC message: `encode` values to bytes, `decode` bytes to values, `quantise` both."""
 
-    __slots__ = ("frame_id", "length", "name", "signals")
+    __slots__ = ("_scaling", "frame_id", "length", "name", "signals")
 
     def __init__(self, message: Message) -> None:
         self.name = message.name
         self.frame_id = message.frame_id
         self.length = message.length
         self.signals = tuple(_layout(message, signal) for signal in message.signals)
+        # per signal what encoding needs, flat: this runs for every frame of every period
+        self._scaling = tuple(
+            (s.name, s.offset, s.scale, s.minimum, s.maximum, s.tolerance) for s in self.signals
+        )
 
     def encode(self, values: Mapping[str, float], saturate: bool = False) -> bytes:
         """The payload carrying `values` (every signal of the frame, physical units).
@@ -71,8 +75,7 @@ class FrameCodec:
         range, as a sensor's output saturates at its full scale.
         """
         packed = 0
-        for s in self.signals:
-            raw = self._raw(s, values, saturate)
+        for s, raw in zip(self.signals, self._raws(values, saturate), strict=True):
             packed |= (raw & s.mask) << s.start
         return packed.to_bytes(self.length, "little")
 
@@ -94,21 +97,43 @@ class FrameCodec:
         return values
 
     def quantise(self, values: Mapping[str, float], saturate: bool = False) -> Values:
-        """decode(encode(values)), computed without the bytes (the ranges fit the bit widths)."""
-        return {s.name: self._raw(s, values, saturate) * s.scale + s.offset for s in self.signals}
+        """decode(encode(values)), computed without the bytes (the ranges fit the bit widths).
 
-    def _raw(self, s: SignalLayout, values: Mapping[str, float], saturate: bool) -> int:
+        The loop of `_raws` written out again: this runs for every frame of a dry run, and the
+        call per signal would double its cost."""
+        out: Values = {}
         try:
-            value = values[s.name]
-        except KeyError:
-            raise EncodeError(f"{self.name}: expected a value for {s.name}") from None
-        if saturate:
-            value = min(max(value, s.minimum), s.maximum)
-        elif not s.minimum - s.tolerance <= value <= s.maximum + s.tolerance:
-            raise EncodeError(
-                f"{self.name}.{s.name}: expected a value in [{s.minimum}, {s.maximum}], got {value}"
-            )
-        return round((value - s.offset) / s.scale)
+            for name, offset, scale, low, high, tolerance in self._scaling:
+                value = values[name]
+                if saturate:
+                    value = low if value < low else (high if value > high else value)
+                elif not low - tolerance <= value <= high + tolerance:
+                    self._refuse(name, value)
+                out[name] = round((value - offset) / scale) * scale + offset
+        except KeyError as exc:
+            raise EncodeError(f"{self.name}: expected a value for {exc.args[0]}") from None
+        return out
+
+    def _raws(self, values: Mapping[str, float], saturate: bool) -> list[int]:
+        """raw = round((value − offset) / scale) per signal, after the range check or clip."""
+        raws = []
+        try:
+            for name, offset, scale, low, high, tolerance in self._scaling:
+                value = values[name]
+                if saturate:
+                    value = low if value < low else (high if value > high else value)
+                elif not low - tolerance <= value <= high + tolerance:
+                    self._refuse(name, value)
+                raws.append(round((value - offset) / scale))
+        except KeyError as exc:
+            raise EncodeError(f"{self.name}: expected a value for {exc.args[0]}") from None
+        return raws
+
+    def _refuse(self, name: str, value: float) -> None:
+        s = next(s for s in self.signals if s.name == name)
+        raise EncodeError(
+            f"{self.name}.{name}: expected a value in [{s.minimum}, {s.maximum}], got {value}"
+        )
 
 
 def _layout(message: Message, signal: Signal) -> SignalLayout:

@@ -27,6 +27,7 @@ from trackbench.pacing import prefer_realtime
 
 RAW_MODE_GRACE_S = 0.02  # python-can's client reads "< ok >" alone: no frame may share its segment
 MAX_CLIENT_BACKLOG = 1 << 20  # bytes queued for one client before it is dropped (bus-off)
+READ_BYTES = 1 << 16  # a read takes every command that has arrived
 HUB_PRIORITY = 15  # SCHED_FIFO where allowed: the bus must not stall behind the nodes it serves
 
 
@@ -107,28 +108,35 @@ class Hub:
         self._clients.append(client)
         self.stats.clients += 1
         writer.write(b"< hi >")
+        pending = ""
         try:
-            while line := await self._read_command(reader):
-                await self._command(client, line)
-        except (ConnectionError, asyncio.IncompleteReadError, asyncio.CancelledError):
+            while chunk := await reader.read(READ_BYTES):
+                pending += chunk.decode("ascii", "replace")
+                commands, pending = _split(pending)
+                frames = []
+                for line in commands:
+                    frame = await self._command(client, line)
+                    if frame is not None:
+                        frames.append(frame)
+                if frames:  # what one read brought goes out in one write per client
+                    self._broadcast(client, b"".join(frames), len(frames))
+        except (ConnectionError, asyncio.CancelledError):
             pass
         finally:
             self._clients.remove(client)
             writer.close()
 
-    @staticmethod
-    async def _read_command(reader: asyncio.StreamReader) -> str:
-        await reader.readuntil(b"<")
-        return "<" + (await reader.readuntil(b">")).decode("ascii", "replace")
-
-    async def _command(self, client: _Client, line: str) -> None:
+    async def _command(self, client: _Client, line: str) -> bytes | None:
+        """One command; a `send` in raw mode gives the frame to pass on."""
         words = line[1:-1].split()
         if not words:
-            return
+            return None
         if words[0] == "send" and client.raw:
             parsed = _parse_send(line)
             if parsed is not None:
-                self._broadcast(client, *parsed)
+                can_id, data = parsed
+                self.stats.data_bytes += len(data)
+                return f"< frame {can_id} {time.time():.6f} {data.hex().upper()} >".encode("ascii")
         elif words[0] == "open":
             ok = len(words) == 2 and words[1] == self.channel
             client.writer.write(b"< ok >" if ok else b"< error unknown channel >")
@@ -139,12 +147,10 @@ class Hub:
             client.raw = True
         else:
             client.writer.write(b"< error unknown command >")
+        return None
 
-    def _broadcast(self, sender: _Client, can_id: str, data: bytes) -> None:
-        now = time.time()
-        frame = f"< frame {can_id} {now:.6f} {data.hex().upper()} >".encode("ascii")
-        self.stats.frames += 1
-        self.stats.data_bytes += len(data)
+    def _broadcast(self, sender: _Client, frames: bytes, count: int) -> None:
+        self.stats.frames += count
         for client in self._clients:
             if client is sender or not client.raw:
                 continue
@@ -154,7 +160,16 @@ class Hub:
                 client.raw = False
                 transport.abort()
                 continue
-            client.writer.write(frame)
+            client.writer.write(frames)
+
+
+def _split(text: str) -> tuple[list[str], str]:
+    """Complete `< … >` commands in `text`, and the incomplete rest to wait for."""
+    commands = []
+    while (start := text.find("<")) >= 0 and (end := text.find(">", start)) >= 0:
+        commands.append(text[start : end + 1])
+        text = text[end + 1 :]
+    return commands, text if "<" in text else ""
 
 
 class HubThread:

@@ -92,18 +92,22 @@ class WireEnd:
         self.bits = 0
         self._inbox: collections.deque[Decoded] = collections.deque()
         self._handler: Callable[[Decoded], None] | None = None
+        names = [m.name for m in protocol.database.messages]
+        self._quantise = {name: protocol.codec(name).quantise for name in names}
+        self._bits = {name: frame_bits(protocol.length(name)) for name in names}
 
     def listen(self, handler: Callable[[Decoded], None]) -> None:
         self._handler = handler
 
     def send(self, name: str, values: Mapping[str, float], saturate: bool = False) -> None:
-        assert self.peer is not None
-        frame = self.protocol.quantise(name, values, saturate)
-        bits = frame_bits(self.protocol.length(name))
-        for end in (self, self.peer):
-            end.frames += 1
-            end.bits += bits
-        self.peer.deliver(frame)
+        peer = self.peer
+        assert peer is not None
+        bits = self._bits[name]
+        self.frames += 1
+        self.bits += bits
+        peer.frames += 1
+        peer.bits += bits
+        peer.deliver(Decoded(name, self._quantise[name](values, saturate), 0.0))
 
     def deliver(self, frame: Decoded) -> None:
         if self._handler is not None:

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
 from importlib import resources
+from typing import NamedTuple
 
 import can
 import cantools
@@ -35,9 +35,8 @@ def frame_bits(data_bytes: int, extended_id: bool = False) -> int:
     return 8 * data_bytes + 44 + (34 + 8 * data_bytes - 1) // 4
 
 
-@dataclass(frozen=True, slots=True)
-class Decoded:
-    """A received frame: its DBC name and physical signal values."""
+class Decoded(NamedTuple):
+    """A received frame: its DBC name and physical signal values (a tuple: made every frame)."""
 
     name: str
     signals: dict[str, float]
@@ -58,6 +57,10 @@ class Protocol:
         self._by_name: dict[str, Message] = {m.name: m for m in database.messages}
         self._codecs = {m.name: FrameCodec(m) for m in database.messages}
         self._codec_by_id = {c.frame_id: c for c in self._codecs.values()}
+
+    def codec(self, name: str) -> FrameCodec:
+        """Frame `name`'s compiled codec."""
+        return self._codecs[name]
 
     def message(self, name: str) -> Message:
         """The DBC message definition `name`."""

@@ -15,6 +15,7 @@ from __future__ import annotations
 import collections
 import dataclasses
 import gc
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -121,10 +122,20 @@ class TwinNode:
     def _start_clock(self) -> None:
         """Period count, counters and the time bases from zero (at start, on each switch)."""
         self.period_s = self.model.period_s
-        self._every = {
+        every = {
             name: max(1, round(self.protocol.cycle_time_s(name) / self.period_s))
             for name in self._names
         }
+        #: the frames due in period k are schedule[k % len(schedule)]; in lockstep the answers
+        #: to a MOTOR_CMD are due in every period whatever the period
+        self._schedule = [
+            tuple(
+                name
+                for name in self._names
+                if k % every[name] == 0 or (self.lockstep and name in self.answers)
+            )
+            for k in range(math.lcm(*every.values()))
+        ]
         self._tick = 0
         self._counters: collections.Counter[str] = collections.Counter()
         self._first_command: float | None = None
@@ -134,7 +145,7 @@ class TwinNode:
         self._previous_period = 0.0
         self._frozen: dict[str, float] = {}
         self._delayed: collections.deque[tuple[float, Decoded]] = collections.deque()
-        self._last_sent: dict[str, dict[str, float]] = {}
+        self._last_sent: dict[str, tuple[object, ...]] = {}  # ON_CHANGE frames: their key
 
     @property
     def now(self) -> float:
@@ -225,20 +236,25 @@ class TwinNode:
         return None
 
     def _estop_active(self, now: float) -> bool:
-        return self._estop_worker or self._fault("estop", now) is not None
+        return self._estop_worker or self._button(now)
+
+    def _button(self, now: float) -> bool:
+        """The bench's own e-stop button (pressed by a fault only)."""
+        return bool(self.faults) and self._fault("estop", now) is not None
 
     def _safety(self, now: float) -> None:
         silent = now - self._last_command
         starved = self._first_command is not None and silent >= WATCHDOG_S - WATCHDOG_MARGIN_S
+        estop = self._estop_active(now)
         if starved and not self._sto:
             self.stats.watchdog_trips += 1
             self.stats.trip_silence_s = silent
             self.stats.trip_own_gap_s = now - self._previous_period
-        if self._estop_active(now) and not self._sto:
+        if estop and not self._sto:
             self.stats.estops += 1
-        if starved or self._estop_active(now):
+        if starved or estop:
             self._sto = True
-        if self._estop_active(now):
+        if estop:
             cmd = self.model.commands
             cmd.pressure_pa = [ESTOP_PRESSURE_PA, ESTOP_PRESSURE_PA]
 
@@ -293,8 +309,15 @@ class TwinNode:
         if name == "BENCH_STATUS":
             return self._status(now)
         if name == "ESTOP_BENCH":
-            return {"EStopPressed": self._fault("estop", now) is not None}
+            return {"EStopPressed": self._button(now)}
         return {}  # HEARTBEAT_BENCH: its alive counter only
+
+    def _key(self, name: str, now: float) -> tuple[object, ...]:
+        """What an ON_CHANGE frame's values depend on: it goes out at once when this changes."""
+        if name == "ESTOP_BENCH":
+            return (self._button(now),)
+        cmd = self.model.commands
+        return (self._state(), self._estop_active(now), self.lockstep, *cmd.flywheels)
 
     def _with_faults(self, values: dict[str, float], now: float) -> None:
         """Freeze or spike the signals a fault names, in place."""
@@ -308,22 +331,21 @@ class TwinNode:
                 values[signal] += spike.value
 
     def _send_due(self, now: float, echo: int | None = None, everything: bool = False) -> None:
-        """The frames due this period; in lockstep (`echo`: the command's counter) the fast
-        frames answer it; `everything`: every frame at once (a restarted bench's state)."""
+        """The frames due this period, and an ON_CHANGE frame whose values changed; in
+        lockstep (`echo`: the command's counter) the fast frames answer it; `everything`:
+        every frame at once (a restarted bench's state)."""
         if self.faults and self._fault("silence", now):
             return
-        for name in self._names:
-            answer = echo is not None and name in self.answers
-            due = everything or answer or self._tick % self._every[name] == 0
-            if name in ON_CHANGE:
-                values = self._values(name, now)
-                due = due or values != self._last_sent.get(name)
-                if due:
-                    self._last_sent[name] = dict(values)
-            elif due:
-                values = self._values(name, now)
-            if due:
-                self._emit(name, values, now, echo if answer else None)
+        due = self._names if everything else self._schedule[self._tick % len(self._schedule)]
+        for name in ON_CHANGE:
+            key = self._key(name, now)
+            if key != self._last_sent.get(name):
+                self._last_sent[name] = key
+                if name not in due:
+                    due = (name, *due)
+        for name in due:
+            answer = echo if echo is not None and name in self.answers else None
+            self._emit(name, self._values(name, now), now, answer)
         while self._delayed and self._delayed[0][0] <= now:
             frame = self._delayed.popleft()[1]
             self._send(frame.name, frame.signals)

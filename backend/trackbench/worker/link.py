@@ -20,6 +20,7 @@ from typing import Protocol
 from trackbench.bench.client import BenchClient
 from trackbench.bench.errors import BenchError
 from trackbench.bench.port import wire
+from trackbench.bench.protocol import Decoded
 from trackbench.bench.twin import TwinNode
 from trackbench.bench.twin_model import Commands as BenchCommands
 from trackbench.bench.twin_model import TwinModel
@@ -117,12 +118,29 @@ class CanLink:
         self._tick = 0
         self._estop_sent = False
         self._brakes_sent: tuple[float, ...] = ()
+        #: per frame the bench sends, its (signal, Measurements field) pairs
+        self._fields = {
+            m.name: tuple((s.name, _SIGNALS[s.name]) for s in m.signals if s.name in _SIGNALS)
+            for m in protocol.database.messages
+        }
+
+    def _take(self, frame: Decoded, now: float) -> None:
+        """A frame from the bench: its values into the measurements, its arrival noted."""
+        self.client.take(frame, now)
+        m, signals = self.measurements, frame.signals
+        for signal, field in self._fields[frame.name]:
+            setattr(m, field, signals[signal])
+
+    def _drain(self, now: float) -> None:
+        port = self.client.port
+        while (frame := port.recv(0.0)) is not None:
+            self._take(frame, now)
 
     def wait_for_bench(self, timeout_s: float = BENCH_WAIT_S) -> None:
         """Before the first period: both fast measurement frames must be arriving."""
         end = time.perf_counter() + timeout_s
         while time.perf_counter() < end:
-            self.client.poll()
+            self._drain(time.perf_counter())
             if all(name in self.client.seen for name in ("MEAS_FAST_LEFT", "MEAS_FAST_RIGHT")):
                 return
             time.sleep(0.001)
@@ -139,15 +157,8 @@ class CanLink:
         )
 
     def read(self, now: float) -> Measurements:
-        self.client.poll(now)
-        return self._measured(now)
-
-    def _measured(self, now: float) -> Measurements:
+        self._drain(now)
         client, m = self.client, self.measurements
-        for signal, value in client.latest.items():
-            attribute = _SIGNALS.get(signal)
-            if attribute is not None:
-                setattr(m, attribute, value)
         m.fast_age_s = max(client.age("MEAS_FAST_LEFT", now), client.age("MEAS_FAST_RIGHT", now))
         return m
 
@@ -233,7 +244,7 @@ class LockstepLink(CanLink):
         port = self.client.port
         while (frame := port.recv(max(end - time.perf_counter(), 0.0))) is not None:
             if frame.name == "BENCH_STATUS" and frame.signals["Lockstep"]:
-                self.client.take(frame, 0.0)
+                self._take(frame, 0.0)
                 self._awaiting, self._sent_at = 0, time.perf_counter()
                 if self._wait_answer(0.0, end):
                     return
@@ -246,16 +257,16 @@ class LockstepLink(CanLink):
 
     def _wait_answer(self, now: float, end: float) -> bool:
         """Take frames until every fast frame answering `_awaiting` is in, or wall time `end`."""
-        client, port, awaiting = self.client, self.client.port, self._awaiting
-        missing = set(self._answers)
+        port, awaiting, answers = self.client.port, self._awaiting, self._answers
+        missing = len(answers)
         while missing:
             frame = port.recv(max(end - time.perf_counter(), 0.0))
             if frame is None:
                 return False
-            client.take(frame, now)
-            counter = self._answers.get(frame.name)
+            self._take(frame, now)
+            counter = answers.get(frame.name)
             if counter is not None and frame.signals[counter] == awaiting:
-                missing.discard(frame.name)
+                missing -= 1
         self._awaiting = None
         self._answered_at = time.perf_counter()
         return True
@@ -264,8 +275,8 @@ class LockstepLink(CanLink):
         if self._awaiting is not None and not self._lost:
             self._lost = not self._wait_answer(now, self._sent_at + ANSWER_TIMEOUT_S)
         else:
-            self.client.poll(now)
-        m = self._measured(now)
+            self._drain(now)
+        m = self.measurements
         # answered: the state after exactly the steps commanded; else the link's silence
         m.fast_age_s = time.perf_counter() - self._answered_at if self._lost else 0.0
         return m
