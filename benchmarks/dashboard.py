@@ -28,8 +28,8 @@ from benchmarks.report import Figure
 
 LOADS = 7
 USER = "tech"
-# ~14 s of bench time at 1 kHz; the link timeout has room for the VM's stalls (docs/bench.md)
-RUN = {"plan": "paper", "stops": [1], "link_timeout_s": 0.2}
+# ~14 s of bench time at 1 kHz, lockstep paced to real time (the service's default on the twin)
+RUN = {"plan": "paper", "stops": [1]}
 RUN_TIMEOUT_MS = 120_000
 RECORDER = """
 window.__renders = [];

@@ -24,7 +24,7 @@ RUN_S = 60  # issue 5: "a 60 s run reduced to 2 000 points per channel"
 POINTS = 2000
 REPEATS = 30
 CLIENTS = 20
-LIVE_PLAN = {"plan": "paper", "stops": [1, 2], "link_timeout_s": 0.2}  # ≈ 27 s at 1 kHz
+LIVE_PLAN = {"plan": "paper", "stops": [1, 2]}  # ≈ 27 s at 1 kHz, lockstep paced
 
 
 def _stored_run(data_dir: Path) -> int:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -124,15 +123,15 @@ def test_points_must_be_even_and_at_least_two(points):
         minmax(samples(100, 1), [1], points)
 
 
-def test_60000_samples_of_26_channels_to_2000_points_in_milliseconds():
+def test_60000_samples_of_26_channels_to_2000_points_keep_every_extreme():
+    """A 60 s run at 1 kHz as the plots ask for it (its speed is `make bench`'s: the service's
+    2 000-point query)."""
     data = samples(60_000, 25)
     columns = list(range(1, 26))
-    best = math.inf
-    for _ in range(5):
-        start = time.perf_counter()
-        minmax(data, columns, 2000)
-        best = min(best, time.perf_counter() - start)
-    assert best < 0.05  # ~7 ms on the 2-core bench PC; generous for a loaded machine
+    reduced = minmax(data, columns, 2000)
+    assert reduced.shape == (2000, 26)
+    np.testing.assert_array_equal(reduced[:, 1:].max(axis=0), data[:, 1:].max(axis=0))
+    np.testing.assert_array_equal(reduced[:, 1:].min(axis=0), data[:, 1:].min(axis=0))
 
 
 @st.composite

@@ -7,9 +7,9 @@ from typing import Any
 
 import httpx
 
-# spin up to 1500 rpm, brake at 1 MPa, wait: ≈ 14 s; tests not about the link watchdog give it
-# room (the twin stalls now and then on a loaded 2-core machine: issue 4's notes)
-FIRST_STOP = {"plan": "paper", "stops": [1], "link_timeout_s": 0.2}
+# spin up to 1500 rpm, brake at 1 MPa, wait: ≈ 14 s of bench time, on the twin's lockstep clock
+# (the service's default), so a stall of this machine pauses the run instead of failing it
+FIRST_STOP = {"plan": "paper", "stops": [1]}
 
 
 def create(client: httpx.Client, **body: Any) -> int:

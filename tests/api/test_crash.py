@@ -11,7 +11,7 @@ def test_a_killed_service_keeps_the_committed_chunks_and_marks_the_run_interrupt
     service = Service(tmp_path).start()
     try:
         with service.client("admin") as admin:
-            run_id = launch(admin, plan="paper", stops=[1], link_timeout_s=0.2)
+            run_id = launch(admin, plan="paper", stops=[1])
             committed = wait_until(admin, run_id, lambda r: r["samples"] >= 4000)
             stored = admin.get(f"/api/v1/runs/{run_id}/data", params={"channels": "speed_rpm_left"})
             on_disk = stored.json()["samples"]  # what the store had committed before the kill
@@ -35,7 +35,7 @@ def test_a_killed_service_keeps_the_committed_chunks_and_marks_the_run_interrupt
             report = admin.get(f"/api/v1/runs/{run_id}/report")
             assert report.status_code == 200 and report.json()["run"]["status"] == "interrupted"
             # the bench is free again: a new run starts and completes
-            again = launch(admin, plan="paper", stops=[1], link_timeout_s=0.2)
+            again = launch(admin, plan="paper", stops=[1])
             done = wait_until(admin, again, lambda r: r["status"] not in ("created", "running"))
             assert done["status"] == "completed", done
     finally:

@@ -62,7 +62,6 @@ def test_frames_cross_the_hub_between_clients_and_not_back():
 def test_opening_a_bus_that_is_not_there_fails_at_once():
     with HubThread() as hub:
         port = hub.port  # a port that was free a moment ago and is closed now
-    start = time.perf_counter()
+    # our probe's sentence, not python-can's TimeoutError after its 10 s of retries
     with pytest.raises(BusConfigError, match=f"no socketcand server at 127.0.0.1:{port}"):
         open_bus(BusConfig.hub(port))
-    assert time.perf_counter() - start < 2.0

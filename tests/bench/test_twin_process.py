@@ -1,4 +1,9 @@
-"""`trackbench twin` as its own process over the real CAN stack: watchdog, e-stop, faults."""
+"""`trackbench twin` as its own process over the real CAN stack: frames, e-stop, faults, watchdog.
+
+The test drives the twin as a worker would. On the lockstep clock (`lockstep`) period k is the
+k-th MOTOR_CMD, so frame counts and fault windows are exact on any host; the watchdog, whose
+subject is the wall clock, runs the twin on its own clock (`realtime`).
+"""
 
 from __future__ import annotations
 
@@ -11,29 +16,59 @@ import pytest
 from trackbench.bench.protocol import Decoded, Protocol
 
 P = Protocol()
+# a lockstep twin that has not answered in this much wall time is silent (it returns to its own
+# clock after 1 s: LOCKSTEP_IDLE_S)
+ANSWER_WAIT_S = 0.5
+# the last of a period's answers in the twin's order (status first, then the DBC's order)
+LAST_ANSWER = "CHAMBER"
 
 
-def exchange(
+def motor(bus: can.BusABC, k: int, torque_nm: float, enable: int = 1) -> None:
+    values = {
+        "MotorTorqueCmdLeft": torque_nm,
+        "MotorTorqueCmdRight": torque_nm,
+        "MotorEnable": enable,
+        "MotorCmdCounter": k % 16,
+    }
+    bus.send(P.encode("MOTOR_CMD", values))
+
+
+def lockstep(
+    bus: can.BusABC, periods: int, torque_nm: float = 500.0, seed: int = 0
+) -> list[tuple[float, Decoded]]:
+    """Ask for lockstep, then `periods` MOTOR_CMDs, each after the previous one's answer; every
+    frame with the twin's time (the period it came in). Stops at a period not answered."""
+    clock = {"TwinClock": 1, "TwinPeriodUs": 1000, "TwinSeed": seed}
+    bus.send(P.encode("TWIN_CLOCK", clock))
+    frames: list[tuple[float, Decoded]] = []
+    restarted = False
+    for k in range(periods + 1):
+        if k:
+            motor(bus, k, torque_nm)
+        end = time.perf_counter() + ANSWER_WAIT_S
+        answered = False
+        while not answered and (msg := bus.recv(max(end - time.perf_counter(), 0.0))):
+            frame = P.decode(msg)
+            restarted = restarted or (frame.name == "BENCH_STATUS" and frame.signals["Lockstep"])
+            if restarted:
+                frames.append((k * 0.001, frame))
+                answered = frame.name == LAST_ANSWER and frame.signals["ChamberCounter"] == k % 16
+        if not answered:
+            break
+    return frames
+
+
+def realtime(
     bus: can.BusABC, seconds: float, torque_nm: float = 500.0, command_until: float = float("inf")
 ) -> list[tuple[float, Decoded]]:
-    """Send MOTOR_CMD every 1 ms (until `command_until`) and record every frame with its time."""
+    """Send MOTOR_CMD every 1 ms of wall time (until `command_until`) and record every frame."""
     frames: list[tuple[float, Decoded]] = []
     start = next_send = time.perf_counter()
     k = 0
     while (now := time.perf_counter()) - start < seconds:
         if now >= next_send and now - start < command_until:
             k += 1
-            bus.send(
-                P.encode(
-                    "MOTOR_CMD",
-                    {
-                        "MotorTorqueCmdLeft": torque_nm,
-                        "MotorTorqueCmdRight": torque_nm,
-                        "MotorEnable": 1,
-                        "MotorCmdCounter": k % 16,
-                    },
-                )
-            )
+            motor(bus, k, torque_nm)
             next_send += 0.001
         msg = bus.recv(0.0005)
         if msg is not None:
@@ -45,44 +80,49 @@ def series(frames, name: str, signal: str) -> list[tuple[float, float]]:
     return [(t, f.signals[signal]) for t, f in frames if f.name == name]
 
 
+def count(frames, name: str) -> int:
+    return sum(f.name == name for _, f in frames)
+
+
 def test_the_twin_sends_every_frame_at_its_dbc_rate(twin):
+    """1000 periods: each fast frame every period, the slow ones every tenth, the e-stop
+    button's every hundredth (and each once more in the restart's full state)."""
     bench = twin()
-    frames = exchange(bench.bus(), 1.0)
-    counts = {}
-    for _, f in frames:
-        counts[f.name] = counts.get(f.name, 0) + 1
+    frames = lockstep(bench.bus(), 1000)
     for name, expected in (
-        ("MEAS_FAST_LEFT", 1000),
-        ("CHAMBER", 1000),
-        ("MEAS_SLOW_RIGHT", 100),
-        ("BENCH_STATUS", 100),
-        ("ESTOP_BENCH", 10),
+        ("MEAS_FAST_LEFT", 1001),
+        ("MEAS_FAST_RIGHT", 1001),
+        ("CHAMBER", 1001),
+        ("MEAS_SLOW_RIGHT", 101),
+        ("HEARTBEAT_BENCH", 101),
+        ("ESTOP_BENCH", 11),
     ):
-        assert 0.8 * expected <= counts[name] <= 1.1 * expected, (name, counts[name])
+        assert count(frames, name) == expected, name
+    # the status: every tenth period, and at once when it changed (init → running)
+    assert 101 <= count(frames, "BENCH_STATUS") <= 103
     speed = series(frames, "MEAS_FAST_LEFT", "SpindleSpeedLeft")
-    assert speed[-1][1] > speed[0][1] + 20  # 500 N·m on 97.5 kg·m² ≈ 49 rpm per second
+    assert speed[-1][1] > speed[0][1] + 40  # 500 N·m on 97.5 kg·m² ≈ 49 rpm per second
     assert bench.stop()["rejected"] == {}
 
 
-def test_watchdog_removes_motor_torque_within_50_ms_of_the_last_command(twin):
+def test_the_same_commands_and_seed_give_the_same_frames(twin):
+    """At rest (so that the twin may restart) the frames differ only by the sensors' noise."""
     bench = twin()
-    frames = exchange(bench.bus(), 0.6, command_until=0.4)
-    tripped = [t for t, f in frames if f.name == "BENCH_STATUS" and f.signals["BenchState"] == 3]
-    assert tripped, "no safe torque off reported"
-    # 50 ms watchdog, then at most one 10 ms status period and the link's latency
-    assert tripped[0] - 0.4 <= 0.05 + 0.010 + 0.010
-    feedback = series(frames, "MEAS_SLOW_LEFT", "MotorTorqueFbLeft")
-    assert all(abs(v) < 1.0 for t, v in feedback if t > tripped[0] + 0.011)
-    assert bench.stop()["watchdog_trips"] == 1
+    bus = bench.bus()
+    runs = [[f.signals for _, f in lockstep(bus, 300, 0.0, seed)] for seed in (4, 4, 5)]
+    assert len(runs[0]) > 300 and runs[0] == runs[1] and runs[2] != runs[0]
+    assert bench.stop()["restarts"] == 3
 
 
 def test_bench_estop_button_sets_its_frame_removes_torque_and_brakes(twin):
     bench = twin("--fault", "kind=estop,at=0.3")
-    frames = exchange(bench.bus(), 0.7)
-    states = [f.signals["EStopPressed"] for _, f in frames if f.name == "ESTOP_BENCH"]
-    # pressed within the window, and latched from then on (no timing bound: this VM stalls
-    # processes for tens of ms now and then; docs/bench.md)
-    assert 1 in states and all(states[states.index(1) :])
+    frames = lockstep(bench.bus(), 700)
+    pressed = [(t, f.signals["EStopPressed"]) for t, f in frames if f.name == "ESTOP_BENCH"]
+    # at once on the change, in the period the button went down, and latched from then on
+    assert next(t for t, on in pressed if on) == pytest.approx(0.301)
+    assert all(on for t, on in pressed if t > 0.301)
+    status = series(frames, "BENCH_STATUS", "BenchState")
+    assert all(state == 3 for t, state in status if t > 0.301)  # safe torque off
     pressure = series(frames, "MEAS_SLOW_LEFT", "LinePressureLeft")
     assert pressure[-1][1] > 2.5  # the e-stop brake pressure, 3 MPa, through the line lag
     assert bench.stop()["estops"] == 1
@@ -90,20 +130,18 @@ def test_bench_estop_button_sets_its_frame_removes_torque_and_brakes(twin):
 
 def test_dropped_frames_leave_a_gap_in_that_frame_only(twin):
     bench = twin("--fault", "kind=drop,target=MEAS_FAST_LEFT,at=0.2,duration=0.1")
-    frames = exchange(bench.bus(), 0.5)
+    frames = lockstep(bench.bus(), 500)
     left = [t for t, f in frames if f.name == "MEAS_FAST_LEFT"]
-    right = [t for t, f in frames if f.name == "MEAS_FAST_RIGHT"]
     gap, start = max((b - a, a) for a, b in itertools.pairwise(left))
-    assert gap >= 0.09
-    # the right side kept sending through the left's gap (no timing bound: the machine is shared)
-    assert sum(start < t < start + gap for t in right) >= 0.5 * gap / 0.001
+    # 100 periods from 0.2 s (± one at the window's far edge: 0.2 + 0.1 > 0.3 in floating point)
+    assert start == pytest.approx(0.2) and gap == pytest.approx(0.1015, abs=0.0006)
+    assert count(frames, "MEAS_FAST_RIGHT") == 501  # the right side kept sending
 
 
 def test_silence_stops_every_frame(twin):
     bench = twin("--fault", "kind=silence,at=0.2")
-    frames = exchange(bench.bus(), 0.5)
-    first_t = min(t for t, _ in frames)
-    assert max(t for t, _ in frames) < first_t + 0.3
+    frames = lockstep(bench.bus(), 500)
+    assert max(t for t, _ in frames) == pytest.approx(0.2)  # answered up to its silence
 
 
 def test_frozen_and_spiked_sensors(twin):
@@ -113,13 +151,14 @@ def test_frozen_and_spiked_sensors(twin):
         "--fault",
         "kind=spike,target=BrakeTorqueRight,at=0.3,duration=0.003,value=3000",
     )
-    frames = exchange(bench.bus(), 0.6)
-    speed = [v for _, v in series(frames, "MEAS_FAST_LEFT", "SpindleSpeedLeft")]
-    # frozen while the spindle accelerates: the last readings (the window ends ≥ 0.4 s after the
-    # freeze, whatever this VM's stalls shift) all alike, after readings that changed
-    assert len(set(speed[-50:])) == 1 and len(set(speed[:-50])) > 1
-    torque = [v for _, v in series(frames, "MEAS_FAST_RIGHT", "BrakeTorqueRight")]
-    assert max(torque) > 2900 and sorted(torque)[len(torque) // 2] < 100
+    frames = lockstep(bench.bus(), 600)
+    speed = series(frames, "MEAS_FAST_LEFT", "SpindleSpeedLeft")
+    # frozen from 0.2 s while the spindle accelerates; changing before
+    assert len({v for t, v in speed if t > 0.2}) == 1
+    assert len({v for t, v in speed if t <= 0.2}) > 100
+    torque = series(frames, "MEAS_FAST_RIGHT", "BrakeTorqueRight")
+    spiked = [t for t, v in torque if v > 2900]
+    assert spiked == pytest.approx([0.301, 0.302, 0.303])  # 3 ms from 0.3 s
 
 
 @pytest.mark.parametrize(
@@ -135,9 +174,39 @@ def test_bad_frames_are_counted_not_fatal(twin, msg, kind):
     bus = bench.bus()
     for _ in range(3):
         bus.send(msg)
-    frames = exchange(bus, 0.3)
-    assert frames and frames[-1][0] > 0.25  # still answering
+    frames = lockstep(bus, 300)
+    assert max(t for t, _ in frames) == pytest.approx(0.3)  # still answering
     assert bench.stop()["rejected"] == {kind: 3}
+
+
+def test_watchdog_removes_motor_torque_within_50_ms_of_the_last_command(twin):
+    """Real-time behaviour, on the twin's own clock: it trips at its first period after 48 ms
+    without a command (a period the host delayed allowed for), and the drive stays off."""
+    bench = twin("--clock", "realtime")
+    frames = realtime(bench.bus(), 0.6, command_until=0.4)
+    tripped = [t for t, f in frames if f.name == "BENCH_STATUS" and f.signals["BenchState"] == 3]
+    assert tripped, "no safe torque off reported"
+    feedback = series(frames, "MEAS_SLOW_LEFT", "MotorTorqueFbLeft")
+    assert all(abs(v) < 1.0 for t, v in feedback if t > tripped[0] + 0.011)
+    stats = bench.stop()
+    assert stats["watchdog_trips"] == 1
+    assert 0.048 <= stats["trip_silence_s"] <= 0.049 + stats["trip_own_gap_s"]
+
+
+def test_a_lockstep_twin_left_alone_returns_to_its_own_clock_with_torque_off(twin):
+    """Its worker gone without a word: after 1 s without a command the twin runs on its own
+    clock again, its drives in safe torque off, and reports so."""
+    bench = twin()
+    bus = bench.bus()
+    lockstep(bus, 100)
+    end = time.perf_counter() + 5.0
+    state = None
+    while time.perf_counter() < end and state != (3, 0):
+        msg = bus.recv(0.1)
+        if msg is not None and (frame := P.decode(msg)).name == "BENCH_STATUS":
+            state = (frame.signals["BenchState"], frame.signals["Lockstep"])
+    assert state == (3, 0)
+    assert bench.stop()["watchdog_trips"] == 1
 
 
 def test_bad_fault_specification_exits_2(trackbench):

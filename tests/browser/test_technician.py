@@ -125,8 +125,6 @@ def _busy_launch(page: Page, service: Service, run_id: int) -> None:
 def test_launch_watch_live_and_estop_from_the_keyboard(browser: Browser, service: Service) -> None:
     context, page = log_in(browser, service, "tech")
     try:
-        # room for the VM's scheduling stalls (docs/bench.md): this test is about the e-stop
-        page.get_by_label("Bench-link timeout").fill("0.2")
         page.get_by_role("button", name="Launch").click()
         page.wait_for_url("**/#/live/*")
         run_id = int(page.url.rsplit("/", 1)[1])

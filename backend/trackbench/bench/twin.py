@@ -215,10 +215,14 @@ class TwinNode:
         self._send_due(0.0, echo=0, everything=True)  # its state: what period 0 reads
 
     def _leave_lockstep(self, idle: bool) -> None:
-        """Back to the wall clock; a worker silent this long has tripped the watchdog."""
+        """Back to the wall clock; a worker silent this long has tripped the watchdog. The
+        faults' time goes on from where the lockstep run left it."""
+        elapsed = self._elapsed(self.now)
         self.lockstep = False
         self._start_clock()
-        self._last_command = time.perf_counter()
+        now = self._last_command = time.perf_counter()
+        if elapsed >= 0.0:
+            self._first_command = now - elapsed
         if idle:
             self._sto = True
             self.stats.watchdog_trips += 1
