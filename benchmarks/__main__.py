@@ -1,4 +1,7 @@
-"""`make bench`: every suite's figures, each beside its target. Misses are marked, not fatal."""
+"""`make bench`: every suite's figures, each beside its target. Misses are marked, not fatal.
+
+`python -m benchmarks bench service` runs only the suites named.
+"""
 
 from __future__ import annotations
 
@@ -17,7 +20,16 @@ SUITES = (
 
 def main() -> int:
     missed = 0
-    for name in SUITES:
+    chosen = [f"benchmarks.{name}" for name in sys.argv[1:]] or SUITES
+    unknown = [name for name in chosen if name not in SUITES]
+    if unknown:
+        print(
+            f"unknown suite {unknown[0].split('.')[-1]!r}; expected one of "
+            + ", ".join(n.split(".")[-1] for n in SUITES),
+            file=sys.stderr,
+        )
+        return 2
+    for name in chosen:
         suite = importlib.import_module(name)
         print(f"== {name.split('.')[-1]}: {suite.__doc__.strip().splitlines()[0]}")
         for figure in suite.figures():

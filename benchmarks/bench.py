@@ -1,7 +1,14 @@
-"""The bench over CAN (issue 4): loop timing, E on Table 3, safety deadlines, dry run, bus load."""
+"""The bench over CAN (issues 4, 11): both clocks, E on Table 3, safety deadlines, dry run.
+
+The paper plan runs REPEATS times in lockstep at max pace over CAN, every other run beside a
+CPU hog: each must complete with the dry run's very samples. The realtime clock's figures
+(period error, misses: what a real bench asks of the loop) come from one run on it, and the
+safety deadlines, whose subject is the wall clock, from the twin on its own clock.
+"""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import time
@@ -9,7 +16,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from benchmarks.report import Figure, host_steal_s
+from benchmarks.report import Figure, cpu_hog, host_steal_s
 from trackbench.analysis.error import relative_error
 from trackbench.analysis.stops import analyse_run, simulated_reference
 from trackbench.bench.bus import open_bus
@@ -17,10 +24,12 @@ from trackbench.bench.embedded import embedded_twin
 from trackbench.bench.protocol import Protocol
 from trackbench.worker.loop import LoopSettings
 from trackbench.worker.plan import paper_plan, parse_plan
-from trackbench.worker.recorder import COLUMN
+from trackbench.worker.recorder import BENCH_COLUMNS, COLUMN
 from trackbench.worker.run import BenchRun, RunResult, dry_run
 
 STALL_S = 0.005  # five periods without a sample: the process was not run (docs/bench.md)
+REPEATS = 10  # issue 11: the paper plan in lockstep completes 10 of 10 times
+REALTIME = LoopSettings(clock="realtime")
 
 SHORT = parse_plan(
     {
@@ -34,10 +43,11 @@ SHORT = parse_plan(
 
 
 def paper_over_can() -> Iterator[Figure]:
-    """The `paper` plan at 1 kHz against the twin process: timing, E on the nine cells, the bus."""
-    settings = LoopSettings()
+    """The `paper` plan at 1 kHz on the realtime clock, against the twin on its own clock (a real
+    bench's conditions): loop timing and the bus."""
+    settings = REALTIME
     steal_before = host_steal_s()
-    with embedded_twin(settings.axle) as config:
+    with embedded_twin(settings.axle, "--clock", "realtime") as config:
         result = BenchRun(paper_plan(), settings, config).collect()
     steal_after = host_steal_s()
     steal = (
@@ -52,7 +62,7 @@ def paper_over_can() -> Iterator[Figure]:
     safe = next((e for e in result.events if e.kind == "safe_state"), None)
     ended = "completed" if result.outcome == "completed" else f"ABORTED: {safe and safe.detail}"
     yield Figure(
-        "paper plan over CAN: period error p99",
+        "paper plan, realtime clock: period error p99",
         pacing.period_error_p99_us,
         "µs",
         200,
@@ -60,7 +70,7 @@ def paper_over_can() -> Iterator[Figure]:
     )
     misses = 100.0 * pacing.deadline_misses / max(pacing.periods, 1)
     yield Figure(
-        "paper plan over CAN: deadline misses",
+        "paper plan, realtime clock: deadline misses",
         misses,
         "%",
         0.1,
@@ -74,7 +84,11 @@ def paper_over_can() -> Iterator[Figure]:
         60,
         note=f"{result.frames_per_s:.0f} frames/s",
     )
-    stops = analyse_run(result.data, result.stops, settings)
+
+
+def table3(result: RunResult) -> Iterator[Figure]:
+    """E_max of the nine paper stops, worst cell per channel, against the 1 % target."""
+    stops = analyse_run(result.data, result.stops, LoopSettings())
     for channel in ("left_torque", "right_torque", "speed"):
         worst = max((s.e_max[channel] or float("inf")) for s in stops) if stops else float("inf")
         cells = " ".join(
@@ -91,9 +105,83 @@ def paper_over_can() -> Iterator[Figure]:
         )
 
 
+def lockstep_paper(dry: RunResult) -> Iterator[Figure]:
+    """The paper plan in lockstep at max pace over CAN, REPEATS times, every other one beside a
+    CPU hog: each completes, each gives the dry run's samples, how fast it goes."""
+    settings = LoopSettings(pace="max")
+    results: list[tuple[bool, RunResult]] = []
+    with embedded_twin(settings.axle) as config:
+        for k in range(REPEATS):
+            hogged = k % 2 == 1
+            with cpu_hog() if hogged else contextlib.nullcontext():
+                results.append((hogged, BenchRun(paper_plan(), settings, config).collect()))
+    completed = [r for _, r in results if r.outcome == "completed"]
+    same = [r for r in completed if _same_samples(r, dry)]
+    difference = max((_largest_difference(r, dry) for r in completed), default=float("inf"))
+    yield Figure(
+        "paper plan, lockstep at max pace over CAN: completed",
+        len(completed),
+        f"of {REPEATS}",
+        REPEATS,
+        better="higher",
+        note=f"{REPEATS // 2} of them beside a CPU hog; outcomes "
+        + ",".join(r.outcome[:4] for _, r in results),
+    )
+    yield Figure(
+        "… runs whose samples are the dry run's, bit for bit",
+        len(same),
+        f"of {REPEATS}",
+        REPEATS,
+        better="higher",
+        note="every channel but loop_us; so every Table 3 is the same",
+    )
+    yield Figure(
+        "… largest difference from the dry run, any sample",
+        difference,
+        "",
+        1e-9,
+        note="bench channels; inf if a run did not complete",
+    )
+    for hogged in (False, True):
+        ratios = [
+            r.duration_s / r.pacing.elapsed_s
+            for h, r in results
+            if h == hogged and r.pacing is not None and r.outcome == "completed"
+        ]
+        stalls = [r.pacing.stalls for h, r in results if h == hogged and r.pacing is not None]
+        yield Figure(
+            "… faster than real time" + (", beside a CPU hog" if hogged else ""),
+            float(np.median(ratios)) if ratios else 0.0,
+            "×",
+            2.0,
+            better="higher",
+            note=f"median of {len(ratios)}; the loop's wall time; longest stall "
+            f"{1e3 * max((st.longest_s for st in stalls), default=0):.1f} ms",
+        )
+    yield from table3(completed[0] if completed else dry)
+
+
+def _same_samples(a: RunResult, b: RunResult) -> bool:
+    columns = list(BENCH_COLUMNS)
+    return a.data.shape == b.data.shape and np.array_equal(
+        a.data[:, columns], b.data[:, columns], equal_nan=True
+    )
+
+
+def _largest_difference(a: RunResult, b: RunResult) -> float:
+    if a.data.shape != b.data.shape:
+        return float("inf")
+    columns = list(BENCH_COLUMNS)
+    both = np.isfinite(a.data[:, columns]) & np.isfinite(b.data[:, columns])
+    if not np.array_equal(both, np.isfinite(a.data[:, columns])):
+        return float("inf")  # NaN in one and not the other
+    return float(np.max(np.abs(a.data[:, columns][both] - b.data[:, columns][both]), initial=0))
+
+
 def link_loss() -> Figure:
-    """Twin silent mid-run: the age of the last bench frame when the loop went safe."""
-    settings = LoopSettings()
+    """Twin silent mid-run (realtime clock): the age of the last bench frame when the loop went
+    safe."""
+    settings = REALTIME
     with embedded_twin(settings.axle, "--fault", "kind=silence,at=1.0") as config:
         result = BenchRun(SHORT, settings, config).collect()
     lost = [e for e in result.events if e.cause == "link_lost" and e.value is not None]
@@ -104,9 +192,9 @@ def link_loss() -> Figure:
 def worker_killed() -> Figure:
     """Kill -9 the worker mid spin-up: time from its last command to the twin's safe torque off."""
     protocol = Protocol()
-    with embedded_twin("rigid") as config:
+    with embedded_twin("rigid", "--clock", "realtime") as config:
         observer = open_bus(config)
-        run = BenchRun(SHORT, LoopSettings(), config)
+        run = BenchRun(SHORT, REALTIME, config)
         last = tripped = None
         start = time.perf_counter()
         killed = False
@@ -136,16 +224,16 @@ def worker_killed() -> Figure:
     )
 
 
-def dry_run_speed() -> Iterator[Figure]:
-    result = dry_run(paper_plan())
+def dry_run_speed(result: RunResult) -> Iterator[Figure]:
     ratio = result.duration_s / result.wall_s
     yield Figure(
         "dry run of the paper plan, faster than real time",
         ratio,
         "×",
-        50,
+        100,
         better="higher",
-        note=f"{result.duration_s:.0f} s in {result.wall_s:.1f} s",
+        note=f"{result.duration_s:.0f} s in {result.wall_s:.1f} s; every frame through the"
+        " DBC's scaling",
     )
     yield e_noise_floor(result)
 
@@ -177,7 +265,9 @@ def e_noise_floor(result: RunResult, draws: int = 30) -> Figure:
 
 
 def figures() -> Iterator[Figure]:
-    yield from dry_run_speed()
+    dry = dry_run(paper_plan())
+    yield from dry_run_speed(dry)
     yield link_loss()
     yield worker_killed()
+    yield from lockstep_paper(dry)
     yield from paper_over_can()

@@ -5,17 +5,21 @@ Headless Chromium (Debian's, under Playwright) against a real service with its e
 - First load: a fresh browser context (empty cache) logged in, navigated to #/console; the
   time from the navigation's start to the first drawing of the bench status (the page marks it
   `trackbench:bench-status`), median of LOADS.
-- Live: the paper plan's first stop at 1 kHz, watched in #/live/ID with every plot. After each
-  drawing the page emits `trackbench:live-render` with the newest sample drawn and its frame's
-  `wall_s` (the UNIX time the worker handed that sample on). Rate: drawings per second while
-  the run streams. Lag: the drawing's wall clock minus `wall_s` (browser and bench on one
-  machine, one clock), p95 over the drawings.
+- Live: the paper plan's first stop at 1 kHz, watched in #/live/ID with every plot while 19
+  more clients watch over the WebSocket (20 in all, issue 11), once on a quiet machine and once
+  beside a CPU hog. After each drawing the page emits `trackbench:live-render` with the newest
+  sample drawn and its frame's `wall_s` (the UNIX time the worker handed that sample on).
+  Rate: drawings per second while the run streams. Lag: the drawing's wall clock minus
+  `wall_s` (browser and bench on one machine, one clock), p95 over the drawings.
 """
 
 from __future__ import annotations
 
+import asyncio
+import contextlib
 import statistics
 import tempfile
+import threading
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -24,10 +28,12 @@ from playwright.sync_api import Browser, BrowserContext, sync_playwright
 from tests.browser.pages import ARGS, CHROMIUM, VIEWPORT
 from tests.service import PASSWORDS, Service
 
-from benchmarks.report import Figure
+from benchmarks.report import Figure, cpu_hog
+from benchmarks.service import _client
 
 LOADS = 7
 USER = "tech"
+WATCHERS = 19  # beside the browser: 20 clients
 # ~14 s of bench time at 1 kHz, lockstep paced to real time (the service's default on the twin)
 RUN = {"plan": "paper", "stops": [1]}
 RUN_TIMEOUT_MS = 120_000
@@ -78,19 +84,36 @@ def first_load(browser: Browser, service: Service) -> Figure:
     )
 
 
-def live(browser: Browser, service: Service) -> Iterator[Figure]:
+def _watchers(service: Service, run_id: int) -> threading.Thread:
+    """WATCHERS WebSocket clients of the run's live stream, in a thread until its end."""
+    url = service.url.replace("http", "ws") + f"/api/v1/runs/{run_id}/live"
+    token = service.login(USER)
+
+    async def watch() -> None:
+        await asyncio.gather(*(_client(url, token, [], []) for _ in range(WATCHERS)))
+
+    thread = threading.Thread(target=asyncio.run, args=(watch(),), daemon=True)
+    thread.start()
+    return thread
+
+
+def live(browser: Browser, service: Service, hogged: bool) -> Iterator[Figure]:
     context = _context(browser, service)
+    beside = " beside a CPU hog" if hogged else ""
     try:
         page = context.new_page()
         page.add_init_script(RECORDER)
-        run = context.request.post(f"{service.url}/api/v1/runs", data=RUN).json()
-        assert context.request.post(f"{service.url}/api/v1/runs/{run['id']}/launch").ok
-        page.goto(f"{service.url}/#/live/{run['id']}")
-        page.wait_for_function(
-            "['completed', 'aborted', 'failed'].includes("
-            "document.querySelector('.status')?.dataset.status)",
-            timeout=RUN_TIMEOUT_MS,
-        )
+        with cpu_hog() if hogged else contextlib.nullcontext():
+            run = context.request.post(f"{service.url}/api/v1/runs", data=RUN).json()
+            assert context.request.post(f"{service.url}/api/v1/runs/{run['id']}/launch").ok
+            watchers = _watchers(service, run["id"])
+            page.goto(f"{service.url}/#/live/{run['id']}")
+            page.wait_for_function(
+                "['completed', 'aborted', 'failed'].includes("
+                "document.querySelector('.status')?.dataset.status)",
+                timeout=RUN_TIMEOUT_MS,
+            )
+            watchers.join(30)
         renders = np.array(page.evaluate("window.__renders"))
         points = page.evaluate(
             "Math.max(...[...document.querySelectorAll('.live-plot')]"
@@ -105,7 +128,7 @@ def live(browser: Browser, service: Service) -> Iterator[Figure]:
     rate = (len(streaming) - 1) / span_s
     lag = lag[np.isfinite(lag)]
     yield Figure(
-        "live view: plot updates while the run streams",
+        f"live view: plot updates while the run streams{beside}",
         rate,
         "Hz",
         10,
@@ -114,10 +137,10 @@ def live(browser: Browser, service: Service) -> Iterator[Figure]:
         f" 25 frames/s; run {status}; at most {points} points per trace",
     )
     yield Figure(
-        "live view: lag behind the bench, p95",
+        f"live view: behind the bench p95, {WATCHERS + 1} clients{beside}",
         float(np.percentile(lag, 95)),
         "ms",
-        250,
+        1000 if hogged else 250,
         note=f"median {np.median(lag):.0f} ms, max {lag.max():.0f} ms",
     )
 
@@ -131,7 +154,8 @@ def figures() -> Iterator[Figure]:
                 browser = playwright.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
                 try:
                     yield first_load(browser, service)
-                    yield from live(browser, service)
+                    yield from live(browser, service, hogged=False)
+                    yield from live(browser, service, hogged=True)
                 finally:
                     browser.close()
         finally:

@@ -1,8 +1,14 @@
-"""The service (issue 5): reduced run data over HTTP; live latency, 20 clients, a 1 kHz run."""
+"""The service (issues 5, 11): reduced run data over HTTP; live latency, 20 clients, a 1 kHz run.
+
+The live run is on the twin's lockstep clock paced to real time (the service's default), once on
+a quiet machine and once beside a CPU hog: how far behind the bench the clients are, and what
+the loop's own figures were meanwhile.
+"""
 
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import json
 import statistics
 import tempfile
@@ -14,7 +20,7 @@ import numpy as np
 from tests.service import Service
 from websockets.asyncio.client import connect
 
-from benchmarks.report import Figure
+from benchmarks.report import Figure, cpu_hog
 from benchmarks.store import _recorded_second
 from trackbench.store.db import Store, sqlite_url, upgrade
 from trackbench.store.models import BenchRow, Run, VehicleVersion
@@ -96,44 +102,54 @@ async def _watch(service: Service, run_id: int, token: str) -> tuple[list[float]
     return latencies, rates
 
 
-def live(service: Service) -> Iterator[Figure]:
+def live(service: Service, hogged: bool) -> Iterator[Figure]:
     token = service.login("admin")
-    with service.client("admin") as client:
+    beside = ", beside a CPU hog" if hogged else ""
+    with service.client("admin") as client, cpu_hog() if hogged else contextlib.nullcontext():
         run_id = client.post("/api/v1/runs", json=LIVE_PLAN).json()["id"]
         client.post(f"/api/v1/runs/{run_id}/launch").raise_for_status()
         latencies, rates = asyncio.run(_watch(service, run_id, token))
         while (run := client.get(f"/api/v1/runs/{run_id}").json())["status"] == "running":
             time.sleep(0.2)
     loop = run["summary"].get("loop", {})
-    p99 = float(np.percentile(latencies, 99)) * 1e3
+    ms = np.array(latencies) * 1e3
     yield Figure(
-        f"live latency p99, {CLIENTS} clients, 1 kHz run",
-        p99,
+        f"live: behind the bench p95, {CLIENTS} clients{beside}",
+        float(np.percentile(ms, 95)),
         "ms",
-        200.0,
-        note=f"median {statistics.median(latencies) * 1e3:.0f} ms; sample handed on → client",
+        1000.0 if hogged else 250.0,
+        note=f"median {np.median(ms):.0f} ms, p99 {np.percentile(ms, 99):.0f} ms;"
+        " sample handed on → client",
     )
-    yield Figure(
-        "live frame rate per client",
-        min(rates),
-        "Hz",
-        20.0,
-        better="higher",
-        note=f"slowest of {len(rates)} clients; {len(latencies)} frames; run {run['status']}",
-    )
+    if not hogged:
+        yield Figure(
+            f"live latency p99, {CLIENTS} clients, 1 kHz run",
+            float(np.percentile(ms, 99)),
+            "ms",
+            200.0,
+        )
+        yield Figure(
+            "live frame rate per client",
+            min(rates),
+            "Hz",
+            20.0,
+            better="higher",
+            note=f"slowest of {len(rates)} clients; {len(latencies)} frames; run {run['status']}",
+        )
     periods = loop.get("periods") or 1
     yield Figure(
-        "… meanwhile the loop: period error p99",
+        f"… meanwhile the loop ({loop.get('clock')}): period error p99",
         float(loop.get("period_error_p99_us") or float("nan")),
         "µs",
         200.0,
     )
     yield Figure(
-        "… meanwhile the loop: deadline misses",
-        100.0 * (loop.get("deadline_misses") or 0) / periods,
+        "… meanwhile the loop: stalls (periods begun a period late)",
+        100.0 * (loop.get("stalls") or 0) / periods,
         "%",
         0.1,
-        note=f"{loop.get('deadline_misses')} of {periods} periods",
+        note=f"{loop.get('stalls')} of {periods} periods, longest"
+        f" {1e3 * (loop.get('longest_stall_s') or 0):.1f} ms; run {run['status']}",
     )
 
 
@@ -144,6 +160,7 @@ def figures() -> Iterator[Figure]:
         service = Service(data_dir).start()
         try:
             yield reduced_query(service, run_id)
-            yield from live(service)
+            yield from live(service, hogged=False)
+            yield from live(service, hogged=True)
         finally:
             service.close()

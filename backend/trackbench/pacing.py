@@ -84,6 +84,7 @@ class PacingReport:
     clock: Clock = "realtime"
     pace: Pace = "realtime"
     stalls: Stalls = field(default_factory=Stalls)
+    elapsed_s: float = 0.0  # wall time from the first period's start to the last's
 
 
 def pacing_json(report: PacingReport | None, periods: int | None = None) -> dict[str, Any]:
@@ -97,6 +98,7 @@ def pacing_json(report: PacingReport | None, periods: int | None = None) -> dict
     figures["stalls"] = stalls.count if stalls else None
     figures["stall_s"] = round(stalls.total_s, 6) if stalls else None
     figures["longest_stall_s"] = round(stalls.longest_s, 6) if stalls else None
+    figures["elapsed_s"] = round(report.elapsed_s, 3) if report is not None else None
     return figures
 
 
@@ -114,9 +116,10 @@ class Pacer:
         self.stalls = Stalls()
         self._deadline = 0.0
         self._last = 0.0
+        self._started = 0.0
 
     def start(self) -> None:
-        self._last = time.perf_counter()
+        self._started = self._last = time.perf_counter()
         self._deadline = self._last + self.period_s
 
     def wait(self) -> float:
@@ -158,6 +161,7 @@ class Pacer:
             latency_p99_us=self.latency.percentile_us(0.99),
             deadline_misses=self.misses,
             stalls=self.stalls,
+            elapsed_s=self._last - self._started,
         )
 
 

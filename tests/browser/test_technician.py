@@ -95,6 +95,38 @@ def test_blending_thresholds_come_from_the_server_and_are_checked_by_it(
         context.close()
 
 
+def test_the_run_takes_its_clock_from_the_form_and_the_report_shows_it(
+    browser: Browser, service: Service
+) -> None:
+    """The twin offers both clocks, lockstep first; pace and seed go with lockstep only."""
+    context, page = log_in(browser, service, "tech")
+    try:
+        clock, pace, seed = (page.get_by_label(name) for name in ("Clock", "Pace", "Noise seed"))
+        expect(clock).to_have_value("lockstep")
+        clock.select_option("realtime")
+        expect(pace).to_be_disabled()
+        clock.select_option("lockstep")
+        pace.select_option("max")
+        seed.fill("42")
+        page.get_by_role("button", name="Dry run").click()
+        panel = page.locator(".dry-run")
+        expect(panel.locator("h3")).to_contain_text("completed", timeout=60_000)
+        with service.client("tech") as client:
+            run = client.get("/api/v1/runs").json()["items"][0]
+        assert (run["settings"]["clock"], run["settings"]["pace"], run["settings"]["seed"]) == (
+            "lockstep",
+            "max",
+            42,
+        )
+        seed.fill("-1")
+        page.get_by_role("button", name="Launch").click()
+        expect(page.locator('[data-loc="seed"] .field-error')).to_contain_text("0")
+        page.goto(f"{service.url}/#/runs/{run['id']}")
+        expect(page.locator(".pairs-table").first).to_contain_text("lockstep (dry run)")
+    finally:
+        context.close()
+
+
 def test_dry_run_shows_predicted_torques_and_limit_hits(browser: Browser, service: Service) -> None:
     context, page = log_in(browser, service, "tech")
     try:
