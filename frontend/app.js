@@ -9,6 +9,7 @@ import { consoleView } from "./console.js";
 import { loadConstants } from "./constants.js";
 import { h, replace } from "./dom.js";
 import { installEstop } from "./estop.js";
+import { hideLatches, watchLatches } from "./estop-latch.js";
 import { liveView } from "./live.js";
 import { loginView } from "./login.js";
 import { reportView } from "./report.js";
@@ -29,6 +30,7 @@ const PAGES = [
 let me = null;
 let leaving = [];
 let serial = 0;
+let unwatchLatches = null;
 
 function home() {
   return me.rights.includes("launch") ? "/console" : "/runs";
@@ -77,6 +79,8 @@ async function render() {
 
 function loggedOut() {
   me = null;
+  if (unwatchLatches) unwatchLatches();
+  hideLatches();
   stopPolling();
   clearProblems();
   shell(false);
@@ -91,7 +95,10 @@ async function start() {
     me = null;
   }
   shell(Boolean(me));
-  if (me) startPolling();
+  if (me) {
+    unwatchLatches = watchLatches(me.rights);
+    startPolling();
+  }
   render();
 }
 

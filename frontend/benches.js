@@ -57,6 +57,14 @@ export function startPolling() {
   }
 }
 
+/** Poll now (after a change the page made), then go on once a second. */
+export function pollNow() {
+  if (timer === null) return;
+  clearTimeout(timer);
+  timer = 0;
+  poll();
+}
+
 export function stopPolling() {
   clearTimeout(timer);
   timer = null;

@@ -15,9 +15,12 @@ async function launch(form, body) {
   try {
     await api(`/runs/${run.id}/launch`, { method: "POST" });
   } catch (error) {
-    // 409: the bench is busy; the sentence says which run holds it. The run never started:
-    // it is deleted, so that the run list holds no runs that never ran.
-    await api(`/runs/${run.id}`, { method: "DELETE" }).catch(() => null);
+    // 409: the bench is busy or its e-stop latched; the sentence says why. Refused by the
+    // server, the run never started: it is deleted, so that the run list holds no runs that
+    // never ran. Any other failure (no answer, 5xx) leaves it: the bench may be turning.
+    if (error.status >= 400 && error.status < 500) {
+      await api(`/runs/${run.id}`, { method: "DELETE" }).catch(() => null);
+    }
     form.querySelector(".form-message").textContent = `Not launched: ${error.message}`;
     return;
   }

@@ -85,6 +85,7 @@ class PacingReport:
     pace: Pace = "realtime"
     stalls: Stalls = field(default_factory=Stalls)
     elapsed_s: float = 0.0  # wall time from the first period's start to the last's
+    scheduling: str = "normal"  # what the OS gave the loop: "fifo:20" or "normal"
 
 
 def pacing_json(report: PacingReport | None, periods: int | None = None) -> dict[str, Any]:
@@ -99,15 +100,17 @@ def pacing_json(report: PacingReport | None, periods: int | None = None) -> dict
     figures["stall_s"] = round(stalls.total_s, 6) if stalls else None
     figures["longest_stall_s"] = round(stalls.longest_s, 6) if stalls else None
     figures["elapsed_s"] = round(report.elapsed_s, 3) if report is not None else None
+    figures["scheduling"] = report.scheduling if report is not None else None
     return figures
 
 
 class Pacer:
     """Wake every `period_s`; `spin_s` before each deadline is spent spinning, not sleeping."""
 
-    def __init__(self, period_s: float, spin_s: float = 0.0002) -> None:
+    def __init__(self, period_s: float, spin_s: float = 0.0002, scheduling: str = "normal") -> None:
         self.period_s = period_s
         self.spin_s = spin_s
+        self.scheduling = scheduling
         self.period = Histogram()
         self.error = Histogram()  # |actual period − nominal|
         self.latency = Histogram()  # wake-up time after the deadline
@@ -162,6 +165,7 @@ class Pacer:
             deadline_misses=self.misses,
             stalls=self.stalls,
             elapsed_s=self._last - self._started,
+            scheduling=self.scheduling,
         )
 
 
@@ -169,8 +173,10 @@ class StepPacer(Pacer):
     """Lockstep pacing: the period's time on the wall clock at `realtime` pace, none at `max`;
     a period more than one period late is a stall and restarts the grid (no catch-up burst)."""
 
-    def __init__(self, period_s: float, pace: Pace, spin_s: float = 0.0002) -> None:
-        super().__init__(period_s, spin_s)
+    def __init__(
+        self, period_s: float, pace: Pace, spin_s: float = 0.0002, scheduling: str = "normal"
+    ) -> None:
+        super().__init__(period_s, spin_s, scheduling)
         self.pace = pace
 
     def wait(self) -> float:

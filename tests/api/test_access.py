@@ -20,6 +20,7 @@ def test_no_credentials_is_401_on_every_operation_but_health(service):
             ("POST", "/runs"),
             ("GET", "/benches"),
             ("POST", "/benches/1/estop"),
+            ("POST", "/benches/1/estop/reset"),
             ("POST", "/runs/1/estop"),
             ("GET", "/users"),
         ):

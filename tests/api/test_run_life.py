@@ -180,6 +180,8 @@ def test_launching_on_a_busy_bench_is_a_409_and_estop_ends_the_run_safely(servic
         assert again.status_code == 200 and again.json()["status"] == "aborted"
         relaunch = tech.post(f"/api/v1/runs/{first}/launch")
         assert relaunch.status_code == 409
+        reset = tech.post("/api/v1/benches/1/estop/reset", json={"reason": "test over"})
+        assert reset.status_code == 200, reset.text
     with service.client("admin") as admin:
         actions = [a["action"] for a in admin.get("/api/v1/audit").json()]
         assert {"estop", "launch", "login", "delete"} <= set(actions)

@@ -115,17 +115,88 @@ def test_the_same_commands_and_seed_give_the_same_frames(twin):
 
 
 def test_bench_estop_button_sets_its_frame_removes_torque_and_brakes(twin):
-    bench = twin("--fault", "kind=estop,at=0.3")
-    frames = lockstep(bench.bus(), 700)
+    bench = twin("--fault", "kind=estop,at=0.3,duration=0.2")
+    bus = bench.bus()
+    frames = lockstep(bus, 700)
     pressed = [(t, f.signals["EStopPressed"]) for t, f in frames if f.name == "ESTOP_BENCH"]
     # at once on the change, in the period the button went down, and latched from then on
     assert next(t for t, on in pressed if on) == pytest.approx(0.301)
-    assert all(on for t, on in pressed if t > 0.301)
+    assert all(on for t, on in pressed if 0.301 < t < 0.5)
     status = series(frames, "BENCH_STATUS", "BenchState")
     assert all(state == 3 for t, state in status if t > 0.301)  # safe torque off
     pressure = series(frames, "MEAS_SLOW_LEFT", "LinePressureLeft")
     assert pressure[-1][1] > 2.5  # the e-stop brake pressure, 3 MPa, through the line lag
-    assert bench.stop()["estops"] == 1
+    # the button released at 0.5 s, the e-stop stays latched until the reset
+    assert [on for t, on in pressed][-1] == 0 and set(latched(frames)[-10:]) == {1}
+    reset(bus)  # refused: the test's ESTOP_WORKER 0 has not come yet (the button is up)
+    estop(bus, 0)
+    reset(bus)
+    assert next_status(bus)["FaultEStop"] == 0  # in lockstep, reported at once
+    stats = bench.stop()
+    assert (stats["estops"], stats["resets"]) == (1, 1)
+
+
+def estop(bus: can.BusABC, command: int) -> None:
+    bus.send(
+        P.encode(
+            "ESTOP_WORKER", {"EStopCommand": command, "EStopCause": 1, "EStopWorkerCounter": 0}
+        )
+    )
+
+
+def reset(bus: can.BusABC) -> None:
+    bus.send(P.encode("ESTOP_RESET", {"EStopReset": 1, "EStopResetCounter": 0}))
+
+
+def latched(frames) -> list[int]:
+    return [v for _, v in series(frames, "BENCH_STATUS", "FaultEStop")]
+
+
+def test_an_estop_latches_and_only_its_reset_clears_it(twin):
+    """Not a cyclic ESTOP_WORKER 0, an enable toggle or a new run's restart: ESTOP_RESET."""
+    bench = twin()
+    bus = bench.bus()
+    estop(bus, 1)
+    assert set(latched(lockstep(bus, 50))) == {1}
+    estop(bus, 0)
+    for _ in range(2):  # a restart each time, and the drive enabled through the re-arm
+        frames = lockstep(bus, 50, torque_nm=0.0)
+        assert set(latched(frames)) == {1}
+        assert {v for _, v in series(frames, "BENCH_STATUS", "BenchState")} == {3}
+    reset(bus)
+    assert set(latched(lockstep(bus, 50, torque_nm=0.0))) == {0}
+    stats = bench.stop()
+    assert (stats["estops"], stats["resets"], stats["refused_resets"]) == (1, 1, 0)
+
+
+def test_a_reset_is_refused_while_an_estop_is_still_commanded(twin):
+    bench = twin()
+    bus = bench.bus()
+    estop(bus, 1)
+    reset(bus)  # the worker (or the service) still commands the e-stop
+    assert set(latched(lockstep(bus, 50, torque_nm=0.0))) == {1}
+    stats = bench.stop()
+    assert (stats["resets"], stats["refused_resets"]) == (0, 1)
+
+
+def next_status(bus: can.BusABC) -> dict[str, float]:
+    """The next BENCH_STATUS on the bus (within ANSWER_WAIT_S)."""
+    end = time.perf_counter() + ANSWER_WAIT_S
+    while time.perf_counter() < end:
+        msg = bus.recv(0.05)
+        if msg is not None and (frame := P.decode(msg)).name == "BENCH_STATUS":
+            return frame.signals
+    raise AssertionError("no BENCH_STATUS")
+
+
+def test_in_lockstep_an_estop_is_reported_at_once_between_steps(twin):
+    """A worker that stops stepping (hung, say) does not delay the bench's e-stop status."""
+    bench = twin()
+    bus = bench.bus()
+    lockstep(bus, 20, torque_nm=0.0)
+    estop(bus, 1)
+    status = next_status(bus)
+    assert status["FaultEStop"] == 1 and status["Lockstep"] == 1
 
 
 def test_dropped_frames_leave_a_gap_in_that_frame_only(twin):

@@ -184,18 +184,40 @@ def test_launch_watch_live_and_estop_from_the_keyboard(browser: Browser, service
         screenshot(page, "live")
         with service.client("tech") as client:
             assert wait_ended(client, run_id)["status"] == "aborted"
+        reset_from_the_panel(page, f"run {run_id}")
     finally:
         context.close()
 
 
+def reset_from_the_panel(page: Page, latched_by: str) -> None:
+    """The latched e-stop shows on every page; a launch is refused; the reset takes a reason."""
+    panel = page.locator("#latched")
+    expect(panel).to_contain_text("E-stop latched — bench-1")
+    expect(panel).to_contain_text(latched_by)
+    page.goto(page.url.split("#")[0] + "#/runs")
+    expect(panel).to_be_visible()  # on every page
+    page.goto(page.url.split("#")[0] + "#/console")
+    page.get_by_role("button", name="Launch").click()
+    expect(page.locator("form.setup > .form-message")).to_contain_text("its e-stop is latched")
+    reason = page.get_by_label("Reason for resetting the e-stop of bench-1")
+    reason.fill("ok")
+    page.get_by_role("button", name="Reset e-stop").click()
+    expect(panel.locator(".form-message")).to_contain_text("at least 3 characters")
+    reason.fill("the test's e-stop: bench checked, nobody near it")
+    screenshot(page, "estop-latched")
+    page.get_by_role("button", name="Reset e-stop").click()
+    expect(panel).to_be_hidden()
+
+
 def test_a_late_joiner_sees_the_recent_e_at_once(browser: Browser, service: Service) -> None:
     """Opened 3 s into the brake, the live view draws E's past from the window message, not
-    only the E of the frames that arrive after it."""
+    only the E of the frames that arrive after it. Two stops: the run is still going however
+    long a loaded machine takes to open the page (the test aborts it)."""
+    context, page = log_in(browser, service, "tech")
     with service.client("tech") as client:
-        run_id = launch(client)
+        run_id = launch(client, plan="paper", stops=[1, 2])
         wait_until(client, run_id, lambda r: (r["progress"] or {}).get("step_kind") == "brake")
         time.sleep(3.0)
-        context, page = log_in(browser, service, "tech")
         try:
             page.goto(f"{service.url}/#/live/{run_id}")
             page.wait_for_function(
@@ -223,6 +245,7 @@ def test_estop_button_without_a_run_tells_the_bench(browser: Browser, service: S
         page.goto(f"{service.url}/#/runs")
         expect(button).to_be_visible()  # on every page
         screenshot(page, "estop-without-run")
+        reset_from_the_panel(page, "tech: bench e-stop")
     finally:
         context.close()
 

@@ -22,6 +22,7 @@ from trackbench.analysis.stops import BRAKE_COMMANDS, analyse_run
 from trackbench.bench.errors import BenchError
 from trackbench.bench.protocol import Protocol
 from trackbench.bench.twin_model import TwinModel
+from trackbench.service.estop import EStopLine
 from trackbench.worker.link import in_process_bench
 from trackbench.worker.loop import BenchLoop, LoopSettings
 from trackbench.worker.plan import parse_plan
@@ -118,6 +119,44 @@ def test_operator_estop_goes_to_the_safe_state_and_brakes_to_rest():
     assert data[-1, COLUMN["speed_rpm_left"]] < 1.0
 
 
+def test_an_estop_overrides_an_abort_under_way_and_is_recorded_with_its_source():
+    """Abort, then e-stop 10 ms later: the teardown goes on with the e-stop bit set, the
+    e-stop recorded, the outcome aborted; a later abort changes nothing."""
+    loop, chunks = lockstep_loop(SHORT)
+    orders = {"abort": None, "estop": None}
+
+    def abort_then_estop(loop):
+        t = loop.recorder.samples * 0.001
+        if loop.step_index == 1 and orders["abort"] is None:
+            loop.abort()
+            orders["abort"] = t
+        elif orders["abort"] is not None and orders["estop"] is None and t > orders["abort"] + 0.01:
+            loop.estop()
+            loop.abort()  # never replaces the e-stop
+            orders["estop"] = t
+
+    run_to_end(loop, abort_then_estop)
+    safe = [(e.cause, e.t_s) for e in loop.events if e.kind == "safe_state"]
+    assert [cause for cause, _ in safe] == ["abort", "operator"]
+    assert loop.outcome == "aborted" and loop.events[-1].cause == "operator"
+    data = np.concatenate(chunks)
+    before, after = (data[:, COLUMN["t_s"]] < safe[1][1]), (data[:, COLUMN["t_s"]] > safe[1][1])
+    assert data[after, COLUMN["pressure_cmd_mpa_left"]].min() > 0  # still braking to rest
+    assert data[before, COLUMN["speed_rpm_left"]][-1] > 1.0 > data[-1, COLUMN["speed_rpm_left"]]
+
+
+def test_an_estop_during_the_plans_end_makes_the_run_aborted():
+    loop, _ = lockstep_loop(SHORT)
+
+    def estop_after_the_end(loop):
+        if loop._safe_cause == "end" and not loop.done:
+            loop.estop()
+
+    run_to_end(loop, estop_after_the_end)
+    assert [e.cause for e in loop.events if e.kind == "safe_state"] == ["end", "operator"]
+    assert loop.outcome == "aborted"
+
+
 def test_a_critical_limit_aborts_the_run():
     loop, _ = lockstep_loop(SHORT)
     loop.alarms = AlarmMonitor((Limit("overspeed", "speed_rpm", 300.0, 400.0, 0.02, "rpm"),))
@@ -181,19 +220,27 @@ def test_a_twin_on_its_own_clock_refuses_lockstep_with_a_sentence(twin):
         BenchRun(SHORT, FAST, bench.config).collect()
 
 
-def test_realtime_and_lockstep_runs_follow_each_other_on_one_twin_after_an_estop(twin):
-    """A run ends with the twin's drives off (e-stop latched, or the watchdog tripped when its
-    worker went silent): the next run's first frames re-arm them, on either clock."""
+def test_an_estop_latches_the_bench_until_its_reset_and_runs_follow_on_either_clock(twin):
+    """A run e-stopped leaves the twin's e-stop latched: the next run refuses to start, on
+    either clock, with a sentence; after the reset frame they run (the drives re-armed after
+    the watchdog's trip at each run's end)."""
     bench = twin()
     stopped = BenchRun(SHORT, FAST, bench.config)
     time.sleep(2.0)
     stopped.estop()
     assert stopped.collect().outcome == "aborted"
     for settings in (REALTIME, FAST):
+        with pytest.raises(BenchError, match="e-stop is latched: reset it first"):
+            BenchRun(SHORT, settings, bench.config).collect()
+    line = EStopLine(bench.config)
+    assert line.reset() == ""
+    line.close()
+    # the realtime run's subject is the latch, not the watchdog: room for a host stall
+    for settings in (LoopSettings(clock="realtime", link_timeout_s=0.2), FAST):
         result = BenchRun(SHORT, settings, bench.config).collect()
         assert result.outcome == "completed", result.events
     stats = bench.stop()
-    assert stats["estops"] == 1 and stats["restarts"] == 2
+    assert stats["estops"] == 1 and stats["resets"] == 1
 
 
 def test_lost_bench_frames_put_a_realtime_loop_in_the_safe_state_within_20_ms(twin):

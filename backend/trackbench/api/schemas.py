@@ -85,6 +85,12 @@ class LimitsIn(Strict):
     limits: dict[str, LimitChange]
 
 
+class EStopResetIn(Strict):
+    reason: str = Field(
+        min_length=3, max_length=500, description="why the bench may move again (audited)"
+    )
+
+
 class VehicleIn(Strict):
     name: str = Field(pattern=NAME)
     parameters: dict[str, Any] = Field(

@@ -6,8 +6,10 @@ It was chosen on the numbers in ../shared/design/architecture.md (0.23 ms median
 ≈ 87 000 frames/s, against ≈ 25 000 for python-can-remote; the bench needs ≈ 4 000 frames/s) and
 because a real bench reached over the network through socketcand is then the same client.
 
-Like a bus, every frame one client sends reaches every other client in raw mode. The hub listens
-on a loopback address only; it refuses any other.
+Like a bus, every frame one client sends reaches every other client in raw mode. A client that
+stays in socketcand's BCM mode (no `rawmode`) may send but receives nothing: the service's
+e-stop line, kept open so that pressing never waits for a connection. The hub listens on a
+loopback address only; it refuses any other.
 """
 
 from __future__ import annotations
@@ -131,7 +133,7 @@ class Hub:
         words = line[1:-1].split()
         if not words:
             return None
-        if words[0] == "send" and client.raw:
+        if words[0] == "send":  # raw mode, or socketcand's BCM mode: one frame out
             parsed = _parse_send(line)
             if parsed is not None:
                 can_id, data = parsed

@@ -89,6 +89,8 @@ class NodeStats:
     trip_silence_s: float | None = None
     trip_own_gap_s: float | None = None
     estops: int = 0
+    resets: int = 0  # latched e-stops cleared by ESTOP_RESET
+    refused_resets: int = 0  # ESTOP_RESET while an e-stop was still active
     restarts: int = 0  # lockstep restarts on TWIN_CLOCK
 
 
@@ -116,6 +118,7 @@ class TwinNode:
         self._names = sorted((m.name for m in sent), key=lambda name: name != "BENCH_STATUS")
         self._alive = {name: self.protocol.alive_counter(name) for name in self._names}
         self._last_command_wall = 0.0
+        self.estop_latched = False  # outlives clocks, restarts and runs: only ESTOP_RESET
         self.pacer = Pacer(self.model.period_s, spin_s=0.0)
         self._start_clock()
 
@@ -140,7 +143,7 @@ class TwinNode:
         self._counters: collections.Counter[str] = collections.Counter()
         self._first_command: float | None = None
         self._last_command = 0.0
-        self._sto = False
+        self._sto = self.estop_latched
         self._estop_worker = False
         self._previous_period = 0.0
         self._frozen: dict[str, float] = {}
@@ -166,9 +169,14 @@ class TwinNode:
             self._switch_clock(frame.signals)
             return
         self._apply(frame, now)
-        if self.lockstep and frame.name == "MOTOR_CMD":
+        if not self.lockstep:
+            return
+        if frame.name == "MOTOR_CMD":
             self._last_command_wall = time.perf_counter()
             self._period(now, echo=int(frame.signals["MotorCmdCounter"]))
+        elif frame.name in ("ESTOP_WORKER", "ESTOP_RESET"):
+            self._safety(now)  # the e-stop acts and is reported now, not at the next step
+            self._send_changes(now)
 
     def _apply(self, frame: Decoded, now: float) -> None:
         s, cmd = frame.signals, self.model.commands
@@ -194,6 +202,25 @@ class TwinNode:
                 self.model.engage_flywheels(masks)
         elif frame.name == "ESTOP_WORKER":
             self._estop_worker = bool(s["EStopCommand"])
+            if self._estop_worker:
+                self._latch()
+        elif frame.name == "ESTOP_RESET" and s["EStopReset"]:
+            self._reset(now)
+
+    def _latch(self) -> None:
+        if not self.estop_latched:
+            self.estop_latched = True
+            self.stats.estops += 1
+
+    def _reset(self, now: float) -> None:
+        """ESTOP_RESET: the latch clears only once nothing commands an e-stop any more."""
+        if not self.estop_latched:
+            return
+        if self._estop_worker or self._button(now):
+            self.stats.refused_resets += 1
+            return
+        self.estop_latched = False
+        self.stats.resets += 1
 
     # -- the two clocks ---------------------------------------------------------------------
     def _switch_clock(self, s: dict[str, float]) -> None:
@@ -240,7 +267,7 @@ class TwinNode:
         return None
 
     def _estop_active(self, now: float) -> bool:
-        return self._estop_worker or self._button(now)
+        return self.estop_latched or self._estop_worker or self._button(now)
 
     def _button(self, now: float) -> bool:
         """The bench's own e-stop button (pressed by a fault only)."""
@@ -249,13 +276,13 @@ class TwinNode:
     def _safety(self, now: float) -> None:
         silent = now - self._last_command
         starved = self._first_command is not None and silent >= WATCHDOG_S - WATCHDOG_MARGIN_S
+        if self._button(now):
+            self._latch()
         estop = self._estop_active(now)
         if starved and not self._sto:
             self.stats.watchdog_trips += 1
             self.stats.trip_silence_s = silent
             self.stats.trip_own_gap_s = now - self._previous_period
-        if estop and not self._sto:
-            self.stats.estops += 1
         if starved or estop:
             self._sto = True
         if estop:
@@ -341,18 +368,29 @@ class TwinNode:
         if self.faults and self._fault("silence", now):
             return
         due = self._names if everything else self._schedule[self._tick % len(self._schedule)]
-        for name in ON_CHANGE:
-            key = self._key(name, now)
-            if key != self._last_sent.get(name):
-                self._last_sent[name] = key
-                if name not in due:
-                    due = (name, *due)
+        due = (*self._changed(now, due), *due)
         for name in due:
             answer = echo if echo is not None and name in self.answers else None
             self._emit(name, self._values(name, now), now, answer)
         while self._delayed and self._delayed[0][0] <= now:
             frame = self._delayed.popleft()[1]
             self._send(frame.name, frame.signals)
+
+    def _changed(self, now: float, due: tuple[str, ...] | list[str] = ()) -> tuple[str, ...]:
+        """The ON_CHANGE frames whose values changed since sent, and not due anyway."""
+        changed = []
+        for name in ON_CHANGE:
+            key = self._key(name, now)
+            if key != self._last_sent.get(name):
+                self._last_sent[name] = key
+                if name not in due:
+                    changed.append(name)
+        return tuple(changed)
+
+    def _send_changes(self, now: float) -> None:
+        """The ON_CHANGE frames that changed, out of the schedule (a lockstep e-stop)."""
+        for name in self._changed(now):
+            self._emit(name, self._values(name, now), now, None)
 
     def _emit(self, name: str, values: dict[str, float], now: float, echo: int | None) -> None:
         """One frame out, with its faults and its alive counter (`echo`, if it answers)."""

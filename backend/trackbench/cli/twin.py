@@ -138,6 +138,8 @@ def run_twin(args: argparse.Namespace) -> int:
                 "trip_silence_s": stats.trip_silence_s,
                 "trip_own_gap_s": stats.trip_own_gap_s,
                 "estops": stats.estops,
+                "resets": stats.resets,
+                "refused_resets": stats.refused_resets,
                 "restarts": stats.restarts,
             }
         ),

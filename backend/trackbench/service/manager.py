@@ -34,12 +34,12 @@ from trackbench.pacing import pacing_json
 from trackbench.physics.brakes import BrakeSystem
 from trackbench.physics.contract import parse_vehicle
 from trackbench.service.live import LiveHub
-from trackbench.service.monitor import BenchMonitor, send_estop
+from trackbench.service.monitor import BenchMonitor, Latch
 from trackbench.service.progress import remaining_s, step_estimates_s
 from trackbench.store.db import Store
 from trackbench.store.models import BenchRow, EventRow, Run, VehicleVersion
 from trackbench.store.queries import append_chunk
-from trackbench.worker.loop import LINK_TIMEOUT_S, Event, LoopSettings
+from trackbench.worker.loop import CONTROLLED, LINK_TIMEOUT_S, Event, LoopSettings
 from trackbench.worker.plan import Plan, Step, parse_plan
 from trackbench.worker.recorder import COLUMN
 from trackbench.worker.run import BenchRun
@@ -99,8 +99,25 @@ def stop_error(settings: LoopSettings, step: Step, rows: np.ndarray) -> dict[str
     return compare_stop(rows, 0, len(rows), reference, settings.period_s, settings.axle).e_max
 
 
+def _estop_cause(summary: dict[str, Any] | None) -> str | None:
+    """The e-stop cause a run ended with (its last safe state's, if not a controlled stop)."""
+    causes = [e.cause for e in (summary or {}).get("events", []) if e.kind == "safe_state"]
+    return causes[-1] if causes and causes[-1] not in CONTROLLED else None
+
+
 class BusyError(Exception):
     """The bench already runs another run."""
+
+
+class LatchedError(BusyError):
+    """The bench's e-stop is latched: no run until its reset."""
+
+
+def latched_sentence(name: str, bench_id: int, latch: Latch) -> str:
+    return (
+        f"bench {name}: its e-stop is latched ({latch.by}, {latch.since:%Y-%m-%d %H:%M:%S} UTC); "
+        f"reset it with a reason first: POST /api/v1/benches/{bench_id}/estop/reset"
+    )
 
 
 def brakes_with(blending: dict[str, float]) -> BrakeSystem:
@@ -218,6 +235,8 @@ class RunManager:
                 if holder is not None:
                     raise BusyError(f"bench {bench.name} is running run {holder}; abort it or wait")
                 monitor = self.monitors.get(bench.id)
+                if not dry and monitor is not None and monitor.latch is not None:
+                    raise LatchedError(latched_sentence(bench.name, bench.id, monitor.latch))
                 config = (
                     None if dry else (monitor.config if monitor else BusConfig.parse(bench.bus))
                 )
@@ -241,8 +260,10 @@ class RunManager:
         self._threads[run_id] = thread
         thread.start()
 
-    def stop(self, run_id: int, order: str) -> bool:
-        """Order a running run into its safe state (`estop` or `abort`); False if not running."""
+    def stop(self, run_id: int, order: str, by: str = "the service") -> bool:
+        """Order a running run into its safe state (`estop` or `abort`); False if not running.
+        An e-stop goes to the worker (a pipe: at once, and its run records the operator as the
+        source) and then, should the worker hang, to the bench itself."""
         active = self._active.get(run_id)
         if active is None:
             return False
@@ -250,19 +271,20 @@ class RunManager:
             active.worker.estop()
             monitor = self.monitors.get(active.bench_id) if active.bench_id else None
             if monitor is not None:
-                send_estop(monitor.config)  # and straight to the bench, should the worker hang
+                monitor.press(f"{by}: e-stop of run {run_id}")
         else:
             active.worker.abort()
         return True
 
-    def estop_bench(self, bench_id: int) -> tuple[int | None, str]:
-        """E-stop whatever runs on the bench, and tell the bench itself; (run id, problem)."""
-        run_id = self.bench_run(bench_id)
-        if run_id is not None:
-            self._active[run_id].worker.estop()
+    def estop_bench(self, bench_id: int, by: str) -> tuple[int | None, str]:
+        """E-stop the bench itself at once, then whatever runs on it; (run id, problem). Takes
+        no lock and waits for nothing: a run that ends meanwhile is simply gone."""
         monitor = self.monitors.get(bench_id)
-        problem = send_estop(monitor.config) if monitor else "the bench has no bus configured"
-        return run_id, problem
+        problem = monitor.press(f"{by}: bench e-stop") if monitor else "the bench has no bus"
+        active = next((a for a in list(self._active.values()) if a.bench_id == bench_id), None)
+        if active is not None:
+            active.worker.estop()
+        return (active.run_id if active else None), problem
 
     def shutdown(self, timeout_s: float = 30.0) -> None:
         """Abort every run and wait for its safe state and its last chunk to be stored."""
@@ -441,6 +463,9 @@ class RunManager:
                 self._threads.pop(a.run_id, None)
             monitor = self.monitors.get(a.bench_id) if a.bench_id else None
             if monitor is not None:
+                cause = _estop_cause(summary)
+                if cause is not None:
+                    monitor.latched(f"run {a.run_id} ended in an e-stop ({cause})")
                 monitor.from_run(None, seen=False, state=monitor.status.state)
                 monitor.busy.clear()
             self.live.publish(

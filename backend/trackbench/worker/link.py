@@ -28,6 +28,7 @@ from trackbench.physics.brakes import PA_PER_MPA
 
 BENCH_WAIT_S = 5.0  # how long a run waits for the bench's first frames before it gives up
 ANSWER_TIMEOUT_S = 1.0  # issue 11: a lockstep twin silent for 1 s of wall time is a lost link
+REALTIME_CLOCK = {"TwinClock": 0, "TwinPeriodUs": 1000, "TwinSeed": 0}  # period, seed unused
 
 
 @dataclass(slots=True)
@@ -48,7 +49,8 @@ class Measurements:
     disc_temp_c_left: float = 25.0
     disc_temp_c_right: float = 25.0
     bench_state: int = 0
-    estop_pressed: bool = False
+    estop_pressed: bool = False  # the bench's own button
+    estop_latched: bool = False  # the bench's e-stop latched, whoever pressed it
     safe_torque_off: bool = False
     fast_age_s: float = float("inf")  # since the older of the two fast frames arrived
 
@@ -98,8 +100,13 @@ _SIGNALS = {
     "DiscTempRight": "disc_temp_c_right",
     "BenchState": "bench_state",
     "EStopPressed": "estop_pressed",
+    "FaultEStop": "estop_latched",
     "FaultWatchdog": "safe_torque_off",
 }
+LATCHED = (
+    "the bench's e-stop is latched: reset it first, with a reason (the dashboard's bench card, or "
+    "POST /api/v1/benches/{id}/estop/reset)"
+)
 
 
 class CanLink:
@@ -137,21 +144,30 @@ class CanLink:
             self._take(frame, now)
 
     def wait_for_bench(self, timeout_s: float = BENCH_WAIT_S) -> None:
-        """Before the first period: both fast measurement frames must be arriving."""
+        """Before the first period: the fast measurement frames arriving, and the bench's
+        status saying its e-stop is not latched (a run never clears it). A twin left in
+        lockstep by a worker that went away returns to its own clock (a real bench ignores
+        TWIN_CLOCK)."""
+        self.client.send("TWIN_CLOCK", REALTIME_CLOCK)
         end = time.perf_counter() + timeout_s
+        wanted = ("MEAS_FAST_LEFT", "MEAS_FAST_RIGHT", "BENCH_STATUS")
         while time.perf_counter() < end:
             self._drain(time.perf_counter())
-            if all(name in self.client.seen for name in ("MEAS_FAST_LEFT", "MEAS_FAST_RIGHT")):
+            if all(name in self.client.seen for name in wanted):
+                self._refuse_latched()
                 return
             time.sleep(0.001)
         raise BenchError(f"no bench on the bus: no measurement frames within {timeout_s:g} s")
 
+    def _refuse_latched(self) -> None:
+        if self.measurements.estop_latched:
+            raise BenchError(LATCHED)
+
     def _rearm(self) -> None:
-        """First frames of a run: clear an e-stop latched by an earlier run or the service, and
-        send the drives disabled: a drive leaves safe torque off only after it has seen enable
-        go low (the previous run's end tripped the bench's watchdog when its worker went
-        silent). In the first period, so that the commands that follow keep the watchdog fed."""
-        self.client.send("ESTOP_WORKER", {"EStopCommand": 0, "EStopCause": 0})
+        """First frame of a run: the drives disabled: a drive leaves safe torque off only after
+        it has seen enable go low (the previous run's end tripped the bench's watchdog when its
+        worker went silent). In the first period, so that the commands that follow keep the
+        watchdog fed. A latched e-stop is not a drive's trip: only ESTOP_RESET clears it."""
         self.client.send(
             "MOTOR_CMD", {"MotorTorqueCmdLeft": 0.0, "MotorTorqueCmdRight": 0.0, "MotorEnable": 0}
         )
@@ -247,6 +263,7 @@ class LockstepLink(CanLink):
                 self._take(frame, 0.0)
                 self._awaiting, self._sent_at = 0, time.perf_counter()
                 if self._wait_answer(0.0, end):
+                    self._refuse_latched()
                     return
                 break
         raise BenchError(
@@ -288,7 +305,7 @@ class LockstepLink(CanLink):
 
     def close(self) -> None:
         """The twin back to its own clock at once (it would go by itself after 1 s)."""
-        self.client.send("TWIN_CLOCK", {"TwinClock": 0, "TwinPeriodUs": 1000, "TwinSeed": 0})
+        self.client.send("TWIN_CLOCK", REALTIME_CLOCK)
 
 
 def in_process_bench(period_s: float, seed: int, model: TwinModel) -> tuple[LockstepLink, TwinNode]:

@@ -175,11 +175,14 @@ class BenchLoop:
     # -- control from outside (the API, signals) ----------------------------------------------
     def estop(self, cause: str = "operator", detail: str = "e-stop from the operator") -> None:
         """An e-stop from outside the bench: honoured at the next period, whatever the loop is
-        doing. `service_lost` is the worker's parent (the API) gone."""
-        self._operator_stop = self._operator_stop or (cause, detail)
+        doing, and over an abort ordered before it. `service_lost` is the worker's parent (the
+        API) gone."""
+        if self._operator_stop is None or self._operator_stop[0] in CONTROLLED:
+            self._operator_stop = (cause, detail)
 
     def abort(self, detail: str = "aborted by the operator") -> None:
-        """A controlled stop: the same teardown as an e-stop, without the e-stop bit."""
+        """A controlled stop: the same teardown as an e-stop, without the e-stop bit; it never
+        replaces an e-stop."""
         self._operator_stop = self._operator_stop or ("abort", detail)
 
     # -- the loop body --------------------------------------------------------------------------
@@ -236,13 +239,21 @@ class BenchLoop:
             if sensor.check(t, getattr(m, name), turning if is_speed else braking):
                 self._stuck_names.add(name)
                 self._go_safe(t, "sensor_stuck", f"{name} has not changed for 50 ms")
+        if self._operator_stop is not None:  # before the bench reports the latch it causes
+            self._go_safe(t, *self._operator_stop)
         if m.estop_pressed:
             self._go_safe(t, "bench_estop", "the bench's e-stop button")
-        if self._operator_stop is not None:
-            self._go_safe(t, *self._operator_stop)
+        elif m.estop_latched:
+            self._go_safe(t, "bench_estop", "the bench reports its e-stop latched")
 
     def _go_safe(self, t: float, cause: str, detail: str, value: float | None = None) -> None:
+        """Into the safe state for `cause`; an e-stop cause also overrides a controlled
+        teardown (abort, the plan's end) already under way, and is recorded."""
         if self._safe_since is not None:
+            if self._safe_cause in CONTROLLED and cause not in CONTROLLED:
+                self._safe_cause = cause
+                self.events.append(Event(t, "safe_state", cause, detail, value))
+                self.outcome = "aborted"
             return
         self._safe_since, self._safe_cause = t, cause
         self.events.append(Event(t, "safe_state", cause, detail, value))

@@ -78,15 +78,14 @@ def execute(
     chunk_samples: int = CHUNK_SAMPLES,
 ) -> tuple[BenchLoop, PacingReport | None]:
     """Run the loop to its end (always through the safe state); chunks go to `sink` with the
-    loop; orders from `control` (a pipe end) are listened to in a thread.
+    loop; orders from `control` (a pipe end) are taken before every period (a listening
+    thread would wait for the interpreter lock, up to its 5 ms switch interval).
 
     The loop's time is period k·T unless a realtime `Pacer` gives it the wall clock's: in
     lockstep (a StepPacer) and unpaced (None: the dry run) time is the periods stepped.
     """
     recorder = Recorder(lambda chunk: sink(chunk, loop), chunk_samples)
     loop = BenchLoop(plan, link, recorder, settings)
-    if control is not None:
-        threading.Thread(target=_listen, args=(control, loop), daemon=True).start()
     budget = _loop_budget_s(plan)
     wall_clock = pacer is not None and not isinstance(pacer, StepPacer)
     # SIGTERM / Ctrl-C are an operator's e-stop: the loop ends through its safe state
@@ -103,6 +102,8 @@ def execute(
             now = wall if wall_clock else k * settings.period_s
             if (now - start if wall_clock else now) > budget:
                 loop.estop()
+            if control is not None:
+                _take_orders(control, loop)
             loop.period(now)
             k += 1
     finally:
@@ -115,11 +116,11 @@ def execute(
     return loop, (pacer.report() if pacer else None)
 
 
-def pacer_for(settings: LoopSettings) -> Pacer:
+def pacer_for(settings: LoopSettings, scheduling: str) -> Pacer:
     """The run's clock: lockstep periods at its pace, or a real bench's deadlines."""
     if settings.clock == "lockstep":
-        return StepPacer(settings.period_s, settings.pace, SPIN_S)
-    return Pacer(settings.period_s, SPIN_S)
+        return StepPacer(settings.period_s, settings.pace, SPIN_S, scheduling)
+    return Pacer(settings.period_s, SPIN_S, scheduling)
 
 
 _SIGNALS = (signal.SIGTERM, signal.SIGINT)
@@ -173,18 +174,18 @@ def _summary(loop: BenchLoop, pacing: PacingReport | None) -> dict[str, Any]:
     }
 
 
-def _listen(control: Connection, loop: BenchLoop) -> None:
-    """The parent's orders (`estop`, `abort`); the pipe closing means the parent died."""
-    while True:
-        try:
+def _take_orders(control: Connection, loop: BenchLoop) -> None:
+    """The parent's orders (`estop`, `abort`) that have come; the pipe closing means the
+    parent died."""
+    try:
+        while control.poll():
             order = control.recv()
-        except (EOFError, OSError):
-            loop.estop("service_lost", "the service that started this run is gone")
-            return
-        if order == "abort":
-            loop.abort()
-        else:
-            loop.estop()
+            if order == "abort":
+                loop.abort()
+            else:
+                loop.estop()
+    except (EOFError, OSError):
+        loop.estop("service_lost", "the service that started this run is gone")
 
 
 def _streamer(out: Any) -> Callable[[Chunk, BenchLoop], None]:
@@ -234,7 +235,8 @@ def _work(job: _Job, out: Any, control: Connection) -> None:
         )
         out.put(("done", _summary(loop, pacing)))
         return
-    prefer_realtime(WORKER_PRIORITY)
+    # the loop above the service (its live stream included), the hub and the twin
+    scheduling = prefer_realtime(WORKER_PRIORITY)
     try:
         bus = open_bus(config)
     except BenchError as exc:
@@ -249,6 +251,8 @@ def _work(job: _Job, out: Any, control: Connection) -> None:
         try:
             link.wait_for_bench()
         except BenchError as exc:
+            with contextlib.suppress(BenchError):
+                link.close()  # a twin restarted into lockstep goes back to its own clock
             out.put(("error", str(exc)))
             return
         loop, pacing = execute(
@@ -256,7 +260,7 @@ def _work(job: _Job, out: Any, control: Connection) -> None:
             link,
             settings,
             _streamer(out),
-            pacer=pacer_for(settings),
+            pacer=pacer_for(settings, scheduling),
             control=control,
             chunk_samples=chunk_samples,
         )

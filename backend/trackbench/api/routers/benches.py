@@ -1,17 +1,18 @@
-"""Benches: status (connection, heartbeat, current run, alarms), limits, the bench e-stop."""
+"""Benches: status (connection, heartbeat, current run, alarms, a latched e-stop), limits, the
+bench e-stop and its reset."""
 
 from __future__ import annotations
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Depends, Request
+from fastapi import APIRouter, Depends, HTTPException, Request
 from sqlalchemy import select
 
 from trackbench.api import auth
 from trackbench.api.auth import Principal
 from trackbench.api.deps import Id, audit, manager, not_found, store
 from trackbench.api.errors import unprocessable
-from trackbench.api.schemas import LimitsIn, StopOrder
+from trackbench.api.schemas import EStopResetIn, LimitsIn, StopOrder
 from trackbench.loadsim.plant import Bench
 from trackbench.physics.parameters import ParameterError
 from trackbench.service.manager import RunManager
@@ -25,6 +26,7 @@ ManagerDep = Annotated[RunManager, Depends(manager)]
 Reader = Annotated[Principal, auth.require("read")]
 Anyone = Annotated[Principal, Depends(auth.principal)]
 Admin = Annotated[Principal, auth.require("admin")]
+Launcher = Annotated[Principal, auth.require("launch")]
 
 
 def _limits(bench: BenchRow) -> list[dict[str, Any]]:
@@ -49,6 +51,8 @@ def _bench_json(request: Request, bench: BenchRow, runs: RunManager) -> dict[str
     active = runs.active(status["current_run_id"]) if status["current_run_id"] else None
     alarms = [e for e in active.events if e.kind == "alarm"][-20:] if active else []
     status["alarms"] = [{"t_s": e.t_s, "cause": e.cause, "detail": e.detail} for e in alarms]
+    latch = monitor.latch if monitor else None
+    status["estop"] = latch.as_json() if latch else {"latched": False}
     return {
         "id": bench.id,
         "name": bench.name,
@@ -110,9 +114,48 @@ def estop(bench_id: Id, who: Anyone, db: StoreDep, runs: ManagerDep) -> StopOrde
     with db.session() as s:
         if s.get(BenchRow, bench_id) is None:
             raise not_found("bench", bench_id)
-    run_id, problem = runs.estop_bench(bench_id)
+    run_id, problem = runs.estop_bench(bench_id, who.username)
     audit(db, who.username, "estop", f"bench {bench_id}", run_id=run_id, problem=problem)
     detail = problem or "e-stop sent to the bench" + (f"; run {run_id} stopping" if run_id else "")
     return StopOrder(
         run_id=run_id, status="estop" if not problem else "estop_unconfirmed", detail=detail
     )
+
+
+@router.post("/{bench_id}/estop/reset")
+def estop_reset(
+    bench_id: Id,
+    body: EStopResetIn,
+    request: Request,
+    who: Launcher,
+    db: StoreDep,
+    runs: ManagerDep,
+) -> dict[str, Any]:
+    """Clear the bench's latched e-stop: the only way out of it. Refused (409) while a run is
+    still on the bench or the bench keeps its latch (its own button still pressed); the reset
+    and its reason are audited either way."""
+    with db.session() as s:
+        row = s.get(BenchRow, bench_id)
+    if row is None:
+        raise not_found("bench", bench_id)
+    monitor = request.app.state.monitors.get(bench_id)
+    latch = monitor.latch if monitor else None
+    holder = runs.bench_run(bench_id)
+    if holder is not None:
+        problem = f"run {holder} is still on the bench; reset its e-stop once the run has ended"
+    elif monitor is None:
+        problem = "the bench has no bus configured"
+    else:
+        problem = monitor.reset()
+    audit(
+        db,
+        who.username,
+        "estop_reset",
+        f"bench {bench_id}",
+        reason=body.reason,
+        latched_by=latch.by if latch else None,
+        refused=problem or None,
+    )
+    if problem:
+        raise HTTPException(409, f"not reset: {problem}")
+    return _bench_json(request, row, runs)

@@ -288,7 +288,7 @@ def dry_run(run_id: Id, who: Launcher, db: StoreDep, runs: ManagerDep) -> RunOut
 def _stop(run_id: Id, order: str, who: Principal, db: Store, runs: RunManager) -> StopOrder:
     with db.session() as s:
         status = _get(s, run_id).status
-    stopping = runs.stop(run_id, order)
+    stopping = runs.stop(run_id, order, who.username)
     audit(db, who.username, order, f"run {run_id}", running=stopping)
     detail = "safe state ordered" if stopping else f"the run is {status}: nothing to stop"
     return StopOrder(run_id=run_id, status="stopping" if stopping else status, detail=detail)

@@ -1,0 +1,79 @@
+// A bench's latched e-stop, on every page while logged in: what latched it and since when, and
+// for those who may launch the only way out, a reset with its reason (POST
+// /benches/{id}/estop/reset, audited). The bench itself confirms the reset: the panel goes only
+// when the bench's status says so.
+
+import { api } from "./api.js";
+import { pollNow, subscribe } from "./benches.js";
+import { h, replace } from "./dom.js";
+import { dateTime } from "./format.js";
+
+let mayReset = false;
+const drafts = new Map(); // bench id → the reason being typed, kept across polls
+
+function resetForm(bench) {
+  const reason = h("input", {
+    name: "reason",
+    required: true,
+    minlength: 3,
+    maxlength: 500,
+    value: drafts.get(bench.id) || "",
+    "aria-label": `Reason for resetting the e-stop of ${bench.name}`,
+    placeholder: "why the bench may move again",
+    oninput: (event) => drafts.set(bench.id, event.target.value),
+  });
+  const message = h("span", { class: "form-message", role: "alert" });
+  const button = h("button", { type: "submit", class: "primary" }, "Reset e-stop");
+  return h(
+    "form",
+    {
+      class: "latch-reset",
+      novalidate: true, // the server's sentence, beside the field, as everywhere
+      onsubmit: async (event) => {
+        event.preventDefault();
+        button.disabled = true;
+        message.textContent = "";
+        try {
+          await api(`/benches/${bench.id}/estop/reset`, { method: "POST", body: { reason: reason.value } });
+          drafts.delete(bench.id);
+          message.textContent = "Reset: the bench confirms it.";
+          button.blur(); // the panel may redraw now, without this bench
+          pollNow();
+        } catch (error) {
+          message.textContent = error.message;
+        } finally {
+          button.disabled = false;
+        }
+      },
+    },
+    reason,
+    button,
+    message,
+  );
+}
+
+function show(benches) {
+  const panel = document.getElementById("latched");
+  const latched = benches.filter((b) => b.status.estop && b.status.estop.latched);
+  const focused = panel.contains(document.activeElement); // never redraw under the typing hand
+  if (!focused) {
+    replace(panel, latched.map((bench) =>
+      h("div", { class: "latch", dataset: { bench: bench.id } },
+        h("strong", null, `E-stop latched — ${bench.name}`),
+        ` ${bench.status.estop.by}, since ${dateTime(bench.status.estop.since)}. No run starts until it is reset.`,
+        mayReset ? resetForm(bench) : h("span", { class: "muted" }, " A technician or an admin may reset it."))));
+  }
+  panel.hidden = latched.length === 0;
+}
+
+/** Show latched e-stops for this user (`rights`: may they reset?); returns the unsubscribe. */
+export function watchLatches(rights) {
+  mayReset = rights.includes("launch");
+  return subscribe(show);
+}
+
+export function hideLatches() {
+  const panel = document.getElementById("latched");
+  replace(panel);
+  panel.hidden = true;
+}
