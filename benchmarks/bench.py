@@ -22,9 +22,9 @@ from trackbench.analysis.stops import analyse_run, simulated_reference
 from trackbench.bench.bus import open_bus
 from trackbench.bench.embedded import embedded_twin
 from trackbench.bench.protocol import Protocol
+from trackbench.contracts.channels import BENCH_COLUMNS, COLUMN
 from trackbench.worker.loop import LoopSettings
 from trackbench.worker.plan import paper_plan, parse_plan
-from trackbench.worker.recorder import BENCH_COLUMNS, COLUMN
 from trackbench.worker.run import BenchRun, RunResult, dry_run
 
 STALL_S = 0.005  # five periods without a sample: the process was not run (docs/bench.md)

@@ -13,10 +13,10 @@ import numpy as np
 from sqlalchemy import insert
 
 from benchmarks.report import Figure
+from trackbench.contracts.channels import CHANNELS, COLUMN
 from trackbench.store.db import Store, sqlite_url, upgrade
 from trackbench.store.models import BenchRow, Run, VehicleVersion
 from trackbench.store.queries import append_chunk, list_runs
-from trackbench.worker.recorder import CHANNELS, COLUMN
 
 RATE_HZ = 1000  # the loop's rate: what one live run produces
 CHUNK = 1000

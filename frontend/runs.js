@@ -40,7 +40,7 @@ function filterForm(query, benches) {
     filterField("Until", "until", h("input", { id: "filter-until", name: "until", type: "date", value: get("until") })),
     filterField("Bench", "bench_id", choice("bench_id", benches.map((b) => [b.id, b.name]), get("bench_id"))),
     filterField("Road", "road", choice("road", ROADS.map((r) => [r, r]), get("road"))),
-    filterField("Verdict", "verdict", choice("verdict", [["pass", "pass"], ["fail", "fail"]], get("verdict"))),
+    filterField("Verdict", "verdict", choice("verdict", [["pass", "pass"], ["fail", "fail"], ["incomplete", "incomplete"], ["no verdict", "no verdict"]], get("verdict"))),
     filterField("Operator", "operator", h("input", { id: "filter-operator", name: "operator", value: get("operator"), maxlength: 64 })),
     filterField("Status", "status", choice("status", STATUSES.map((s) => [s, s]), get("status"))),
     filterField("Kind", "kind", choice("kind", [["bench", "bench"], ["dry_run", "dry run"]], get("kind"))),

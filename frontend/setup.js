@@ -129,7 +129,6 @@ export function setupForm({ benches, vehicles, plans, roads }) {
       selectField({ label: "Load-simulation controller", loc: "variant", name: "variant",
         options: [["a", "a"], ["b", "b"], ["c", "c"], ["d", "d (the paper's)"]], value: "d" }),
       numberField({ label: "Control period", loc: "period_s", name: "period_s", value: 0.001, unit: "s", range: [0.0001, 0.01], step: 0.0001 }),
-      numberField({ label: "Bench-link timeout", loc: "link_timeout_s", name: "link_timeout_s", value: 0.02, unit: "s", range: [0.0002, 1], step: 0.001 }),
     ),
     clockFields(benches[0]),
     h("fieldset", { class: "row", dataset: { loc: "blending" } },
@@ -164,7 +163,6 @@ export function setupForm({ benches, vehicles, plans, roads }) {
       vehicle_id: Number(form.querySelector('[name="vehicle_id"]').value),
       variant: form.querySelector('[name="variant"]').value,
       period_s: numberOf(form, "period_s"),
-      link_timeout_s: numberOf(form, "link_timeout_s"),
       blending: {
         retarder_only_above_rpm: numberOf(form, "retarder_only_above_rpm"),
         mechanical_only_below_rpm: numberOf(form, "mechanical_only_below_rpm"),

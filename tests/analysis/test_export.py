@@ -11,7 +11,7 @@ from numpy.testing import assert_array_equal
 
 from trackbench.analysis.export import read_mdf4_metadata, to_csv, to_mdf4, unit_of
 from trackbench.analysis.record import RunRecord, raw_sha256
-from trackbench.worker.recorder import CHANNELS, COLUMN
+from trackbench.contracts.channels import CHANNELS, COLUMN
 
 
 def awkward_samples(n: int = 3000) -> np.ndarray:

@@ -13,7 +13,7 @@ from plotly.offline import get_plotlyjs
 from trackbench.analysis.record import RunRecord, raw_sha256
 from trackbench.analysis.report import PLOT_POINTS, report_html, report_json, verdict
 from trackbench.analysis.stops import TABLE3
-from trackbench.worker.recorder import CHANNELS, COLUMN
+from trackbench.contracts.channels import CHANNELS, COLUMN
 
 HOSTILE = "</script><script>alert('x')</script> & <b>"
 VOID = {"meta", "br", "hr", "img", "input", "link", "col", "wbr"}

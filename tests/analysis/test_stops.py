@@ -20,8 +20,8 @@ from trackbench.analysis.stops import (
     compare_stop,
     read_at,
 )
+from trackbench.contracts.channels import CHANNELS, COLUMN
 from trackbench.physics import TABLE2_ROADS
-from trackbench.worker.recorder import CHANNELS, COLUMN
 
 PERIOD_S = 0.001
 N = 6000

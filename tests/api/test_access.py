@@ -7,7 +7,7 @@ import pytest
 
 from tests.api.helpers import FIRST_STOP, create
 from trackbench.analysis.stops import ACCEPTANCE_LIMIT, CHANNELS, TABLE3, VERDICT_CHANNELS
-from trackbench.worker.recorder import CHANNELS as RECORDED
+from trackbench.contracts.channels import CHANNELS as RECORDED
 
 API = "/api/v1"
 

@@ -14,7 +14,7 @@ from websockets.sync.client import connect
 from tests.api.helpers import FIRST_STOP, create, launch, wait_end, wait_until
 from trackbench.analysis.export import read_mdf4_metadata
 from trackbench.analysis.record import raw_sha256
-from trackbench.worker.recorder import CHANNELS, COLUMN
+from trackbench.contracts.channels import CHANNELS, COLUMN
 
 
 def _live(service, token, run_id, frames_wanted=None):

@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from trackbench.contracts.channels import CHANNELS
 from trackbench.store.db import Store, sqlite_url, upgrade
 from trackbench.store.models import BenchRow, Run, VehicleVersion
-from trackbench.worker.recorder import CHANNELS
 
 
 @pytest.fixture

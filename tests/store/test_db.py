@@ -73,7 +73,7 @@ import os, sys
 import numpy as np
 from trackbench.store.db import Store
 from trackbench.store.queries import append_chunk
-from trackbench.worker.recorder import CHANNELS
+from trackbench.contracts.channels import CHANNELS
 store = Store(sys.argv[1])
 rows = np.zeros((100, len(CHANNELS)))
 rows[:, 0] = 1.0 + 0.01 * np.arange(100)

@@ -8,10 +8,10 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from tests.store.conftest import chunk, new_run
+from trackbench.contracts.channels import CHANNELS
 from trackbench.store.models import Run
 from trackbench.store.queries import append_chunk
-from trackbench.store.samples import decode, encode, read_samples
-from trackbench.worker.recorder import CHANNELS
+from trackbench.store.samples import decode, encode, read_rows, read_samples
 
 SPECIAL = np.array([np.nan, -np.nan, np.inf, -np.inf, 0.0, -0.0, 5e-324, np.finfo(float).max])
 
@@ -83,3 +83,17 @@ def test_append_chunk_counts_the_samples_on_the_run(store, bench_ids):
         assert run.samples == 1250  # the loaded object follows the UPDATE
     with store.session() as session:
         assert session.get(Run, run_id).samples == 1250
+
+
+def test_rows_by_their_place_in_the_record_come_from_the_chunks_that_hold_them(store, bench_ids):
+    """Chunks of 7, 5 and 9 samples: any slice reads back as the same slice of all of them."""
+    rng = np.random.default_rng(1)
+    blocks = [rng.normal(size=(n, len(CHANNELS))) for n in (7, 5, 9)]
+    run_id = new_run(store, bench_ids[0])
+    with store.session() as s:
+        for seq, block in enumerate(blocks):
+            append_chunk(s, run_id, seq, block)
+    everything = np.concatenate(blocks)
+    with store.session() as s:
+        for first, last in ((0, 21), (3, 9), (7, 12), (12, 21), (20, 21), (21, 30)):
+            np.testing.assert_array_equal(read_rows(s, run_id, first, last), everything[first:last])

@@ -6,7 +6,8 @@ import json
 
 import pytest
 
-from trackbench.worker.plan import PlanError, load_plan, paper_plan, parse_plan
+from trackbench.contracts.plans import PlanError
+from trackbench.worker.plan import load_plan, paper_plan, parse_plan
 
 
 def test_paper_plan_is_section_5_3():

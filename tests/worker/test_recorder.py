@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from trackbench.worker.recorder import CHANNELS, Recorder
+from trackbench.contracts.channels import CHANNELS
+from trackbench.worker.recorder import Recorder
 
 
 def test_samples_come_out_in_chunks_and_the_rest_on_flush():

@@ -16,7 +16,7 @@ import numpy as np
 from asammdf import MDF, Signal
 
 from trackbench.analysis.record import RunRecord, raw_sha256
-from trackbench.worker.recorder import CHANNELS
+from trackbench.contracts.channels import CHANNELS
 
 #: The unit token in a channel name (recorder.CHANNELS) and the unit it stands for.
 UNITS = {

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from trackbench.worker.recorder import BENCH_COLUMNS, CHANNELS
+from trackbench.contracts.channels import BENCH_COLUMNS, CHANNELS
 
 
 @dataclass(frozen=True, eq=False)  # eq=False: an ndarray field has no truth-valued ==

@@ -20,13 +20,13 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from trackbench.contracts.plans import STANDSTILL_RPM
 from trackbench.loadsim.coupled import CoupledVehicle, Turning
 from trackbench.loadsim.target import VehicleWheel, WheelTarget
 from trackbench.physics import brakes as brk
 from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S
 from trackbench.physics.parameters import Road
 from trackbench.worker.loop import LoopSettings
-from trackbench.worker.plan import STANDSTILL_RPM
 
 Array = npt.NDArray[np.float64]
 MAX_STOP_S = 120.0

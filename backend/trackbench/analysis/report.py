@@ -20,7 +20,8 @@ from trackbench.analysis.decimate import minmax
 from trackbench.analysis.export import unit_of
 from trackbench.analysis.record import RunRecord, bench_sha256, raw_sha256
 from trackbench.analysis.stops import ACCEPTANCE_LIMIT, CHANNELS, TABLE3, VERDICT_CHANNELS
-from trackbench.worker.recorder import COLUMN
+from trackbench.contracts.channels import COLUMN
+from trackbench.contracts.verdict import run_verdict
 
 PLOT_POINTS = 2000  # per figure: enough for a page width, little enough for a browser
 LABELS = {
@@ -69,14 +70,8 @@ th { background: #eee; }
 
 
 def verdict(record: RunRecord) -> str:
-    """fail if a stop failed; incomplete if the run did not complete; pass if every stop passed;
-    "no verdict" when a completed run compared no stop."""
-    stops = [result.get("verdict") for result in record.results]
-    if any(v != "pass" for v in stops):
-        return "fail"
-    if record.status != "completed":
-        return "incomplete"
-    return "pass" if stops else "no verdict"
+    """The run's verdict by the one rule (contracts/verdict.py)."""
+    return run_verdict(record.status, [result.get("verdict") for result in record.results])
 
 
 def report_json(record: RunRecord) -> dict[str, Any]:

@@ -18,8 +18,9 @@ import numpy as np
 
 from trackbench.analysis.error import lowpass, relative_error
 from trackbench.analysis.reference import ReferenceStop, reference_stop
-from trackbench.worker.loop import LoopSettings, StopWindow
-from trackbench.worker.recorder import COLUMN
+from trackbench.contracts.channels import COLUMN
+from trackbench.contracts.plans import StopWindow
+from trackbench.worker.loop import LoopSettings
 
 ACCEPTANCE_LIMIT = 0.05  # physics.md §5: E_max < 5 % per channel
 CHANNELS = ("left_torque", "right_torque", "speed", "chamber_torque")

@@ -26,6 +26,7 @@ from trackbench.bench.bus import BusConfig
 from trackbench.bench.embedded import embedded_twin
 from trackbench.service.bootstrap import ensure_admin, ensure_catalog
 from trackbench.service.live import LiveHub
+from trackbench.service.live_error import LiveErrorPool
 from trackbench.service.manager import RunManager
 from trackbench.service.monitor import BenchMonitor
 from trackbench.store.db import Store, upgrade
@@ -61,7 +62,14 @@ def create_app(
             stack.callback(monitor.stop)
             live_hub = LiveHub()
             live_hub.bind(asyncio.get_running_loop())
-            manager = RunManager(store, live_hub, {bench_id: monitor})
+            manager = RunManager(
+                store,
+                live_hub,
+                {bench_id: monitor},
+                LiveErrorPool(),
+                settings.data_dir,
+                settings.caps,
+            )
             app.state.store, app.state.live, app.state.manager = store, live_hub, manager
             app.state.monitors = {bench_id: monitor}
             if on_ready is not None:

@@ -10,6 +10,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from trackbench.loadsim.plant import Motor
 from trackbench.physics.brakes import RPM_PER_RAD_S, BrakeSystem
+from trackbench.worker.loop import LINK_TIMEOUT_RANGE_S
 
 ID_MAX = 2**63 - 1  # SQLite's INTEGER
 Role = Literal["technician", "manager", "admin"]
@@ -82,7 +83,16 @@ class LimitChange(Strict):
 
 
 class LimitsIn(Strict):
-    limits: dict[str, LimitChange]
+    """The bench's safety settings: its limits within their ratings, its link timeout."""
+
+    limits: dict[str, LimitChange] = Field(default_factory=dict)
+    link_timeout_s: float | None = Field(
+        None,
+        ge=LINK_TIMEOUT_RANGE_S[0],
+        le=LINK_TIMEOUT_RANGE_S[1],
+        description="no bench frame this long: the loop's safe state (the drive's own "
+        "watchdog, 50 ms, bounds it)",
+    )
 
 
 class EStopResetIn(Strict):
@@ -155,9 +165,6 @@ class RunIn(Strict):
     )
     variant: Literal["a", "b", "c", "d"] = "d"
     period_s: float = Field(0.001, ge=1e-4, le=1e-2)
-    link_timeout_s: float = Field(
-        0.02, ge=2e-4, le=1.0, description="bench frames missing this long: safe state"
-    )
     blending: BlendingIn = Field(
         default_factory=BlendingIn, description="retarder / mechanical brake by wheel speed"
     )

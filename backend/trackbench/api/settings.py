@@ -13,6 +13,8 @@ from typing import Literal
 from pydantic import Field, SecretStr, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
+from trackbench.service.admission import Caps
+
 MIN_PASSWORD_LENGTH = 12  # assumption: NIST SP 800-63B asks at least 8; a shared lab account more
 
 
@@ -33,6 +35,14 @@ class Settings(BaseSettings):
     )
     session_hours: float = Field(12.0, gt=0, le=24 * 30)  # one lab shift, assumption
     cookie_secure: bool = False
+    # issue 12: what one request may make the service do (service.admission.Caps)
+    max_plan_s: float = Field(Caps.plan_s, gt=0, le=7 * 86400, description="a plan's time")
+    max_plan_steps: int = Field(Caps.plan_steps, ge=1, le=10_000)
+    max_dry_runs: int = Field(Caps.dry_runs, ge=1, le=16, description="at a time, in all")
+
+    @property
+    def caps(self) -> Caps:
+        return Caps(self.max_plan_s, self.max_plan_steps, self.max_dry_runs)
 
     @model_validator(mode="after")
     def _safe(self) -> Settings:

@@ -19,10 +19,11 @@ from trackbench.bench.bus import BusConfig
 from trackbench.bench.embedded import embedded_twin
 from trackbench.bench.errors import BenchError, BusConfigError
 from trackbench.cli.errors import UsageError
+from trackbench.contracts.plans import Plan, PlanError
 from trackbench.pacing import pacing_json
 from trackbench.physics.parameters import ParameterError
 from trackbench.worker.loop import CLOCKS, PACES, LoopSettings
-from trackbench.worker.plan import Plan, PlanError, load_plan, select_stops
+from trackbench.worker.plan import load_plan, select_stops
 from trackbench.worker.run import BenchRun, RunResult, dry_run
 
 EXIT_ABORTED = 1

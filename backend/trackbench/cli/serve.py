@@ -20,6 +20,7 @@ from pydantic import ValidationError
 from trackbench.api.app import create_app
 from trackbench.api.settings import Settings
 from trackbench.cli.errors import UsageError
+from trackbench.store.lock import DataDirBusyError, DataDirLock
 
 
 def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
@@ -68,6 +69,13 @@ def _announce(settings: Settings) -> Callable[[FastAPI], None]:
 
 def run_serve(args: argparse.Namespace) -> int:
     settings = settings_from(args)
-    app = create_app(settings, _announce(settings))
-    uvicorn.run(app, host=settings.host, port=settings.port, log_level="warning")
+    try:  # one service per data directory: held until this process ends
+        lock = DataDirLock(settings.data_dir).acquire()
+    except DataDirBusyError as exc:
+        raise UsageError(str(exc)) from None
+    try:
+        app = create_app(settings, _announce(settings))
+        uvicorn.run(app, host=settings.host, port=settings.port, log_level="warning")
+    finally:
+        lock.release()
     return 0

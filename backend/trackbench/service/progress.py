@@ -9,14 +9,15 @@ down to the tolerance; then the settle time. Wait: its duration.
 
 from __future__ import annotations
 
+import functools
 import math
 
+from trackbench.contracts.plans import Plan, Step
 from trackbench.loadsim.plant import Bench
 from trackbench.physics.brakes import RPM_PER_RAD_S, BrakeSystem
 from trackbench.physics.parameters import ParameterError, Road, Vehicle
 from trackbench.physics.simulation import PressureProfile, simulate_stop
 from trackbench.worker.loop import SPEED_LOOP_BANDWIDTH_RAD_S
-from trackbench.worker.plan import Plan, Step
 
 
 def step_estimates_s(
@@ -48,6 +49,7 @@ def _spin_up_s(bench: Bench, from_rpm: float, step: Step) -> float:
     return saturated_s + decay_s + step.settle_s
 
 
+@functools.lru_cache(maxsize=256)  # ≈ 65 ms a stop; a plan repeats its stops
 def _stop_s(
     vehicle: Vehicle, brakes: BrakeSystem, road: Road, pressure: float, rpm: float
 ) -> float:

@@ -57,7 +57,7 @@ class Base(DeclarativeBase):
 
 
 ROLES = ("technician", "manager", "admin")
-RUN_STATUSES = ("created", "running", "completed", "aborted", "failed", "interrupted")
+RUN_STATUSES = ("created", "starting", "running", "completed", "aborted", "failed", "interrupted")
 RUN_KINDS = ("bench", "dry_run")
 
 
@@ -119,6 +119,8 @@ class BenchRow(Base):
     axle: Mapped[str] = mapped_column(String(16), default="rigid")
     # the digital twin (lockstep or realtime clock) rather than hardware (realtime only)
     twin: Mapped[bool] = mapped_column(Boolean, default=False)
+    # no bench frame this long: the loop's safe state (a safety setting: admin only, in range)
+    link_timeout_s: Mapped[float] = mapped_column(Float, default=0.02)
     limits: Mapped[dict[str, Any]] = mapped_column(JSON, default=dict)  # overrides by limit name
     created_at: Mapped[datetime] = mapped_column(UtcDateTime, default=utcnow)
 
@@ -174,7 +176,7 @@ class Run(Base):
     step_index: Mapped[int] = mapped_column(Integer, default=-1)  # the step running (0-based)
     steps_total: Mapped[int] = mapped_column(Integer, default=0)
     samples: Mapped[int] = mapped_column(Integer, default=0)
-    verdict: Mapped[str | None] = mapped_column(String(8))  # pass / fail once analysed
+    verdict: Mapped[str | None] = mapped_column(String(16))  # contracts/verdict.py, once ended
     outcome_detail: Mapped[str] = mapped_column(Text, default="")
     summary: Mapped[dict[str, Any]] = mapped_column(JSON, default=dict)  # loop, bus figures
     results: Mapped[list[Any]] = mapped_column(JSON, default=list)  # per stop E_max, verdict

@@ -67,13 +67,15 @@ def _escape_like(text: str) -> str:
 
 
 def mark_interrupted(session: Session, detail: str) -> list[int]:
-    """At service start: runs still "running" were cut off by a crash or stop of the service.
+    """At service start: runs still starting or running were cut off by a crash or stop of the
+    service.
 
     Each becomes "interrupted" with a "service" event at its last stored sample; its chunks
     stay, so what was recorded can still be read and reported.
     """
     now = utcnow()
-    runs = list(session.scalars(select(Run).where(Run.status == "running").order_by(Run.id)))
+    running = Run.status.in_(("starting", "running"))
+    runs = list(session.scalars(select(Run).where(running).order_by(Run.id)))
     for run in runs:
         last_t = session.scalar(
             select(ChunkRow.t1_s)

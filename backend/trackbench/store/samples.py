@@ -12,8 +12,8 @@ import numpy as np
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
+from trackbench.contracts.channels import CHANNELS
 from trackbench.store.models import ChunkRow
-from trackbench.worker.recorder import CHANNELS
 
 
 def encode(rows: np.ndarray) -> bytes:
@@ -61,3 +61,29 @@ def read_samples(
             keep &= t <= t1_s
         data = data[keep]
     return data
+
+
+def read_rows(session: Session, run_id: int, first: int, last: int) -> np.ndarray:
+    """Samples [first, last) of a run by their place in the record, reading only the chunks
+    that hold them (a stop's worth, whatever the run's length)."""
+    sizes = session.execute(
+        select(ChunkRow.seq, ChunkRow.samples)
+        .where(ChunkRow.run_id == run_id)
+        .order_by(ChunkRow.seq)
+    ).all()
+    wanted, offset, begin = [], 0, None
+    for seq, samples in sizes:
+        if offset + samples > first and offset < last:
+            wanted.append(seq)
+            begin = offset if begin is None else begin
+        offset += samples
+    if not wanted:
+        return np.empty((0, len(CHANNELS)))
+    query = (
+        select(ChunkRow)
+        .where(ChunkRow.run_id == run_id, ChunkRow.seq.in_(wanted))
+        .order_by(ChunkRow.seq)
+    )
+    data = np.concatenate([decode(c.data, c.samples, c.channels) for c in session.scalars(query)])
+    assert begin is not None
+    return data[first - begin : last - begin]

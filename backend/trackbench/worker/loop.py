@@ -14,9 +14,19 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Literal
 
 from trackbench.bench.errors import BenchError
+from trackbench.contracts.channels import Sample
+from trackbench.contracts.events import (
+    CONTROLLED,
+    ESTOP_CAUSES,
+    WORKER_FAULT_CODE,
+    Event,
+    EventKind,
+    Outcome,
+    StopCause,
+)
+from trackbench.contracts.plans import STANDSTILL_RPM, Plan, Step, StopWindow
 from trackbench.loadsim.controllers import Variant
 from trackbench.loadsim.coupled import AxleLayout, Pair, make_pair
 from trackbench.loadsim.plant import Bench
@@ -25,11 +35,13 @@ from trackbench.physics import brakes as brk
 from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S, BrakeSystem
 from trackbench.physics.parameters import ParameterError, Vehicle
 from trackbench.worker.link import Commands, Link, Measurements
-from trackbench.worker.plan import STANDSTILL_RPM, Plan, Step
 from trackbench.worker.recorder import Recorder
 from trackbench.worker.safety import CRITICAL, AlarmMonitor, Limit, StuckSensor, default_limits
 
 LINK_TIMEOUT_S = 0.020  # issue 4: bench frames missing for 20 ms → safe state
+# what an admin may set a bench's link timeout to: two periods at 1 kHz, up to the bench's own
+# drive watchdog (50 ms): waiting longer than the drive would add nothing but danger
+LINK_TIMEOUT_RANGE_S = (0.002, 0.05)
 SAFE_PRESSURE_MPA = 2.0  # assumption: brakes the spindles to rest in seconds without locking
 SAFE_REST_S = 0.5  # both spindles below STANDSTILL_RPM this long: the safe state is reached
 SAFE_STATE_MAX_S = 30.0  # assumption: 2 MPa stops 3000 rpm in < 15 s; beyond, rest is unconfirmed
@@ -38,41 +50,6 @@ SPEED_LOOP_BANDWIDTH_RAD_S = 5.0  # assumption: spin-up speed loop, slow against
 CLOCKS: tuple[Clock, ...] = ("lockstep", "realtime")
 PACES: tuple[Pace, ...] = ("realtime", "max")
 SEED_MAX = 2**32 - 1  # TWIN_CLOCK's TwinSeed: 32 bits
-
-Outcome = Literal["completed", "aborted"]
-#: ESTOP_WORKER's EStopCause (the DBC's value table); any other cause is a worker fault (4)
-ESTOP_CAUSES = {
-    "operator": 1,
-    "bench_estop": 1,
-    "service_lost": 1,
-    "link_lost": 2,
-    "critical_limit": 3,
-    "end": 5,
-}
-#: causes that end a run in the safe state without the e-stop bit: a controlled stop
-CONTROLLED = ("end", "abort")
-WORKER_FAULT = 4
-
-
-@dataclass(frozen=True)
-class Event:
-    """Something that happened: seconds since the run began, a kind, and what caused it."""
-
-    t_s: float
-    kind: str  # step, alarm, safe_state, end
-    cause: str
-    detail: str = ""
-    value: float | None = None  # the figure behind it: an alarm's reading, the link's silence (s)
-
-    def as_json(self) -> dict[str, object]:
-        value = self.value if self.value is None or math.isfinite(self.value) else None
-        return {
-            "t_s": round(self.t_s, 4),
-            "kind": self.kind,
-            "cause": self.cause,
-            "detail": self.detail,
-            "value": value,
-        }
 
 
 @dataclass(frozen=True)
@@ -108,17 +85,6 @@ class LoopSettings:
             raise ParameterError(
                 "link_timeout_s", "a timeout from two periods to 1 s", self.link_timeout_s
             )
-
-
-@dataclass
-class StopWindow:
-    """Where a brake step's samples are in the record, for the report."""
-
-    step_index: int
-    step: Step
-    first_sample: int
-    last_sample: int = -1
-    initial_speed_rpm: float = 0.0
 
 
 class _SpeedLoop:
@@ -162,18 +128,20 @@ class BenchLoop:
         self.outcome: Outcome | None = None
         self.done = False
         self._safe_since: float | None = None
-        self._safe_cause = ""
+        self._safe_cause: StopCause | None = None
         self._rest_since: float | None = None
         self._step_started = 0.0
         self._settled_since: float | None = None
         self._pair: Pair | None = None
         self._speed_loops: list[_SpeedLoop] = []
-        self._operator_stop: tuple[str, str] | None = None
+        self._operator_stop: tuple[StopCause, str] | None = None
         self._t0: float | None = None
         self._tick_started = 0.0
 
     # -- control from outside (the API, signals) ----------------------------------------------
-    def estop(self, cause: str = "operator", detail: str = "e-stop from the operator") -> None:
+    def estop(
+        self, cause: StopCause = StopCause.OPERATOR, detail: str = "e-stop from the operator"
+    ) -> None:
         """An e-stop from outside the bench: honoured at the next period, whatever the loop is
         doing, and over an abort ordered before it. `service_lost` is the worker's parent (the
         API) gone."""
@@ -183,7 +151,7 @@ class BenchLoop:
     def abort(self, detail: str = "aborted by the operator") -> None:
         """A controlled stop: the same teardown as an e-stop, without the e-stop bit; it never
         replaces an e-stop."""
-        self._operator_stop = self._operator_stop or ("abort", detail)
+        self._operator_stop = self._operator_stop or (StopCause.ABORT, detail)
 
     # -- the loop body --------------------------------------------------------------------------
     def period(self, now: float) -> None:
@@ -203,7 +171,7 @@ class BenchLoop:
             try:
                 self._run_step(m, t)
             except Exception as exc:  # a bug in a step must still end in the safe state
-                self._go_safe(t, "worker_fault", f"{type(exc).__name__}: {exc}")
+                self._go_safe(t, StopCause.WORKER_FAULT, f"{type(exc).__name__}: {exc}")
         if self._safe_since is not None:
             self._safe_state(m, t)
         try:
@@ -215,22 +183,24 @@ class BenchLoop:
 
     def _link_failed(self, t: float, exc: BenchError) -> None:
         """The bus is gone: record it; the bench's own watchdog removes torque within 50 ms."""
-        self._go_safe(t, "link_failed", str(exc))
+        self._go_safe(t, StopCause.LINK_FAILED, str(exc))
         self._end(t, "the bus failed; the bench's watchdog removes motor torque")
 
     # -- safety -----------------------------------------------------------------------------
     def _check_safety(self, m: Measurements, t: float) -> None:
         for change in self.alarms.check(t, m):
             self.events.append(
-                Event(t, "alarm", change.limit.name, change.describe(), change.value)
+                Event(t, EventKind.ALARM, change.limit.name, change.describe(), change.value)
             )
             if change.level == CRITICAL:
-                self._go_safe(t, "critical_limit", change.describe())
+                self._go_safe(t, StopCause.CRITICAL_LIMIT, change.describe())
         # trip in the last period that still commands the safe state within 20 ms of the frame
         period, timeout = self.settings.period_s, self.settings.link_timeout_s
         if m.fast_age_s + period > timeout and t > timeout:
             age = m.fast_age_s
-            self._go_safe(t, "link_lost", f"no bench measurement for {age * 1e3:.0f} ms", age)
+            self._go_safe(
+                t, StopCause.LINK_LOST, f"no bench measurement for {age * 1e3:.0f} ms", age
+            )
         # a stuck sensor is one whose fresh frames keep the same value; stale frames are the link
         fresh = m.fast_age_s <= 2 * period
         turning = fresh and max(m.speed_rpm_left, m.speed_rpm_right) > 10 * STANDSTILL_RPM
@@ -238,26 +208,26 @@ class BenchLoop:
         for sensor, name, is_speed in self._stuck:
             if sensor.check(t, getattr(m, name), turning if is_speed else braking):
                 self._stuck_names.add(name)
-                self._go_safe(t, "sensor_stuck", f"{name} has not changed for 50 ms")
+                self._go_safe(t, StopCause.SENSOR_STUCK, f"{name} has not changed for 50 ms")
         if self._operator_stop is not None:  # before the bench reports the latch it causes
             self._go_safe(t, *self._operator_stop)
         if m.estop_pressed:
-            self._go_safe(t, "bench_estop", "the bench's e-stop button")
+            self._go_safe(t, StopCause.BENCH_ESTOP, "the bench's e-stop button")
         elif m.estop_latched:
-            self._go_safe(t, "bench_estop", "the bench reports its e-stop latched")
+            self._go_safe(t, StopCause.BENCH_ESTOP, "the bench reports its e-stop latched")
 
-    def _go_safe(self, t: float, cause: str, detail: str, value: float | None = None) -> None:
+    def _go_safe(self, t: float, cause: StopCause, detail: str, value: float | None = None) -> None:
         """Into the safe state for `cause`; an e-stop cause also overrides a controlled
         teardown (abort, the plan's end) already under way, and is recorded."""
         if self._safe_since is not None:
             if self._safe_cause in CONTROLLED and cause not in CONTROLLED:
                 self._safe_cause = cause
-                self.events.append(Event(t, "safe_state", cause, detail, value))
+                self.events.append(Event(t, EventKind.SAFE_STATE, cause, detail, value))
                 self.outcome = "aborted"
             return
         self._safe_since, self._safe_cause = t, cause
-        self.events.append(Event(t, "safe_state", cause, detail, value))
-        self.outcome = "completed" if cause == "end" else "aborted"
+        self.events.append(Event(t, EventKind.SAFE_STATE, cause, detail, value))
+        self.outcome = "completed" if cause == StopCause.END else "aborted"
         self._close_stop()
 
     def _safe_state(self, m: Measurements, t: float) -> None:
@@ -267,7 +237,8 @@ class BenchLoop:
         c.pressure_pa[:] = [SAFE_PRESSURE_MPA * PA_PER_MPA] * 2
         c.retarder_excitation[:] = [0.0, 0.0]
         c.estop = self._safe_cause not in CONTROLLED
-        c.estop_cause = ESTOP_CAUSES.get(self._safe_cause, WORKER_FAULT)
+        assert self._safe_cause is not None
+        c.estop_cause = ESTOP_CAUSES.get(self._safe_cause, WORKER_FAULT_CODE)
         # a stuck speed sensor cannot tell rest: trust the other one, or the time bound
         speeds = [
             getattr(m, name)
@@ -279,28 +250,29 @@ class BenchLoop:
         assert self._safe_since is not None
         if self._rest_since is not None and t - self._rest_since >= SAFE_REST_S:
             self._end(t, "spindles at rest, motor torque off")
-        elif self._safe_cause == "link_lost" and m.fast_age_s > 1.0:
+        elif self._safe_cause == StopCause.LINK_LOST and m.fast_age_s > 1.0:
             self._end(t, "bench silent for 1 s: torque off by its watchdog")
         elif t - self._safe_since >= SAFE_STATE_MAX_S:
             self._end(t, f"rest not confirmed after {SAFE_STATE_MAX_S:g} s (brakes held)")
 
     def _end(self, t: float, detail: str) -> None:
         if not self.done:
-            self.events.append(Event(t, "end", self._safe_cause, detail))
+            cause = self._safe_cause or StopCause.WORKER_FAULT
+            self.events.append(Event(t, EventKind.END, cause, detail))
         self.done = True
 
     # -- plan steps -------------------------------------------------------------------------
     def _enter_step(self, index: int, t: float) -> None:
         self.step_index = index
         if index >= len(self.plan.steps):
-            self._go_safe(t, "end", "plan complete")
+            self._go_safe(t, StopCause.END, "plan complete")
             return
         step = self.plan.steps[index]
         self._step_started, self._settled_since, self._pair = t, None, None
         self.events.append(
             Event(
                 t,
-                "step",
+                EventKind.STEP,
                 step.kind,
                 f"step {index + 1} of {len(self.plan.steps)}: {step.describe()}",
             )
@@ -310,7 +282,9 @@ class BenchLoop:
         step = self.plan.steps[self.step_index]
         if t - self._step_started > step.timeout_s:
             self._go_safe(
-                t, "worker_fault", f"{step.describe()}: timed out after {step.timeout_s:g} s"
+                t,
+                StopCause.WORKER_FAULT,
+                f"{step.describe()}: timed out after {step.timeout_s:g} s",
             )
             return
         finished = self._steps[step.kind](step, m, t)
@@ -347,7 +321,7 @@ class BenchLoop:
             if initial * RPM_PER_RAD_S <= max(step.until_rpm, STANDSTILL_RPM):
                 self._go_safe(
                     t,
-                    "worker_fault",
+                    StopCause.WORKER_FAULT,
                     f"{step.describe()}: entry needs the spindles "
                     f"above {step.until_rpm:g} rpm, they turn at "
                     f"{initial * RPM_PER_RAD_S:.0f} rpm",
@@ -409,32 +383,32 @@ class BenchLoop:
                 pair.radius_m,
             )
         self.recorder.record(
-            (
-                t,
-                self.step_index,
-                m.speed_rpm_left,
-                m.speed_rpm_right,
-                model[0],
-                model[1],
-                m.brake_torque_nm_left,
-                m.brake_torque_nm_right,
-                m.chamber_torque_nm,
-                model[2],
-                model[3],
-                c.motor_torque_nm[0],
-                c.motor_torque_nm[1],
-                m.motor_torque_nm_left,
-                m.motor_torque_nm_right,
-                c.pressure_pa[0] / PA_PER_MPA,
-                c.pressure_pa[1] / PA_PER_MPA,
-                m.line_pressure_mpa_left,
-                m.line_pressure_mpa_right,
-                100.0 * c.retarder_excitation[0],
-                100.0 * c.retarder_excitation[1],
-                m.retarder_torque_nm_left,
-                m.retarder_torque_nm_right,
-                m.disc_temp_c_left,
-                m.disc_temp_c_right,
-                loop_us,
+            Sample(
+                t_s=t,
+                step=self.step_index,
+                speed_rpm_left=m.speed_rpm_left,
+                speed_rpm_right=m.speed_rpm_right,
+                target_rpm_left=model[0],
+                target_rpm_right=model[1],
+                brake_torque_nm_left=m.brake_torque_nm_left,
+                brake_torque_nm_right=m.brake_torque_nm_right,
+                chamber_torque_nm=m.chamber_torque_nm,
+                transfer_torque_nm=model[2],
+                radius_m=model[3],
+                motor_cmd_nm_left=c.motor_torque_nm[0],
+                motor_cmd_nm_right=c.motor_torque_nm[1],
+                motor_torque_nm_left=m.motor_torque_nm_left,
+                motor_torque_nm_right=m.motor_torque_nm_right,
+                pressure_cmd_mpa_left=c.pressure_pa[0] / PA_PER_MPA,
+                pressure_cmd_mpa_right=c.pressure_pa[1] / PA_PER_MPA,
+                line_pressure_mpa_left=m.line_pressure_mpa_left,
+                line_pressure_mpa_right=m.line_pressure_mpa_right,
+                retarder_cmd_pct_left=100.0 * c.retarder_excitation[0],
+                retarder_cmd_pct_right=100.0 * c.retarder_excitation[1],
+                retarder_torque_nm_left=m.retarder_torque_nm_left,
+                retarder_torque_nm_right=m.retarder_torque_nm_right,
+                disc_temp_c_left=m.disc_temp_c_left,
+                disc_temp_c_right=m.disc_temp_c_right,
+                loop_us=loop_us,
             )
         )

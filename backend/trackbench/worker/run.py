@@ -32,29 +32,34 @@ from trackbench.bench.errors import BenchError
 from trackbench.bench.port import CanPort
 from trackbench.bench.protocol import CLASSIC_CAN_BITRATE
 from trackbench.bench.twin_model import Axle, TwinModel, TwinParameters
+from trackbench.contracts.channels import CHANNELS, Chunk
+from trackbench.contracts.events import StopCause
+from trackbench.contracts.messages import (
+    ChunkMessage,
+    Failed,
+    Finished,
+    RunSummary,
+    Started,
+    WorkerMessage,
+)
+from trackbench.contracts.plans import Plan
 from trackbench.pacing import Pacer, PacingReport, StepPacer, prefer_realtime
 from trackbench.worker.link import CanLink, Link, LockstepLink, in_process_bench
-from trackbench.worker.loop import BenchLoop, Event, LoopSettings, StopWindow
-from trackbench.worker.plan import Plan
-from trackbench.worker.recorder import CHANNELS, Chunk, Recorder
+from trackbench.worker.loop import BenchLoop, LoopSettings
+from trackbench.worker.recorder import Recorder
 
 SPIN_S = 0.0002  # the pacer spins the last 200 µs of each period (sleep alone wakes late)
 WORKER_PRIORITY = 20  # SCHED_FIFO, above the twin's: the loop's deadline matters most
 CHUNK_SAMPLES = 40  # 40 ms at 1 kHz: live frames at 25 Hz, a sample ≤ 40 ms old when sent
+# the safe state's own bound (SAFE_STATE_MAX_S, 30 s) and the worker's way out of it
+SAFE_STOP_WAIT_S = 40.0
 
 
 @dataclass
-class RunResult:
-    """A finished run: outcome, events, the stops' sample windows, every sample, the figures."""
+class RunResult(RunSummary):
+    """A finished run: its summary with every sample, and the wall time it took."""
 
-    outcome: str
-    events: list[Event]
-    stops: list[StopWindow]
-    data: np.ndarray
-    pacing: PacingReport | None = None
-    bus_load: float | None = None
-    frames_per_s: float | None = None
-    rejected: dict[str, int] = field(default_factory=dict)
+    data: np.ndarray = field(default_factory=lambda: np.empty((0, len(CHANNELS))))
     wall_s: float = 0.0
 
     @property
@@ -165,13 +170,8 @@ def _stack(chunks: list[Chunk]) -> np.ndarray:
     return np.concatenate(chunks) if chunks else np.empty((0, len(CHANNELS)))
 
 
-def _summary(loop: BenchLoop, pacing: PacingReport | None) -> dict[str, Any]:
-    return {
-        "outcome": loop.outcome or "aborted",
-        "events": loop.events,
-        "stops": loop.stops,
-        "pacing": pacing,
-    }
+def _summary(loop: BenchLoop, pacing: PacingReport | None, **figures: Any) -> RunSummary:
+    return RunSummary(loop.outcome or "aborted", loop.events, loop.stops, pacing, **figures)
 
 
 def _take_orders(control: Connection, loop: BenchLoop) -> None:
@@ -185,7 +185,7 @@ def _take_orders(control: Connection, loop: BenchLoop) -> None:
             else:
                 loop.estop()
     except (EOFError, OSError):
-        loop.estop("service_lost", "the service that started this run is gone")
+        loop.estop(StopCause.SERVICE_LOST, "the service that started this run is gone")
 
 
 def _streamer(out: Any) -> Callable[[Chunk, BenchLoop], None]:
@@ -195,7 +195,7 @@ def _streamer(out: Any) -> Callable[[Chunk, BenchLoop], None]:
 
     def put(chunk: Chunk, loop: BenchLoop) -> None:
         nonlocal sent
-        out.put(("chunk", chunk.copy(), loop.events[sent:], time.time()))
+        out.put(ChunkMessage(chunk.copy(), loop.events[sent:], time.time()))
         sent = len(loop.events)
 
     return put
@@ -233,14 +233,14 @@ def _work(job: _Job, out: Any, control: Connection) -> None:
             control=control,
             chunk_samples=chunk_samples,
         )
-        out.put(("done", _summary(loop, pacing)))
+        out.put(Finished(_summary(loop, pacing)))
         return
     # the loop above the service (its live stream included), the hub and the twin
     scheduling = prefer_realtime(WORKER_PRIORITY)
     try:
         bus = open_bus(config)
     except BenchError as exc:
-        out.put(("error", str(exc)))
+        out.put(Failed(str(exc)))
         return
     try:
         client = BenchClient(CanPort(bus))
@@ -253,8 +253,9 @@ def _work(job: _Job, out: Any, control: Connection) -> None:
         except BenchError as exc:
             with contextlib.suppress(BenchError):
                 link.close()  # a twin restarted into lockstep goes back to its own clock
-            out.put(("error", str(exc)))
+            out.put(Failed(str(exc)))
             return
+        out.put(Started(time.time()))
         loop, pacing = execute(
             plan,
             link,
@@ -269,13 +270,8 @@ def _work(job: _Job, out: Any, control: Connection) -> None:
             config.bitrate or CLASSIC_CAN_BITRATE,
             simulated if settings.clock == "lockstep" else None,
         )
-        out.put(
-            (
-                "done",
-                _summary(loop, pacing)
-                | {"bus_load": load, "frames_per_s": fps, "rejected": dict(client.rejected)},
-            )
-        )
+        figures = {"bus_load": load, "frames_per_s": fps, "rejected": dict(client.rejected)}
+        out.put(Finished(_summary(loop, pacing, **figures)))
     finally:
         bus.shutdown()
 
@@ -284,9 +280,10 @@ class BenchRun:
     """A worker process running a plan over `config`'s bus on the settings' clock, or (config
     None) a dry run on an in-process wire, unpaced, so that it never shares the caller's GIL.
 
-    `next()` returns what the worker sent next: ("chunk", samples, new events, wall s), ("done",
-    summary) or ("error", message); `collect()` waits for the end and returns the RunResult.
-    `estop()` / `abort()` order the loop into its safe state at its next period.
+    `next()` returns the worker's next message (contracts/messages.py); `collect()` waits for
+    the end and returns the RunResult. `estop()` / `abort()` order the loop into its safe state
+    at its next period; `stop_safely()` e-stops it and waits for its safe state's end before
+    anything is killed.
     """
 
     def __init__(
@@ -320,11 +317,11 @@ class BenchRun:
         with contextlib.suppress(BrokenPipeError, OSError):  # ended already: nothing to stop
             self._control.send(order)
 
-    def next(self, timeout_s: float = 1.0) -> tuple[Any, ...] | None:
+    def next(self, timeout_s: float = 1.0) -> WorkerMessage | None:
         """The worker's next message, None if none came within `timeout_s`; BenchError when the
         worker died without a result or outlived its plan's budget."""
         try:
-            message: tuple[Any, ...] = self._queue.get(timeout=timeout_s)
+            message: WorkerMessage = self._queue.get(timeout=timeout_s)
         except queue.Empty:
             if not self.process.is_alive():
                 raise BenchError("the worker process died without a result") from None
@@ -338,19 +335,34 @@ class BenchRun:
         try:
             while True:
                 message = self.next()
-                if message is None:
-                    continue
-                kind, payload = message[0], message[1]
-                if kind == "chunk":
-                    chunks.append(payload)
-                elif kind == "error":
-                    raise BenchError(payload)
-                else:
+                if isinstance(message, ChunkMessage):
+                    chunks.append(message.rows)
+                elif isinstance(message, Failed):
+                    raise BenchError(message.reason)
+                elif isinstance(message, Finished):
                     return RunResult(
-                        data=_stack(chunks), wall_s=time.perf_counter() - self.started, **payload
+                        **vars(message.summary),
+                        data=_stack(chunks),
+                        wall_s=time.perf_counter() - self.started,
                     )
         finally:
             self.close()
+
+    def stop_safely(self, timeout_s: float = SAFE_STOP_WAIT_S) -> list[WorkerMessage]:
+        """E-stop the loop and take its messages until it has finished (its safe state ends
+        when the spindles rest, 30 s at most) or `timeout_s`; then close. The messages taken."""
+        self.estop()
+        taken: list[WorkerMessage] = []
+        end = time.monotonic() + timeout_s
+        with contextlib.suppress(BenchError):
+            while time.monotonic() < end:
+                message = self.next(0.2)
+                if message is not None:
+                    taken.append(message)
+                    if isinstance(message, Finished | Failed):
+                        break
+        self.close()
+        return taken
 
     def close(self) -> None:
         """Wait briefly for the worker to exit (kill it if it will not) and free the pipes."""

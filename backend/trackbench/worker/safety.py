@@ -15,9 +15,12 @@ from dataclasses import dataclass
 from typing import Any
 
 from trackbench.loadsim.plant import Bench
+from trackbench.physics.brakes import RPM_PER_RAD_S
 from trackbench.physics.parameters import ParameterError
 
 OK, WARNING, CRITICAL = 0, 1, 2
+# assumption: a limit that waits longer than this protects nothing at 1500 rpm (25 turns)
+MAX_DELAY_S = 1.0
 NEVER = float("-inf")  # not beyond the level
 LEVEL_NAMES = ("ok", "warning", "critical")
 
@@ -32,30 +35,58 @@ class Limit:
     critical: float
     delay_s: float
     unit: str
+    rating: float = math.inf  # what the bench's hardware is rated for: critical stays below
 
     def __post_init__(self) -> None:
         if not self.warning < self.critical:
             raise ParameterError(
                 f"{self.name}.warning", f"below critical ({self.critical})", self.warning
             )
-        if self.delay_s < 0:
-            raise ParameterError(f"{self.name}.delay_s", "a delay ≥ 0 s", self.delay_s)
+        if not self.critical <= self.rating:
+            raise ParameterError(
+                f"{self.name}.critical",
+                f"at most the bench's rating, {self.rating:g} {self.unit}",
+                self.critical,
+            )
+        if not 0 <= self.delay_s <= MAX_DELAY_S:
+            raise ParameterError(
+                f"{self.name}.delay_s", f"a delay in [0, {MAX_DELAY_S:g}] s", self.delay_s
+            )
 
 
 def default_limits(bench: Bench) -> tuple[Limit, ...]:
     """The bench's limits (assumptions, each against what it protects)."""
     meter = bench.sensors.torque_full_scale_nm
     drive = bench.motor.torque_limit_nm
+    top_rpm = bench.motor.speed_limit_rad_s * RPM_PER_RAD_S
     return (
         # the plans run at 1500 rpm; the loading motor is rated to 3000 rpm
-        Limit("overspeed", "speed_rpm", 1700.0, 1900.0, 0.05, "rpm"),
+        Limit("overspeed", "speed_rpm", 1700.0, 1900.0, 0.05, "rpm", rating=top_rpm),
         # the brake torque meters clip at their full scale
-        Limit("brake_over_torque", "brake_torque_nm", 0.9 * meter, 0.98 * meter, 0.02, "N·m"),
-        # organic pads fade above ~450 °C, discs crack above ~600 °C
-        Limit("disc_over_temperature", "disc_temp_c", 450.0, 600.0, 0.5, "°C"),
+        Limit(
+            "brake_over_torque",
+            "brake_torque_nm",
+            0.9 * meter,
+            0.98 * meter,
+            0.02,
+            "N·m",
+            rating=meter,
+        ),
+        # organic pads fade above ~450 °C, discs crack above ~600 °C (rating: assumption, the
+        # grey-iron disc's limit)
+        Limit("disc_over_temperature", "disc_temp_c", 450.0, 600.0, 0.5, "°C", rating=700.0),
         # the drive limits its command to its rating (spin-up runs there by design): feedback
-        # beyond it means the drive or its torque measurement has failed
-        Limit("motor_over_torque", "motor_torque_abs_nm", 1.03 * drive, 1.1 * drive, 0.05, "N·m"),
+        # beyond it means the drive or its torque measurement has failed; rating: assumption,
+        # a drive's 20 % short overload
+        Limit(
+            "motor_over_torque",
+            "motor_torque_abs_nm",
+            1.03 * drive,
+            1.1 * drive,
+            0.05,
+            "N·m",
+            rating=1.2 * drive,
+        ),
     )
 
 

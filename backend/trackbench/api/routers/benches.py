@@ -39,6 +39,7 @@ def _limits(bench: BenchRow) -> list[dict[str, Any]]:
             "critical": lim.critical,
             "delay_s": lim.delay_s,
             "unit": lim.unit,
+            "rating": lim.rating,
         }
         for lim in limits
     ]
@@ -59,6 +60,7 @@ def _bench_json(request: Request, bench: BenchRow, runs: RunManager) -> dict[str
         "axle": bench.axle,
         "bus": bench.bus,
         "twin": bench.twin,
+        "link_timeout_s": bench.link_timeout_s,
         # issue 11: a hardware bench keeps its own clock; the twin can step with the worker
         "clocks": ["lockstep", "realtime"] if bench.twin else ["realtime"],
         "status": status,
@@ -86,7 +88,9 @@ def bench(
 
 @router.put("/{bench_id}/limits")
 def set_limits(bench_id: Id, body: LimitsIn, who: Admin, db: StoreDep) -> list[dict[str, Any]]:
-    """Change warning / critical levels and delays (by limit name); the next run uses them."""
+    """Change the bench's safety settings: warning / critical levels and delays (by limit name;
+    a critical level at most the bench's rating) and its link timeout; the next run uses
+    them. Admins only: a technician cannot loosen them."""
     changes = {name: c.model_dump(exclude_none=True) for name, c in body.limits.items()}
     with db.session() as s:
         row = s.get(BenchRow, bench_id)
@@ -100,10 +104,13 @@ def set_limits(bench_id: Id, body: LimitsIn, who: Admin, db: StoreDep) -> list[d
             raise unprocessable(
                 f"limits.{exc.field}", f"expected {exc.expected}, got {exc.got!r}"
             ) from None
-        before = row.limits
+        before = {"limits": row.limits, "link_timeout_s": row.link_timeout_s}
         row.limits = merged
+        if body.link_timeout_s is not None:
+            row.link_timeout_s = body.link_timeout_s
+        after = {"limits": merged, "link_timeout_s": row.link_timeout_s}
         out = _limits(row)
-    audit(db, who.username, "limits_changed", f"bench {bench_id}", before=before, after=merged)
+    audit(db, who.username, "limits_changed", f"bench {bench_id}", before=before, after=after)
     return out
 
 

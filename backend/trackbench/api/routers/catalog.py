@@ -16,12 +16,13 @@ from trackbench.api.auth import Principal
 from trackbench.api.deps import Id, not_found, store
 from trackbench.api.errors import unprocessable
 from trackbench.api.schemas import BlendingIn, PlanIn, PlanOut, VehicleIn, VehicleOut
+from trackbench.contracts.channels import CHANNELS as RECORDED
+from trackbench.contracts.plans import PlanError
 from trackbench.physics.contract import ContractError, evaluate_request, parse_vehicle
 from trackbench.physics.parameters import TABLE2_ROADS, Vehicle
 from trackbench.store.db import Store
 from trackbench.store.models import PlanRow, VehicleVersion
-from trackbench.worker.plan import STEP_RANGES, PlanError, parse_plan, plan_body, road_body
-from trackbench.worker.recorder import CHANNELS as RECORDED
+from trackbench.worker.plan import STEP_RANGES, parse_plan, plan_body, road_body
 
 router = APIRouter(tags=["catalog"])
 StoreDep = Annotated[Store, Depends(store)]

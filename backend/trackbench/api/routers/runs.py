@@ -24,15 +24,25 @@ from trackbench.api.deps import ID_MAX, Id, IdQuery, audit, manager, not_found, 
 from trackbench.api.errors import unprocessable
 from trackbench.api.routers.catalog import plan_error
 from trackbench.api.schemas import EventOut, RunDetail, RunIn, RunList, RunOut, StopOrder
+from trackbench.contracts.channels import CHANNELS, COLUMN
+from trackbench.contracts.plans import Plan, PlanError
+from trackbench.contracts.verdict import Verdict
 from trackbench.physics.parameters import ParameterError
-from trackbench.service.manager import BusyError, RunManager, brakes_with
+from trackbench.service.admission import (
+    BusyError,
+    CapError,
+    brakes_with,
+    check_caps,
+    estimates,
+    run_settings,
+)
+from trackbench.service.manager import RunManager
 from trackbench.service.records import events_of, load_record
 from trackbench.store.db import Store
 from trackbench.store.models import RUN_KINDS, RUN_STATUSES, BenchRow, PlanRow, Run, VehicleVersion
 from trackbench.store.queries import list_runs
 from trackbench.store.samples import read_samples
-from trackbench.worker.plan import Plan, PlanError, parse_plan, plan_body, select_stops
-from trackbench.worker.recorder import CHANNELS, COLUMN
+from trackbench.worker.plan import parse_plan, plan_body, select_stops
 
 router = APIRouter(prefix="/runs", tags=["runs"])
 StoreDep = Annotated[Store, Depends(store)]
@@ -96,11 +106,25 @@ def _resolve_plan(s: Any, body: RunIn) -> Plan:
     return plan
 
 
+def _admitted(
+    run: Run, plan: Plan, bench: BenchRow, vehicle: VehicleVersion, runs: RunManager
+) -> list[float]:
+    """The run held to the service's caps, its loop settings built once (422 naming the field
+    otherwise); the plan's step estimates, kept with the run for its progress."""
+    try:
+        check_caps(plan, runs.caps)
+    except CapError as exc:
+        raise unprocessable(exc.field, exc.reason) from None
+    try:
+        settings = run_settings(run, bench, vehicle)
+    except ParameterError as exc:
+        raise unprocessable(exc.field, f"expected {exc.expected}, got {exc.got!r}") from None
+    return estimates(plan, settings)
+
+
 @router.post("", response_model=RunDetail, status_code=201)
 def create_run(body: RunIn, who: Launcher, db: StoreDep, runs: ManagerDep) -> RunDetail:
     """A run configured and stored (status "created"); `launch` starts it."""
-    if body.link_timeout_s < 2 * body.period_s:
-        raise unprocessable("link_timeout_s", "must be at least two control periods")
     try:  # the brake model checks its thresholds' order
         brakes_with(body.blending.model_dump())
     except ParameterError as exc:
@@ -134,7 +158,7 @@ def create_run(body: RunIn, who: Launcher, db: StoreDep, runs: ManagerDep) -> Ru
             settings={
                 "variant": body.variant,
                 "period_s": body.period_s,
-                "link_timeout_s": body.link_timeout_s,
+                "link_timeout_s": bench.link_timeout_s,  # the bench's, at creation
                 "blending": body.blending.model_dump(),
                 "axle": bench.axle,
                 "clock": clock,
@@ -144,6 +168,9 @@ def create_run(body: RunIn, who: Launcher, db: StoreDep, runs: ManagerDep) -> Ru
             operator=who.username,
             steps_total=len(plan.steps),
         )
+        run.settings = run.settings | {
+            "step_estimates_s": _admitted(run, plan, bench, vehicle, runs)
+        }
         s.add(run)
         s.flush()
         out = _run_out(run, runs, RunDetail, plan=run.plan, results=[], summary={})
@@ -161,7 +188,7 @@ def runs_list(
     road: Annotated[
         str | None, Query(pattern="^(horizontal|longitudinal|lateral|combined)$")
     ] = None,
-    verdict: Annotated[str | None, Query(pattern="^(pass|fail)$")] = None,
+    verdict: Annotated[Verdict | None, Query()] = None,
     operator: Annotated[str | None, Query(max_length=64)] = None,
     kind: Annotated[str | None, Query(pattern="^(" + "|".join(RUN_KINDS) + ")$")] = None,
     since: datetime | None = None,

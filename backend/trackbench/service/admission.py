@@ -1,0 +1,134 @@
+"""What a run must satisfy to be created and to start: its settings, its bounds, the bench's.
+
+At creation (the API's POST /runs) the plan is parsed, the loop's settings are built from the
+run, its bench and its vehicle, the plan is held to the service's caps and its step estimates
+are computed, so that a launch has nothing left to check but the bench: busy, e-stop latched,
+room on the disk for what the run may record.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from trackbench.contracts.channels import CHANNELS
+from trackbench.contracts.plans import Plan
+from trackbench.loadsim.plant import Bench
+from trackbench.physics.brakes import BrakeSystem
+from trackbench.physics.contract import parse_vehicle
+from trackbench.service.monitor import Latch
+from trackbench.service.progress import step_estimates_s
+from trackbench.store.models import BenchRow, Run, VehicleVersion
+from trackbench.worker.loop import LINK_TIMEOUT_S, SAFE_STATE_MAX_S, LoopSettings
+from trackbench.worker.safety import default_limits, with_overrides
+
+# one stored sample: every channel as float64, plus ≈ 10 % for SQLite's pages and the WAL
+# (measured: a 60 s run of 26 channels takes 13.7 MB in the file for 12.5 MB of samples)
+BYTES_PER_SAMPLE = len(CHANNELS) * 8 * 1.1
+
+
+@dataclass(frozen=True)
+class Caps:
+    """Bounds on what one request may make the service do (TRACKBENCH_* settings, an admin's)."""
+
+    plan_s: float = 7200.0  # issue 12: 2 h of plan time (the steps' timeouts, their worst case)
+    plan_steps: int = 300  # 100 stops with their spin-up and wait
+    dry_runs: int = 2  # at a time, in all (each takes a core)
+    dry_runs_per_user: int = 1
+
+
+class CapError(ValueError):
+    """A plan beyond the service's caps: `field` and a sentence with the bound."""
+
+    def __init__(self, field: str, reason: str) -> None:
+        self.field, self.reason = field, reason
+        super().__init__(f"{field}: {reason}")
+
+
+class BusyError(Exception):
+    """The bench (or the service's dry-run capacity) is taken: a 409 with the sentence."""
+
+
+class LatchedError(BusyError):
+    """The bench's e-stop is latched: no run until its reset."""
+
+
+def plan_time_s(plan: Plan) -> float:
+    """The longest a plan can run: every step to its timeout (the loop's own budget)."""
+    return sum(step.timeout_s for step in plan.steps)
+
+
+def check_caps(plan: Plan, caps: Caps) -> None:
+    if len(plan.steps) > caps.plan_steps:
+        raise CapError(
+            "plan.steps",
+            f"at most {caps.plan_steps} steps (the service's cap), got {len(plan.steps)}",
+        )
+    total = plan_time_s(plan)
+    if total > caps.plan_s:
+        raise CapError(
+            "plan.steps",
+            f"the steps' timeouts add up to {total:g} s; the service's cap on plan time is "
+            f"{caps.plan_s:g} s",
+        )
+
+
+def record_bytes(plan: Plan, period_s: float) -> int:
+    """What a run of `plan` may record at most: every step to its timeout, then the safe state."""
+    return int((plan_time_s(plan) + SAFE_STATE_MAX_S) / period_s * BYTES_PER_SAMPLE)
+
+
+def check_room(data_dir: Path, plan: Plan, period_s: float) -> None:
+    """BusyError unless the data directory's disk has room for the run's worst case."""
+    needed = record_bytes(plan, period_s)
+    free = shutil.disk_usage(data_dir).free
+    if free < needed:
+        raise BusyError(
+            f"the data directory has {free / 1e6:.0f} MB free; this plan may record up to "
+            f"{needed / 1e6:.0f} MB: free space, or shorten the plan's timeouts"
+        )
+
+
+def latched_sentence(name: str, bench_id: int, latch: Latch) -> str:
+    return (
+        f"bench {name}: its e-stop is latched ({latch.by}, {latch.since:%Y-%m-%d %H:%M:%S} UTC); "
+        f"reset it with a reason first: POST /api/v1/benches/{bench_id}/estop/reset"
+    )
+
+
+def brakes_with(blending: dict[str, float]) -> BrakeSystem:
+    """The brakes with a run's blending thresholds (ParameterError when they are out of order)."""
+    return dataclasses.replace(BrakeSystem(), **blending)
+
+
+def run_settings(run: Run, bench: BenchRow, vehicle: VehicleVersion) -> LoopSettings:
+    """The loop's settings from the run, its bench and its vehicle (ParameterError naming the
+    field when they do not make a loop: checked at creation)."""
+    rig = Bench()
+    limits = with_overrides(default_limits(rig), bench.limits) if bench.limits else None
+    return LoopSettings(
+        vehicle=parse_vehicle(vehicle.parameters),
+        bench=rig,
+        variant=run.settings.get("variant", "d"),
+        axle=bench.axle,  # type: ignore[arg-type]
+        period_s=float(run.settings.get("period_s", 0.001)),
+        link_timeout_s=float(run.settings.get("link_timeout_s", LINK_TIMEOUT_S)),
+        limits=limits,
+        brakes=brakes_with(run.settings.get("blending", {})),
+        clock=run.settings.get("clock", "realtime"),  # runs made before the clocks: realtime
+        pace=run.settings.get("pace", "realtime"),
+        seed=int(run.settings.get("seed", 0)),
+    )
+
+
+def estimates(plan: Plan, settings: LoopSettings) -> list[float]:
+    """The plan's expected step durations (s), in plan order."""
+    return step_estimates_s(plan, settings.vehicle, settings.brakes, settings.bench)
+
+
+def stored_estimates(run: Run) -> list[float] | None:
+    value: Any = run.settings.get("step_estimates_s")
+    return [float(v) for v in value] if isinstance(value, list) else None
