@@ -14,6 +14,7 @@ SUITES = (
     "benchmarks.bench",
     "benchmarks.store",
     "benchmarks.service",
+    "benchmarks.safety",
     "benchmarks.dashboard",
 )
 

@@ -25,8 +25,8 @@ from trackbench.api.settings import Settings
 from trackbench.bench.bus import BusConfig
 from trackbench.bench.embedded import embedded_twin
 from trackbench.service.bootstrap import ensure_admin, ensure_catalog
+from trackbench.service.compute import ComputePool
 from trackbench.service.live import LiveHub
-from trackbench.service.live_error import LiveErrorPool
 from trackbench.service.manager import RunManager
 from trackbench.service.monitor import BenchMonitor
 from trackbench.store.db import Store, upgrade
@@ -66,7 +66,7 @@ def create_app(
                 store,
                 live_hub,
                 {bench_id: monitor},
-                LiveErrorPool(),
+                ComputePool(),
                 settings.data_dir,
                 settings.caps,
             )

@@ -20,7 +20,6 @@ from trackbench.loadsim.plant import Bench
 from trackbench.physics.brakes import BrakeSystem
 from trackbench.physics.contract import parse_vehicle
 from trackbench.service.monitor import Latch
-from trackbench.service.progress import step_estimates_s
 from trackbench.store.models import BenchRow, Run, VehicleVersion
 from trackbench.worker.loop import LINK_TIMEOUT_S, SAFE_STATE_MAX_S, LoopSettings
 from trackbench.worker.safety import default_limits, with_overrides
@@ -122,11 +121,6 @@ def run_settings(run: Run, bench: BenchRow, vehicle: VehicleVersion) -> LoopSett
         pace=run.settings.get("pace", "realtime"),
         seed=int(run.settings.get("seed", 0)),
     )
-
-
-def estimates(plan: Plan, settings: LoopSettings) -> list[float]:
-    """The plan's expected step durations (s), in plan order."""
-    return step_estimates_s(plan, settings.vehicle, settings.brakes, settings.bench)
 
 
 def stored_estimates(run: Run) -> list[float] | None:

@@ -21,14 +21,13 @@ import math
 import time
 from collections.abc import Callable
 from concurrent.futures import Future
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from typing import Any
 
 import numpy as np
 
 from trackbench.analysis.decimate import minmax
-from trackbench.analysis.stops import analyse_run
 from trackbench.bench.errors import BenchError
 from trackbench.contracts.channels import COLUMN
 from trackbench.contracts.events import CONTROLLED, Event, EventKind, StopCause
@@ -36,8 +35,8 @@ from trackbench.contracts.messages import ChunkMessage, Failed, Finished, RunSum
 from trackbench.contracts.plans import Plan, Step
 from trackbench.contracts.verdict import run_verdict
 from trackbench.pacing import pacing_json
+from trackbench.service.compute import LIVE_E_EVERY_S, ComputePool
 from trackbench.service.live import LiveHub
-from trackbench.service.live_error import LIVE_E_EVERY_S, LiveErrorPool
 from trackbench.service.monitor import BenchMonitor
 from trackbench.service.progress import remaining_s
 from trackbench.store.db import Store
@@ -129,7 +128,7 @@ class Follower:
         active: Active,
         store: Store,
         live: LiveHub,
-        pool: LiveErrorPool,
+        pool: ComputePool,
         monitor: BenchMonitor | None,
         reserve: DiskReserve | None,
         done: Callable[[Active], None],
@@ -240,7 +239,7 @@ class Follower:
             return
         rows = np.concatenate(a.stop_rows or [])
         a.live_e_pending = True
-        future = self.pool.submit(a.settings, step, rows)
+        future = self.pool.stop_error(a.settings, step, rows)
 
         def done(f: Future[dict[str, float | None]]) -> None:
             a.live_e_pending = False
@@ -329,15 +328,15 @@ class Follower:
         }
 
     def _analyse(self, summary: RunSummary) -> list[dict[str, Any]]:
-        """Each stop read back from the store on its own, analysed, and let go."""
+        """Each stop read back from the store on its own, analysed in the compute process, and
+        let go."""
         results = []
         for window in summary.stops:
             if window.last_sample <= window.first_sample:
                 continue
             with self.store.session() as s:
                 rows = read_rows(s, self.a.run_id, window.first_sample, window.last_sample)
-            alone = replace(window, first_sample=0, last_sample=len(rows))
-            results += [r.as_json() for r in analyse_run(rows, [alone], self.a.settings)]
+            results += self.pool.stop_results(self.a.settings, window, rows)
         return results
 
     def _store_end(self, fields: dict[str, Any]) -> None:

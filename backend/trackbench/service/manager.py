@@ -25,14 +25,13 @@ from trackbench.service.admission import (
     Caps,
     LatchedError,
     check_room,
-    estimates,
     latched_sentence,
     run_settings,
     stored_estimates,
 )
+from trackbench.service.compute import ComputePool
 from trackbench.service.follower import Active, Follower
 from trackbench.service.live import LiveHub
-from trackbench.service.live_error import LiveErrorPool
 from trackbench.service.monitor import BenchMonitor
 from trackbench.store.db import Store
 from trackbench.store.models import BenchRow, Run, VehicleVersion
@@ -64,7 +63,7 @@ class RunManager:
         store: Store,
         live: LiveHub,
         monitors: dict[int, BenchMonitor],
-        pool: LiveErrorPool,
+        pool: ComputePool,
         data_dir: Path,
         caps: Caps | None = None,
     ) -> None:
@@ -98,7 +97,7 @@ class RunManager:
             dry = run.kind == "dry_run"
             plan = parse_plan(run.plan, run.plan_name)
             settings = run_settings(run, bench, vehicle)
-            steps_s = stored_estimates(run) or estimates(plan, settings)
+            steps_s = stored_estimates(run) or self.pool.estimates(plan, settings)
             operator, name = run.operator, bench.name
             bench_id = None if dry else bench.id
             config = None if dry else self._config(bench)

@@ -115,12 +115,17 @@ def set_limits(bench_id: Id, body: LimitsIn, who: Admin, db: StoreDep) -> list[d
 
 
 @router.post("/{bench_id}/estop", response_model=StopOrder)
-def estop(bench_id: Id, who: Anyone, db: StoreDep, runs: ManagerDep) -> StopOrder:
-    """E-stop the bench: whatever runs on it goes to its safe state, and the bench is told
-    directly (ESTOP_WORKER). Any logged-in user may press it; it is never refused for state."""
-    with db.session() as s:
-        if s.get(BenchRow, bench_id) is None:
-            raise not_found("bench", bench_id)
+def estop(
+    bench_id: Id, request: Request, who: Anyone, db: StoreDep, runs: ManagerDep
+) -> StopOrder:
+    """E-stop the bench: the bench is told directly (ESTOP_WORKER), then whatever runs on it
+    goes to its safe state. Any logged-in user may press it; it is never refused for state.
+    Nothing comes before the press but the caller's authentication: a bench with a bus is found
+    among the service's monitors, the store is asked only about one without."""
+    if bench_id not in request.app.state.monitors:
+        with db.session() as s:
+            if s.get(BenchRow, bench_id) is None:
+                raise not_found("bench", bench_id)
     run_id, problem = runs.estop_bench(bench_id, who.username)
     audit(db, who.username, "estop", f"bench {bench_id}", run_id=run_id, problem=problem)
     detail = problem or "e-stop sent to the bench" + (f"; run {run_id} stopping" if run_id else "")

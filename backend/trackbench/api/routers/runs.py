@@ -33,7 +33,6 @@ from trackbench.service.admission import (
     CapError,
     brakes_with,
     check_caps,
-    estimates,
     run_settings,
 )
 from trackbench.service.manager import RunManager
@@ -119,7 +118,7 @@ def _admitted(
         settings = run_settings(run, bench, vehicle)
     except ParameterError as exc:
         raise unprocessable(exc.field, f"expected {exc.expected}, got {exc.got!r}") from None
-    return estimates(plan, settings)
+    return runs.pool.estimates(plan, settings)  # in the compute process: the GIL stays free
 
 
 @router.post("", response_model=RunDetail, status_code=201)

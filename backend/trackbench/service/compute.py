@@ -1,12 +1,16 @@
-"""The current stop's E while it brakes, computed in a low-priority process of its own.
+"""The service's CPU-heavy work, in a low-priority process of its own: the current stop's E while
+it brakes, each stop's analysis at a run's end, a plan's step estimates at its creation.
 
-Over an 8 s stop it costs ≈ 0.2 s of CPU (the Hampel filter's window medians), which in the
-service's process would hold the interpreter lock and stall the live stream. The pool is made
-by the service and handed to each run's follower; a test may hand in any executor.
+In the service's process each would hold the interpreter lock for long: an 8 s stop's E costs
+≈ 0.2 s of CPU (the Hampel filter's window medians), a 300-step plan's estimates ≈ 0.5 s; the
+live stream and, worse, an e-stop request would wait for it (measured: a bench e-stop's p99
+went from 23 to 180 ms while four clients created such plans). The pool is made by the service
+and handed to the follower and the API; a test may hand in any executor.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import multiprocessing as mp
 import os
 import threading
@@ -16,9 +20,10 @@ from concurrent.futures import Executor, Future, ProcessPoolExecutor
 import numpy as np
 
 from trackbench.analysis.reference import reference_stop
-from trackbench.analysis.stops import brake_commands, compare_stop
+from trackbench.analysis.stops import analyse_run, brake_commands, compare_stop
 from trackbench.contracts.channels import COLUMN
-from trackbench.contracts.plans import Step
+from trackbench.contracts.plans import Plan, Step, StopWindow
+from trackbench.service.progress import step_estimates_s
 from trackbench.worker.loop import LoopSettings
 
 LIVE_E_EVERY_S = 1.0  # the current stop's E is recomputed this often
@@ -38,6 +43,19 @@ def stop_error(settings: LoopSettings, step: Step, rows: np.ndarray) -> dict[str
     return compare_stop(rows, 0, len(rows), reference, settings.period_s, settings.axle).e_max
 
 
+def stop_results(
+    settings: LoopSettings, window: StopWindow, rows: np.ndarray
+) -> list[dict[str, object]]:
+    """A finished stop's Table 3 row, its samples `rows` alone (the window's own)."""
+    alone = dataclasses.replace(window, first_sample=0, last_sample=len(rows))
+    return [r.as_json() for r in analyse_run(rows, [alone], settings)]
+
+
+def plan_estimates(plan: Plan, settings: LoopSettings) -> list[float]:
+    """The plan's expected step durations (s), in plan order."""
+    return step_estimates_s(plan, settings.vehicle, settings.brakes, settings.bench)
+
+
 def analysis_process() -> None:
     """The live-E process: low priority, and gone when the service dies (a killed parent closes
     nothing that would wake a pool worker)."""
@@ -52,8 +70,8 @@ def analysis_process() -> None:
     threading.Thread(target=watch, name="parent-watch", daemon=True).start()
 
 
-class LiveErrorPool:
-    """One live-E process, started (its imports done) before the first run needs it."""
+class ComputePool:
+    """One low-priority process, started (its imports done) before the first request needs it."""
 
     def __init__(self, executor: Executor | None = None) -> None:
         self._executor = executor or ProcessPoolExecutor(
@@ -61,10 +79,18 @@ class LiveErrorPool:
         )
         self._executor.submit(int)  # a pool's process starts on its first submission
 
-    def submit(
+    def stop_error(
         self, settings: LoopSettings, step: Step, rows: np.ndarray
     ) -> Future[dict[str, float | None]]:
         return self._executor.submit(stop_error, settings, step, rows)
+
+    def stop_results(
+        self, settings: LoopSettings, window: StopWindow, rows: np.ndarray
+    ) -> list[dict[str, object]]:
+        return self._executor.submit(stop_results, settings, window, rows).result()
+
+    def estimates(self, plan: Plan, settings: LoopSettings) -> list[float]:
+        return self._executor.submit(plan_estimates, plan, settings).result()
 
     def shutdown(self) -> None:
         self._executor.shutdown(cancel_futures=True)
