@@ -1,4 +1,5 @@
-// A bench's safety limits: read-only for most, editable by an admin (PUT /benches/{id}/limits).
+// A bench's safety settings: its limits (each critical level below the bench's rating) and its
+// link timeout; read-only for most, editable by an admin (PUT /benches/{id}/limits).
 
 import { api } from "./api.js";
 import { h } from "./dom.js";
@@ -11,20 +12,24 @@ const KEYS = [
   ["delay_s", "Delay"],
 ];
 
-function readOnly(limits) {
-  return h(
-    "table",
-    { class: "limits" },
-    h("thead", null, h("tr", null, h("th", null, "Limit"), KEYS.map(([, t]) => h("th", null, t)))),
+function readOnly(bench) {
+  return [
     h(
-      "tbody",
-      null,
-      limits.map((l) =>
-        h("tr", null, h("td", null, l.name, h("span", { class: "note" }, l.channel)),
-          h("td", null, `${l.warning} ${l.unit}`), h("td", null, `${l.critical} ${l.unit}`), h("td", null, `${l.delay_s} s`)),
+      "table",
+      { class: "limits" },
+      h("thead", null, h("tr", null, h("th", null, "Limit"), KEYS.map(([, t]) => h("th", null, t)), h("th", null, "Rating"))),
+      h(
+        "tbody",
+        null,
+        bench.limits.map((l) =>
+          h("tr", null, h("td", null, l.name, h("span", { class: "note" }, l.channel)),
+            h("td", null, `${l.warning} ${l.unit}`), h("td", null, `${l.critical} ${l.unit}`), h("td", null, `${l.delay_s} s`),
+            h("td", null, `${+l.rating.toPrecision(6)} ${l.unit}`)),
+        ),
       ),
     ),
-  );
+    h("p", { dataset: { field: "link-timeout" } }, `Link timeout: ${bench.link_timeout_s * 1e3} ms without a bench frame → safe state`),
+  ];
 }
 
 function input(form, name, key) {
@@ -45,12 +50,14 @@ function editor(bench) {
           name: `${l.name}.${key}`,
           value: l[key],
           unit: key === "delay_s" ? "s" : l.unit,
-          range: key === "delay_s" ? [0, 60] : null,
+          range: key === "delay_s" ? [0, 1] : key === "critical" ? [0, +l.rating.toPrecision(6)] : null,
         }),
       ),
     ),
   );
-  form.append(...rows, h("button", { type: "submit" }, "Save limits"), h("p", { class: "form-message", role: "alert" }));
+  const timeout = numberField({ label: "Link timeout", loc: "link_timeout_s", name: "link_timeout_s",
+    value: bench.link_timeout_s, unit: "s without a bench frame", range: [0.002, 0.05], step: 0.001 });
+  form.append(...rows, timeout, h("button", { type: "submit" }, "Save limits"), h("p", { class: "form-message", role: "alert" }));
   form.addEventListener("submit", async (event) => {
     event.preventDefault();
     clearErrors(form);
@@ -63,7 +70,8 @@ function editor(bench) {
       }
     }
     try {
-      const saved = await api(`/benches/${bench.id}/limits`, { method: "PUT", body: { limits } });
+      const linkTimeout = Number(form.querySelector('[name="link_timeout_s"]').value);
+      const saved = await api(`/benches/${bench.id}/limits`, { method: "PUT", body: { limits, link_timeout_s: linkTimeout } });
       for (const l of saved) for (const [key] of KEYS) input(form, l.name, key).value = l[key];
       form.querySelector(".form-message").textContent = "Saved: the next run uses these limits.";
     } catch (error) {
@@ -76,5 +84,5 @@ function editor(bench) {
 /** The limits section of a bench; `admin` makes it editable. */
 export function limitsSection(bench, admin) {
   return h("section", { class: "card" }, h("h2", null, `Limits of ${bench.name}`),
-    admin ? editor(bench) : readOnly(bench.limits));
+    admin ? editor(bench) : readOnly(bench));
 }
