@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 from playwright.sync_api import Browser, BrowserContext, sync_playwright
 from tests.browser.pages import ARGS, CHROMIUM, VIEWPORT
-from tests.service import PASSWORDS, Service
+from tests.server import PASSWORDS, Service
 
 from benchmarks.report import Figure, cpu_hog
 from benchmarks.service import _client

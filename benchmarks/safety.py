@@ -26,7 +26,7 @@ from typing import Any
 import httpx
 import numpy as np
 from tests.api.test_lifecycle import _worker_pid
-from tests.service import Service
+from tests.server import Service
 
 from benchmarks.report import Figure
 from trackbench.bench.bus import BusConfig, open_bus

@@ -17,7 +17,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
-from tests.service import Service
+from tests.server import Service
 from websockets.asyncio.client import connect
 
 from benchmarks.report import Figure, cpu_hog

@@ -13,7 +13,7 @@ from pathlib import Path
 import can
 import pytest
 
-from tests.service import Service
+from tests.server import Service
 from trackbench.bench.bus import BusConfig, open_bus
 
 TRACKBENCH = Path(sys.executable).with_name("trackbench")

@@ -4,7 +4,7 @@ its data are kept. The twin and the worker leave with the killed service (no orp
 from __future__ import annotations
 
 from tests.api.helpers import launch, wait_until
-from tests.service import Service
+from tests.server import Service
 
 
 def test_a_killed_service_keeps_the_committed_chunks_and_marks_the_run_interrupted(tmp_path):

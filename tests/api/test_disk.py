@@ -13,7 +13,7 @@ import pytest
 
 from tests.api.helpers import create, launch, wait_until
 from tests.api.test_estop import RESET, fault_estop, latch
-from tests.service import Service
+from tests.server import Service
 
 SIZE_MB = 64  # room for stop 1's worst case (≈ 48 MB), not for the paper plan's (≈ 380 MB)
 

@@ -15,7 +15,7 @@ import pytest
 
 from tests.api.helpers import create, launch, wait_end, wait_until
 from tests.api.test_estop import RESET, fault_estop, latch
-from tests.service import descendants
+from tests.server import descendants
 
 API = "/api/v1"
 SHORT_SPIN = {

@@ -8,7 +8,7 @@ from pathlib import Path
 import httpx
 from playwright.sync_api import Browser, BrowserContext, Page, expect
 
-from tests.service import PASSWORDS, Service
+from tests.server import PASSWORDS, Service
 
 CHROMIUM = Path("/usr/bin/chromium")  # Debian's, installed by `make test`: no browser download
 ARGS = [

@@ -9,7 +9,7 @@ import pytest
 from playwright.sync_api import Browser, expect
 
 from tests.browser.pages import log_in, point_counts, screenshot, wait_ended
-from tests.service import Service
+from tests.server import Service
 
 MDF_MAGIC = b"MDF     "
 

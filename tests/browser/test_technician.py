@@ -11,7 +11,7 @@ from playwright.sync_api import Browser, Page, Route, expect
 
 from tests.api.helpers import launch, wait_until
 from tests.browser.pages import log_in, point_counts, screenshot, wait_ended
-from tests.service import Service
+from tests.server import Service
 
 LIVE = "live-plots"  # one figure: torques, chamber torque and T_d, speeds and targets, R, E
 TRACES = 13

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from tests.service import Service, free_port
+from tests.server import Service, free_port
 
 
 @pytest.mark.parametrize(

@@ -340,13 +340,13 @@ class Follower:
         return results
 
     def _store_end(self, fields: dict[str, Any]) -> None:
-        """The run's end and what is still unstored; on a full disk, with the room the reserve
-        kept (without the samples that did not fit)."""
+        """The run's end and what is still unstored; if the store refuses that (a full disk),
+        the end alone, in the room the reserve kept (the samples that did not fit are lost)."""
         try:
             self._store_pending(run_fields=fields)
         except RunFailure:
-            if self.reserve is None or not self.reserve.release():
-                raise
+            if self.reserve is not None:
+                self.reserve.release()
             self.a.pending = []
             self._store_pending(run_fields=fields)
 

@@ -115,9 +115,7 @@ def set_limits(bench_id: Id, body: LimitsIn, who: Admin, db: StoreDep) -> list[d
 
 
 @router.post("/{bench_id}/estop", response_model=StopOrder)
-def estop(
-    bench_id: Id, request: Request, who: Anyone, db: StoreDep, runs: ManagerDep
-) -> StopOrder:
+def estop(bench_id: Id, request: Request, who: Anyone, db: StoreDep, runs: ManagerDep) -> StopOrder:
     """E-stop the bench: the bench is told directly (ESTOP_WORKER), then whatever runs on it
     goes to its safe state. Any logged-in user may press it; it is never refused for state.
     Nothing comes before the press but the caller's authentication: a bench with a bus is found
