@@ -49,7 +49,11 @@ async function render() {
   for (const fn of leaving.splice(0)) fn();
   serial += 1;
   const token = serial;
-  const root = document.getElementById("view");
+  // a fresh element per navigation: a view still awaiting its data when the user moves on
+  // writes into its own detached element, never over the next view (a late runs list once
+  // replaced the console a test had just opened)
+  const root = h("div", { class: "view-root" });
+  replace(document.getElementById("view"), root);
   if (!me) {
     loginView(root, start);
     return;

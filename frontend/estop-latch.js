@@ -9,7 +9,10 @@ import { h, replace } from "./dom.js";
 import { dateTime } from "./format.js";
 
 let mayReset = false;
-const drafts = new Map(); // bench id → the reason being typed, kept across polls
+// bench id → its reset form, kept while the bench stays latched: a poll redraws the panel
+// around the same form, so the reason typed and the server's answer outlive it (a redraw
+// once wiped "at least 3 characters" the moment the disabled button lost the focus)
+const forms = new Map();
 
 function resetForm(bench) {
   const reason = h("input", {
@@ -17,10 +20,8 @@ function resetForm(bench) {
     required: true,
     minlength: 3,
     maxlength: 500,
-    value: drafts.get(bench.id) || "",
     "aria-label": `Reason for resetting the e-stop of ${bench.name}`,
     placeholder: "why the bench may move again",
-    oninput: (event) => drafts.set(bench.id, event.target.value),
   });
   const message = h("span", { class: "form-message", role: "alert" });
   const button = h("button", { type: "submit", class: "primary" }, "Reset e-stop");
@@ -35,7 +36,6 @@ function resetForm(bench) {
         message.textContent = "";
         try {
           await api(`/benches/${bench.id}/estop/reset`, { method: "POST", body: { reason: reason.value } });
-          drafts.delete(bench.id);
           message.textContent = "Reset: the bench confirms it.";
           button.blur(); // the panel may redraw now, without this bench
           pollNow();
@@ -52,16 +52,24 @@ function resetForm(bench) {
   );
 }
 
+function formOf(bench) {
+  if (!forms.has(bench.id)) forms.set(bench.id, resetForm(bench));
+  return forms.get(bench.id);
+}
+
 function show(benches) {
   const panel = document.getElementById("latched");
   const latched = benches.filter((b) => b.status.estop && b.status.estop.latched);
+  for (const id of [...forms.keys()]) {
+    if (!latched.some((b) => b.id === id)) forms.delete(id); // a later latch starts afresh
+  }
   const focused = panel.contains(document.activeElement); // never redraw under the typing hand
   if (!focused) {
     replace(panel, latched.map((bench) =>
       h("div", { class: "latch", dataset: { bench: bench.id } },
         h("strong", null, `E-stop latched — ${bench.name}`),
         ` ${bench.status.estop.by}, since ${dateTime(bench.status.estop.since)}. No run starts until it is reset.`,
-        mayReset ? resetForm(bench) : h("span", { class: "muted" }, " A technician or an admin may reset it."))));
+        mayReset ? formOf(bench) : h("span", { class: "muted" }, " A technician or an admin may reset it."))));
   }
   panel.hidden = latched.length === 0;
 }
@@ -73,6 +81,7 @@ export function watchLatches(rights) {
 }
 
 export function hideLatches() {
+  forms.clear();
   const panel = document.getElementById("latched");
   replace(panel);
   panel.hidden = true;

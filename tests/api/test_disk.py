@@ -81,8 +81,10 @@ def test_a_disk_that_fills_mid_run_ends_it_failed_in_the_safe_state(service_on_i
             events = tech.get(f"/api/v1/runs/{run_id}/events").json()
             service = [e for e in events if e["kind"] == "service"]
             assert [e["cause"] for e in service] == ["store_failed"]
-            # the worker's own safe state (an e-stop from the service) is on record too
-            assert [e["cause"] for e in events if e["kind"] == "safe_state"] == ["operator"]
+            # the worker's own safe state is on record too: the service presses the bench's
+            # e-stop first, then orders the worker's; whichever the worker sees first is its cause
+            safe = [e["cause"] for e in events if e["kind"] == "safe_state"]
+            assert safe in (["operator"], ["bench_estop"])
             assert latch(tech)["latched"] and fault_estop(service_on_it) == 1
         finally:
             ballast.unlink()

@@ -17,7 +17,7 @@ MDF_MAGIC = b"MDF     "
 @pytest.fixture(scope="module")
 def finished(service: Service) -> Iterator[list[int]]:
     """Two finished runs: dry runs of the paper plan's first and seventh stop (the twin's model,
-    unpaced, started together)."""
+    unpaced), one after the other: a user has one dry run at a time (Caps.dry_runs_per_user)."""
     with service.client("tech") as client:
         ids = []
         for stop in (1, 7):
@@ -25,9 +25,9 @@ def finished(service: Service) -> Iterator[list[int]]:
             r = client.post("/api/v1/runs", json=body)
             assert r.status_code == 201, r.text
             ids.append(r.json()["id"])
-            assert client.post(f"/api/v1/runs/{ids[-1]}/launch").status_code == 202
-        for run_id in ids:
-            assert wait_ended(client, run_id)["status"] == "completed"
+            launched = client.post(f"/api/v1/runs/{ids[-1]}/launch")
+            assert launched.status_code == 202, launched.text
+            assert wait_ended(client, ids[-1])["status"] == "completed"
     yield ids
 
 
