@@ -22,11 +22,11 @@ def test_every_frame_round_trips_at_both_ends_of_its_ranges(message):
             assert_allclose(decoded.signals[signal.name], values[signal.name], atol=signal.scale)
 
 
-def test_every_frame_has_a_single_sender_and_all_but_two_event_frames_a_cycle_time():
+def test_every_frame_has_a_single_sender_and_all_but_three_event_frames_a_cycle_time():
     for m in P.database.messages:
         assert len(m.senders) == 1, m.name
     event_only = {m.name for m in P.database.messages if not m.cycle_time}
-    assert event_only == {"ESTOP_RESET", "TWIN_CLOCK"}
+    assert event_only == {"ESTOP_RESET", "TWIN_CLOCK", "TWIN_TRUTH"}
 
 
 def test_bus_load_at_1_khz_stays_under_60_percent():

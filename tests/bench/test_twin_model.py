@@ -58,7 +58,7 @@ def test_mechanical_brake_stops_the_spindle_at_the_closed_form_time():
 
 def test_disc_temperature_rise_is_the_braking_energy_over_its_heat_capacity():
     disc = Disc(cooling_w_k=0.0)
-    m = model(disc=disc, brakes=BrakeSystem(pressure_time_constant_s=1e-3))
+    m = model(brakes=BrakeSystem(pressure_time_constant_s=1e-3, disc=disc))
     m.commands.motor_enable, m.commands.motor_torque_nm = True, [3000.0, 3000.0]
     run(m, 2.0)
     energy = 0.5 * J * m.speeds_rad_s[0] ** 2

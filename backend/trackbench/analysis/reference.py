@@ -1,14 +1,16 @@
 """The reference for E: what the real vehicle does with the same brakes (issue 4, item 7).
 
-The twin's brake models — the line pressure through its lag to the mechanical brake, the
-eddy-current retarder at the vehicle's own speed — receive the very brake commands the run gave
-the bench (its recorded pressure and retarder commands, the blending decided once, by the loop)
-and act on the true vehicle: the vehicle model the worker's load simulation follows (the coupled
-pair for a hard-axle bench, two independent wheels otherwise) with its full inertia, and no bench
-and no loading motor. So E measures exactly what the load simulation fails to reproduce. The
-series are then "measured" by sensors with the bench's noise and resolution, so that both sides
-of E are measured signals (physics.md §5). After the bench's stop the last commands are held
-until the reference vehicle stops too.
+The nominal brake models — the line pressure through the valve's dead time and the line's lag to
+the mechanical brake, its pads fading with the disc's temperature (the disc starting as hot as
+the bench's was at the stop's start), the eddy-current retarder's field lag at the vehicle's own
+speed — receive the very brake commands the run gave the bench (its recorded pressure and
+retarder commands, the blending decided once, by the loop) and act on the true vehicle: the
+vehicle model the worker's load simulation follows (the coupled pair for a hard-axle bench, two
+independent wheels otherwise) with its full inertia, and no bench and no loading motor. So E
+measures what the load simulation fails to reproduce, and where the bench's brakes differ from
+their nominal model, that too (stops.py tells which). The series are then "measured" by sensors
+with the bench's noise and resolution, so that both sides of E are measured signals (physics.md
+§5). After the bench's stop the last commands are held until the reference vehicle stops too.
 """
 
 from __future__ import annotations
@@ -104,24 +106,28 @@ def reference_stop(
     pressure_mpa: float,
     initial_speed_rpm: float,
     commands: Array,
+    disc_c: tuple[float, float] | None = None,
     seed: int = 1,
 ) -> ReferenceStop:
     """The stop from `initial_speed_rpm` under `commands`, rows of per-period
-    (pressure_left_mpa, pressure_right_mpa, retarder_left_pct, retarder_right_pct)."""
+    (pressure_left_mpa, pressure_right_mpa, retarder_left_pct, retarder_right_pct); the discs
+    start at `disc_c` (°C; default the ambient)."""
     brakes, dt = settings.brakes, settings.period_s
+    discs = list(disc_c or (brakes.disc.ambient_c, brakes.disc.ambient_c))
     speed = initial_speed_rpm / RPM_PER_RAD_S
     vehicle = (_Coupled if settings.axle == "rigid" else _IndependentWheels)(settings, road, speed)
-    lags = [brk.PressureLag(brakes.pressure_time_constant_s) for _ in range(2)]
+    actuators = [brk.BrakeActuators.of(brakes, dt) for _ in range(2)]
     rows: list[tuple[float, float, float, float, float]] = []
     last = len(commands) - 1
     for k in range(round(MAX_STOP_S / dt)):
         command = commands[min(k, last)]
         speeds = vehicle.speeds
         torques = []
-        for i, (lag, w) in enumerate(zip(lags, speeds, strict=True)):
-            retarder = brk.retarder_torque(brakes, w, command[2 + i] / 100.0)
-            torques.append(retarder + brk.mechanical_torque(brakes, lag.pressure_pa))
-            lag.step(command[i] * PA_PER_MPA, dt)
+        for i, (side, w) in enumerate(zip(actuators, speeds, strict=True)):
+            pressure, field = side.step(command[i] * PA_PER_MPA, command[2 + i] / 100.0)
+            mechanical = brk.mechanical_torque(brakes, pressure, discs[i])
+            discs[i] = brakes.disc.step(discs[i], mechanical, w, dt)
+            torques.append(brk.retarder_torque(brakes, w, field) + mechanical)
         vehicle.step(-torques[0], -torques[1])
         rows.append((speeds[0], speeds[1], torques[0], torques[1], vehicle.transfer_torque_nm))
         if k >= last and max(speeds) * RPM_PER_RAD_S < STANDSTILL_RPM:

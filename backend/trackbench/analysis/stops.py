@@ -1,25 +1,42 @@
-"""The Table 3 of a run: E_max per channel per stop, against the limits and the paper's figures.
+"""The Table 3 of a run: per stop, both of the paper's questions, and what the figures rest on.
 
-Each brake step of a run is one stop. Its bench series (the recorded measurements) are compared
-with the reference — what the real vehicle does with the same brakes (reference.py) — channel by
-channel with `error.relative_error` (physics.md §5): left brake torque, right brake torque, wheel
-speed (the worse of the two spindles) and the chamber torque against the model's T_d. A channel
-whose reference never leaves the sensor noise (T_d of a stop that locks nothing) has no E.
+Each brake step of a run is one stop, answered twice (issue 13):
+
+- **vehicle equivalence** (the paper's Section 5.3 and Table 3, the verdict): the bench's series
+  against the reference — what the vehicle does with the brakes' nominal model driven by the
+  same commands (reference.py), or an imported measurement — channel by channel with
+  `error.relative_error` (physics.md §5): left brake torque, right brake torque, wheel speed (the
+  worse spindle), and the chamber torque against the model's T_d (reported, not judged);
+- **load-simulation fidelity**: the bench's spindle speed against the worker's own emulated
+  vehicle (the recorded targets, driven by the measured torques), and the inertia the brakes
+  felt on the bench against the vehicle's.
+
+The bench's series are read one link latency later than the reference's: the latency the loop
+measured (`BenchLoop.link_lag_s`: one period in lockstep; a period and the frames' age on the
+bench's own clock), never fitted on the scored signal, at most `MAX_LAG_PERIODS`. E is also given
+without it. A lag fitted on each torque (least squares, up to `FIT_BOUND_S`) is reported beside it
+and not applied: a sensor's delay or brake dynamics the model lacks show there. And the brakes are
+checked against their own model (`brake_model`): the measured torque against the nominal model at
+the measured line pressure and speed. Where that, not the load simulation, is what differs, the
+stop's `attribution` says so: E then measures the brake model's calibration.
 """
 
 from __future__ import annotations
 
-import itertools
+import dataclasses
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from trackbench.analysis.error import lowpass, relative_error
+from trackbench.analysis.error import FLOOR_FRACTION, relative_error
+from trackbench.analysis.inertia import equivalent_inertia
 from trackbench.analysis.reference import ReferenceStop, reference_stop
 from trackbench.contracts.channels import COLUMN
 from trackbench.contracts.plans import StopWindow
+from trackbench.physics import brakes as brk
+from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S, BrakeSystem
 from trackbench.worker.loop import LoopSettings
 
 ACCEPTANCE_LIMIT = 0.05  # physics.md §5: E_max < 5 % per channel
@@ -32,10 +49,13 @@ TABLE3 = {
 }
 #: Below these peaks a reference is sensor noise, and E would divide noise by noise.
 MEANINGFUL_PEAK = {"torque": 50.0, "speed": 10.0}  # N·m (10× the meter's noise), rpm
-
-
-MAX_LAG_SAMPLES = 20  # the bench's measurements trail its commands by a few periods at most
-RESPONSE_S = 0.3  # a brake's torque has answered a command step within this (0.1 s pressure lag)
+MAX_LAG_PERIODS = 3  # issue 13: a link latency beyond three periods is no latency but a fault
+FIT_BOUND_S = 0.1  # the reported fit looks this far: a sensor delay of tens of ms shows
+# a brake within this of its model is the model's (the meters' class and the pads' spread)
+BRAKE_MODEL_TOLERANCE = 0.02
+# a fitted lag within this of the applied one is the fit's own scatter (measured: 0–1.1 ms on
+# the default and nominal twins over the paper plan, issue 13's defect table)
+LAG_TOLERANCE_S = 0.002
 VERDICT_CHANNELS = ("left_torque", "right_torque", "speed")  # the paper's Table 3
 BRAKE_COMMANDS = (  # the recorded brake commands that drive the reference
     "pressure_cmd_mpa_left",
@@ -43,6 +63,7 @@ BRAKE_COMMANDS = (  # the recorded brake commands that drive the reference
     "retarder_cmd_pct_left",
     "retarder_cmd_pct_right",
 )
+SIDES = ("left", "right")
 
 
 def brake_commands(rows: np.ndarray) -> np.ndarray:
@@ -57,11 +78,21 @@ def simulated_reference(
     rows = data[window.first_sample : window.last_sample]
     step = window.step
     return reference_stop(
-        settings, step.road, step.pressure_mpa, window.initial_speed_rpm, brake_commands(rows)
+        settings,
+        step.road,
+        step.pressure_mpa,
+        window.initial_speed_rpm,
+        brake_commands(rows),
+        disc_temperatures(rows[0]),
     )
 
 
-def command_lag(bench: np.ndarray, reference: np.ndarray, max_lag: int = MAX_LAG_SAMPLES) -> float:
+def disc_temperatures(row: np.ndarray) -> tuple[float, float]:
+    """The discs' temperatures (°C) in a recorded row: where a stop's reference starts."""
+    return float(row[COLUMN["disc_temp_c_left"]]), float(row[COLUMN["disc_temp_c_right"]])
+
+
+def command_lag(bench: np.ndarray, reference: np.ndarray, max_lag: int) -> float:
     """Samples (fractional) by which `bench` trails `reference`: the shift that best overlays them.
 
     Least squares: the mean squared difference of bench[i + lag] and reference[i] over one span
@@ -84,52 +115,6 @@ def command_lag(bench: np.ndarray, reference: np.ndarray, max_lag: int = MAX_LAG
     return float(k)
 
 
-def command_steps(commands: np.ndarray, spacing: int) -> list[int]:
-    """Samples where the brake commands step, the stop's start first; steps closer than
-    `spacing` to the one before (the two sides switching a few periods apart) count as one."""
-    steps = [0]
-    changed = np.flatnonzero(np.any(np.diff(commands, axis=0) != 0.0, axis=1)) + 1
-    for k in changed.tolist():
-        if k - steps[-1] >= spacing:
-            steps.append(k)
-    return steps
-
-
-def aligned_positions(
-    bench: np.ndarray, reference: np.ndarray, commands: np.ndarray, period_s: float
-) -> np.ndarray:
-    """Where to read the bench for each reference sample: i + the lag of the command acting there.
-
-    Each brake command reaches the brakes after its own latency. The bench runs on its own clock,
-    so whether its answer shows in the worker's next sample or the one after depends on where the
-    two clocks stand when the command is sent: in one paper stop over CAN the mechanical brake's
-    onset came one period late and the retarder's release two. At the onset the torque rises by
-    some 45 N·m/ms, so one lag for the whole stop put up to 3.7 % of E there that is link phase,
-    not load simulation. Each command's lag is measured on the reference's answer to it, from
-    just before the step (a retarder answers in the step's own sample) to `RESPONSE_S` after; it
-    holds from midway after the step before to midway before the next. A step the torque does not
-    answer by more than the meter's noise (MEANINGFUL_PEAK) takes the median lag of those it does
-    (the whole stop's, if none).
-    """
-    n = min(len(bench), len(reference), len(commands))
-    smooth = lowpass(reference[:n], 1.0 / period_s)  # to tell an answer from the meter's noise
-    response = max(4 * MAX_LAG_SAMPLES, round(RESPONSE_S / period_s))
-    steps = command_steps(commands[:n], response)
-    lags: list[float | None] = []
-    for step in steps:
-        window = slice(max(0, step - MAX_LAG_SAMPLES), min(n, step + response))
-        answered = np.ptp(smooth[window]) > MEANINGFUL_PEAK["torque"]
-        lags.append(command_lag(bench[window], reference[window]) if answered else None)
-    known = [lag for lag in lags if lag is not None]
-    usual = float(np.median(known)) if known else command_lag(bench, reference)
-    positions = np.arange(n, dtype=np.float64)
-    bounds = [0, *((a + b) // 2 for a, b in itertools.pairwise(steps)), n]
-    for k, lag in enumerate(lags):
-        positions[bounds[k] : bounds[k + 1]] += usual if lag is None else lag
-    beyond = np.flatnonzero(positions > n - 1)
-    return positions[: beyond[0]] if beyond.size else positions
-
-
 def read_at(x: np.ndarray, positions: np.ndarray) -> np.ndarray:
     """x at fractional sample positions (linear interpolation)."""
     return np.asarray(np.interp(positions, np.arange(len(x), dtype=np.float64), x))
@@ -137,20 +122,47 @@ def read_at(x: np.ndarray, positions: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class ChannelError:
+    """E of one channel: with the link's latency and without, what was masked and removed."""
+
     e_max: float | None
     masked: int
     removed: int
     note: str = ""
     rms: float | None = None  # RMS of bench − reference over the compared samples, channel unit
+    e_max_unaligned: float | None = None  # the bench read at the reference's own samples
+    lag_s: float = 0.0  # the latency applied: the link's, measured
+
+
+@dataclass(frozen=True)
+class Fidelity:
+    """The load simulation against its own vehicle: the worse spindle's speed E against the
+    emulated target; the inertia the brakes felt on the bench against the vehicle's; the rig's
+    own inertia (motor, brake and the spindles' nominal friction against its speed) against its
+    nominal; how long the
+    loading motor was at its limit, where no controller can follow."""
+
+    speed_e_max: float | None
+    speed_rms_rpm: float | None
+    inertia_error: float | None  # J_bench / J_vehicle − 1, from the same torques
+    rig_inertia_error: float | None = None  # J_rig identified / J_rig nominal − 1
+    motor_at_limit_s: float = 0.0
+
+    def as_json(self) -> dict[str, float | None]:
+        return dataclasses.asdict(self)
 
 
 @dataclass(frozen=True)
 class StopResult:
-    """One row group of the Table 3 style table."""
+    """One row group of the Table 3 style table, and what it rests on."""
 
     road: str
     pressure_mpa: float
     channels: dict[str, ChannelError]
+    fidelity: Fidelity | None = None
+    brake_model: dict[str, float | None] = field(default_factory=dict)  # per side, a fraction
+    fitted_lag_s: dict[str, float | None] = field(default_factory=dict)  # reported, not applied
+    fit_at_bound: dict[str, bool] = field(default_factory=dict)
+    reference: str = "nominal models"  # or "measurement"
     limit: float = ACCEPTANCE_LIMIT
 
     @property
@@ -168,13 +180,60 @@ class StopResult:
         values = [self.channels[name].e_max for name in VERDICT_CHANNELS]
         return "pass" if all(e is not None and e < self.limit for e in values) else "fail"
 
+    @property
+    def attribution(self) -> str:
+        """What the vehicle-equivalence E measures here, in a sentence (empty: the load
+        simulation, as it should)."""
+        parts = []
+        off = {side: d for side, d in self.brake_model.items() if d is not None}
+        if any(abs(d) > BRAKE_MODEL_TOLERANCE for d in off.values()):
+            deviations = ", ".join(f"{d:+.1%} ({side})" for side, d in off.items())
+            parts.append(
+                f"the bench's brakes give {deviations} of the reference's brake model at the "
+                "same line pressure and speed: this stop's vehicle-equivalence E measures the "
+                "brake model's calibration, not the load simulation"
+            )
+        applied = self.channels["left_torque"].lag_s
+        late = {k: v - applied for k, v in self.fitted_lag_s.items() if v is not None}
+        if any(abs(v) > LAG_TOLERANCE_S for v in late.values()):
+            shifts = ", ".join(
+                f"{v * 1e3:+.1f} ms ({k.removesuffix('_torque')})" for k, v in late.items()
+            )
+            parts.append(
+                f"the bench's torques trail the reference by {shifts} beyond the link's latency "
+                "(fitted, not applied): a delay in the brakes' actuation or in the torque "
+                "meters that the reference's brake model lacks"
+            )
+        fid = self.fidelity
+        if fid is not None and fid.speed_e_max is not None and fid.speed_e_max >= self.limit:
+            parts.append(
+                f"the load simulation does not follow its vehicle (speed E {fid.speed_e_max:.1%}"
+                + (
+                    f"; the loading motor at its limit for {fid.motor_at_limit_s:.2f} s: beyond "
+                    "what the bench can reproduce)"
+                    if fid.motor_at_limit_s > 0
+                    else ")"
+                )
+            )
+        return "; ".join(parts)
+
     def as_json(self) -> dict[str, Any]:
         """The stop's row of the Table 3 style table, the paper's figures beside it."""
         return {
             "road": self.road,
             "pressure_mpa": self.pressure_mpa,
+            "reference": self.reference,
             "e_max": self.e_max,
+            "e_max_unaligned": {k: c.e_max_unaligned for k, c in self.channels.items()},
+            "lag_s": {k: c.lag_s for k, c in self.channels.items()},
+            "fitted_lag_s": self.fitted_lag_s,
+            "fit_at_bound": self.fit_at_bound,
+            "masked": {k: c.masked for k, c in self.channels.items()},
+            "removed": {k: c.removed for k, c in self.channels.items()},
             "rms_error": self.rms_error,
+            "fidelity": self.fidelity.as_json() if self.fidelity else None,
+            "brake_model": self.brake_model,
+            "attribution": self.attribution,
             "verdict": self.verdict,
             "limit": self.limit,
             "table3": TABLE3.get(self.road),
@@ -182,61 +241,162 @@ class StopResult:
         }
 
 
-def _channel(bench: np.ndarray, reference: np.ndarray, rate_hz: float, kind: str) -> ChannelError:
-    n = min(len(bench), len(reference))
+def _channel(
+    bench: np.ndarray,
+    unaligned: np.ndarray,
+    reference: np.ndarray,
+    rate_hz: float,
+    kind: str,
+    lag_s: float,
+) -> ChannelError:
+    n = min(len(bench), len(unaligned), len(reference))
     if n < 64:
-        return ChannelError(None, 0, 0, "stop too short to compare")
-    bench, reference = bench[:n], reference[:n]
+        return ChannelError(None, 0, 0, "stop too short to compare", lag_s=lag_s)
+    bench, unaligned, reference = bench[:n], unaligned[:n], reference[:n]
     if np.max(np.abs(reference)) < MEANINGFUL_PEAK[kind]:
-        return ChannelError(None, n, 0, "reference within sensor noise throughout")
+        return ChannelError(None, n, 0, "reference within sensor noise throughout", lag_s=lag_s)
     err = relative_error(bench, reference, rate_hz)
-    e_max = None if math.isnan(err.e_max) else err.e_max
-    rms = None if math.isnan(err.rms_error) else err.rms_error
-    return ChannelError(e_max, err.masked, err.removed, rms=rms)
+    raw = relative_error(unaligned, reference, rate_hz)
+    return ChannelError(
+        _number(err.e_max),
+        err.masked,
+        err.removed,
+        rms=_number(err.rms_error),
+        e_max_unaligned=_number(raw.e_max),
+        lag_s=lag_s,
+    )
+
+
+def _number(x: float) -> float | None:
+    return None if math.isnan(x) else x
 
 
 def compare_stop(
-    data: np.ndarray,
-    first: int,
-    last: int,
+    rows: np.ndarray,
     reference: ReferenceStop,
-    period_s: float,
-    axle: str = "rigid",
+    settings: LoopSettings,
+    lag_s: float,
+    reference_kind: str = "nominal models",
 ) -> StopResult:
-    """E of one stop: bench samples [first, last) against the reference, each brake command's
-    answer aligned on its own (`aligned_positions`)."""
-    rows = data[first:last]
-    rate = 1.0 / period_s
-    positions = aligned_positions(
-        rows[:, COLUMN["brake_torque_nm_left"]] + rows[:, COLUMN["brake_torque_nm_right"]],
-        reference.brake_torque_nm_left + reference.brake_torque_nm_right,
-        brake_commands(rows),
-        period_s,
-    )
+    """Both questions for one stop's recorded `rows` (the first one the brake's start)."""
+    period = settings.period_s
+    rate = 1.0 / period
+    lag_s = min(lag_s, MAX_LAG_PERIODS * period)
+    positions = np.arange(len(rows), dtype=np.float64) + lag_s / period
+    positions = positions[positions <= len(rows) - 1]
 
     def col(name: str) -> np.ndarray:
         return read_at(rows[:, COLUMN[name]], positions)
 
+    def pair(name: str, ref: np.ndarray, kind: str) -> ChannelError:
+        return _channel(col(name), rows[:, COLUMN[name]], ref, rate, kind, lag_s)
+
     speed = [
-        _channel(col(f"speed_rpm_{side}"), getattr(reference, f"speed_rpm_{side}"), rate, "speed")
-        for side in ("left", "right")
+        pair(f"speed_rpm_{side}", getattr(reference, f"speed_rpm_{side}"), "speed")
+        for side in SIDES
     ]
-    worst_speed = max(speed, key=lambda ch: -1.0 if ch.e_max is None else ch.e_max)
     channels = {
-        "left_torque": _channel(
-            col("brake_torque_nm_left"), reference.brake_torque_nm_left, rate, "torque"
-        ),
-        "right_torque": _channel(
-            col("brake_torque_nm_right"), reference.brake_torque_nm_right, rate, "torque"
-        ),
-        "speed": worst_speed,
-        "chamber_torque": _channel(
-            col("chamber_torque_nm"), reference.transfer_torque_nm, rate, "torque"
-        )
-        if axle == "rigid"
+        "left_torque": pair("brake_torque_nm_left", reference.brake_torque_nm_left, "torque"),
+        "right_torque": pair("brake_torque_nm_right", reference.brake_torque_nm_right, "torque"),
+        "speed": max(speed, key=lambda ch: -1.0 if ch.e_max is None else ch.e_max),
+        "chamber_torque": pair("chamber_torque_nm", reference.transfer_torque_nm, "torque")
+        if settings.axle == "rigid"
         else ChannelError(None, 0, 0, "independent sides: no axle carries T_d"),
     }
-    return StopResult(reference.road.kind, reference.pressure_mpa, channels)
+    bound = round(FIT_BOUND_S / period)
+    fitted = {
+        f"{side}_torque": command_lag(
+            rows[:, COLUMN[f"brake_torque_nm_{side}"]],
+            getattr(reference, f"brake_torque_nm_{side}"),
+            bound,
+        )
+        for side in SIDES
+    }
+    return StopResult(
+        reference.road.kind,
+        reference.pressure_mpa,
+        channels,
+        fidelity(rows, settings),
+        {side: brake_model_deviation(rows, side, settings.brakes) for side in SIDES},
+        {k: v * period for k, v in fitted.items()},
+        {k: v >= bound for k, v in fitted.items()},
+        reference_kind,
+    )
+
+
+def fidelity(rows: np.ndarray, settings: LoopSettings) -> Fidelity | None:
+    """The bench's speeds against the emulated vehicle's (recorded targets), the inertia the
+    measured torques imply for each and for the rig, from the stop's start until the vehicle is
+    slow, and the time the loading motor spent at its limit."""
+    target = rows[:, [COLUMN["target_rpm_left"], COLUMN["target_rpm_right"]]]
+    model_on = np.all(np.isfinite(target), axis=1)
+    rows, target = rows[model_on], target[model_on]
+    if len(rows) < 64:
+        return None
+    errors = [
+        relative_error(rows[:, COLUMN[f"speed_rpm_{side}"]], target[:, k], 1.0 / settings.period_s)
+        for k, side in enumerate(SIDES)
+    ]
+    worst = max(errors, key=lambda e: -1.0 if math.isnan(e.e_max) else e.e_max)
+    mean_target = target.mean(axis=1)
+    rolling = mean_target >= FLOOR_FRACTION * np.max(mean_target)
+    stop = int(np.argmin(rolling)) if not rolling.all() else len(rows)
+    inertia = rig = None
+    if stop >= 64:
+        t = rows[:stop, COLUMN["t_s"]]
+        brake = -_both(rows[:stop], "brake_torque_nm")
+        bench = _both(rows[:stop], "speed_rpm") / (2.0 * RPM_PER_RAD_S)
+        j_bench = equivalent_inertia(t, bench, brake)
+        inertia = j_bench / equivalent_inertia(t, mean_target[:stop] / RPM_PER_RAD_S, brake) - 1.0
+        motor = _both(rows[:stop], "motor_torque_nm")
+        friction = 2.0 * np.array([settings.bench.friction.torque(w) for w in bench])
+        engaged = settings.bench.inertia((True,) * len(settings.bench.flywheels_kgm2))
+        rig = equivalent_inertia(t, bench, brake + motor + friction) / (2.0 * engaged) - 1.0
+    return Fidelity(
+        _number(worst.e_max),
+        _number(worst.rms_error),
+        inertia,
+        rig,
+        motor_at_limit_s(rows, settings),
+    )
+
+
+def _both(rows: np.ndarray, name: str) -> np.ndarray:
+    """The left and right columns of `name` summed."""
+    return np.asarray(rows[:, COLUMN[f"{name}_left"]] + rows[:, COLUMN[f"{name}_right"]])
+
+
+def motor_at_limit_s(rows: np.ndarray, settings: LoopSettings) -> float:
+    """Time (s) either side's motor command was at the drive's limit (torque or power) at its
+    speed, within 1 %: where the bench cannot follow whatever the controller asks."""
+    motor = settings.bench.motor
+    at_limit = np.zeros(len(rows), dtype=bool)
+    for side in SIDES:
+        speed = np.abs(rows[:, COLUMN[f"speed_rpm_{side}"]]) / RPM_PER_RAD_S
+        cap = np.minimum(motor.torque_limit_nm, motor.power_limit_w / np.maximum(speed, 1e-9))
+        at_limit |= np.abs(rows[:, COLUMN[f"motor_cmd_nm_{side}"]]) >= 0.99 * cap
+    return float(np.count_nonzero(at_limit) * settings.period_s)
+
+
+def brake_model_deviation(rows: np.ndarray, side: str, brakes: BrakeSystem) -> float | None:
+    """Σ measured torque / Σ the brake model's torque − 1 at the measured line pressure, speed
+    and disc temperature and the commanded retarder excitation, where the model gives ≥ 10 % of
+    its peak: how far the brake is from the model the reference uses."""
+    speed = rows[:, COLUMN[f"speed_rpm_{side}"]] / RPM_PER_RAD_S
+    pressure = rows[:, COLUMN[f"line_pressure_mpa_{side}"]] * PA_PER_MPA
+    excitation = rows[:, COLUMN[f"retarder_cmd_pct_{side}"]] / 100.0
+    disc = rows[:, COLUMN[f"disc_temp_c_{side}"]]
+    model = np.array(
+        [
+            brk.retarder_torque(brakes, w, u) + brk.mechanical_torque(brakes, p, c)
+            for w, p, u, c in zip(speed, pressure, excitation, disc, strict=True)
+        ]
+    )
+    if not len(model) or np.max(model) < MEANINGFUL_PEAK["torque"]:
+        return None
+    kept = model >= FLOOR_FRACTION * np.max(model)
+    measured = rows[kept, COLUMN[f"brake_torque_nm_{side}"]]
+    return float(np.sum(measured) / np.sum(model[kept]) - 1.0)
 
 
 def analyse_run(
@@ -244,33 +404,20 @@ def analyse_run(
     stops: list[StopWindow],
     settings: LoopSettings,
     measured: dict[int, ReferenceStop] | None = None,
+    lag_s: float | None = None,
 ) -> list[StopResult]:
-    """E per channel for every stop that ran to its end, against the simulated reference, or
-    against an imported vehicle measurement where `measured` has that stop (numbered from 1)."""
+    """Both questions for every stop that ran to its end, against the simulated reference, or
+    against an imported vehicle measurement where `measured` has that stop (numbered from 1).
+    `lag_s`: the link latency the loop measured (default one period, the lockstep clock's)."""
+    lag = settings.period_s if lag_s is None else lag_s
     results = []
     for number, window in enumerate(stops, start=1):
         if window.last_sample <= window.first_sample:
             continue
+        rows = data[window.first_sample : window.last_sample]
         if measured and number in measured:
-            results.append(
-                compare_stop(
-                    data,
-                    window.first_sample,
-                    window.last_sample,
-                    measured[number],
-                    settings.period_s,
-                    settings.axle,
-                )
-            )
-            continue
-        results.append(
-            compare_stop(
-                data,
-                window.first_sample,
-                window.last_sample,
-                simulated_reference(data, window, settings),
-                settings.period_s,
-                settings.axle,
-            )
-        )
+            results.append(compare_stop(rows, measured[number], settings, lag, "measurement"))
+        else:
+            reference = simulated_reference(data, window, settings)
+            results.append(compare_stop(rows, reference, settings, lag))
     return results

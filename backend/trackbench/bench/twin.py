@@ -23,6 +23,7 @@ from typing import Literal
 
 from trackbench.bench.port import Port
 from trackbench.bench.protocol import Decoded
+from trackbench.bench.truth import FIELDS as TRUTH_FIELDS
 from trackbench.bench.twin_model import TwinModel
 from trackbench.pacing import Pacer, prefer_realtime
 from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S
@@ -118,6 +119,7 @@ class TwinNode:
         self._names = sorted((m.name for m in sent), key=lambda name: name != "BENCH_STATUS")
         self._alive = {name: self.protocol.alive_counter(name) for name in self._names}
         self._last_command_wall = 0.0
+        self._truth: dict[str, float] = {}  # TWIN_TRUTH fields for the next lockstep restart
         self.estop_latched = False  # outlives clocks, restarts and runs: only ESTOP_RESET
         self.pacer = Pacer(self.model.period_s, spin_s=0.0)
         self._start_clock()
@@ -167,6 +169,11 @@ class TwinNode:
         self.stats.received += 1
         if frame.name == "TWIN_CLOCK":
             self._switch_clock(frame.signals)
+            return
+        if frame.name == "TWIN_TRUTH":
+            self._truth[TRUTH_FIELDS[int(frame.signals["TruthField"])]] = frame.signals[
+                "TruthValue"
+            ]
             return
         self._apply(frame, now)
         if not self.lockstep:
@@ -232,9 +239,12 @@ class TwinNode:
             return
         if max(self.model.speeds_rad_s) * RPM_PER_RAD_S >= REST_RPM:
             return  # a bench cannot be restarted while it turns; the worker sees no lockstep
-        params = self.model.params
+        params = self.model.nominal
         bench = dataclasses.replace(params.bench, period_s=s["TwinPeriodUs"] * 1e-6)
-        self.model = TwinModel(dataclasses.replace(params, bench=bench, seed=int(s["TwinSeed"])))
+        truth = params.truth.with_changes(self._truth)
+        self._truth = {}
+        restarted = dataclasses.replace(params, bench=bench, seed=int(s["TwinSeed"]), truth=truth)
+        self.model = TwinModel(restarted)
         self.lockstep = True
         self.stats.restarts += 1
         self._start_clock()
@@ -298,16 +308,16 @@ class TwinNode:
         return "running" if self.model.commands.motor_enable else "ready"
 
     def _fast(self, side: bool) -> dict[str, float]:
-        plant, suffix = self.model.sides[side].plant, ("Left", "Right")[side]
+        spindle, suffix = self.model.sides[side], ("Left", "Right")[side]
         return {
-            "SpindleSpeed" + suffix: plant.measured_speed * RPM_PER_RAD_S,
-            "BrakeTorque" + suffix: -plant.measured_torque,
+            "SpindleSpeed" + suffix: spindle.plant.measured_speed * RPM_PER_RAD_S,
+            "BrakeTorque" + suffix: -spindle.measured_torque,
         }
 
     def _slow(self, side: bool) -> dict[str, float]:
         s, suffix = self.model.sides[side], ("Left", "Right")[side]
         return {
-            "LinePressure" + suffix: s.lag.pressure_pa / PA_PER_MPA,
+            "LinePressure" + suffix: s.actuators.pressure_pa / PA_PER_MPA,
             "RetarderTorque" + suffix: s.retarder_nm,
             "MotorTorqueFb" + suffix: s.plant.motor_torque,
             "DiscTemp" + suffix: s.disc_c,

@@ -11,32 +11,26 @@ The sides are joined by a hard axle: a stiff shaft whose twist φ gives the torq
 chamber's meter reads, T_axle = k·φ + c·(ω_L − ω_R) (positive when the right side holds the left
 back), or they turn independently (a setting). The two plants and the shaft are
 `loadsim.axle.AxleBench` (the offline load simulation runs the very same two-spindle plant).
+
+The parameters are the nominal ones plus the twin's truth (bench/truth.py), which the model
+applies: flywheels, shaft stiffness and the drive's lag as built; the pads' friction by its
+scale, the sliding speed and the disc's fade; the retarder's field as a first-order lag; the
+pressure line's dead time before its lag; the torque meters' delay.
 """
 
 from __future__ import annotations
 
+import collections
+import dataclasses
 from dataclasses import dataclass, field
 
+from trackbench.bench.truth import TwinTruth
 from trackbench.loadsim.axle import Axle, AxleBench, AxleMode, Shaft, reseeded
 from trackbench.loadsim.plant import Bench, BenchPlant
 from trackbench.physics import brakes as brk
-from trackbench.physics.brakes import BrakeSystem
-from trackbench.physics.parameters import _non_negative, _positive
+from trackbench.physics.brakes import BrakeSystem, Disc
 
 __all__ = ["Axle", "AxleMode", "Commands", "Disc", "TwinModel", "TwinParameters", "inertia_of"]
-
-
-@dataclass(frozen=True, slots=True)
-class Disc:
-    """The mechanical brake's disc as one thermal mass."""
-
-    heat_capacity_j_k: float = 6900.0  # assumption: 15 kg of cast iron × 460 J/(kg·K)
-    cooling_w_k: float = 25.0  # assumption: convection of a ventilated disc at test speed
-    ambient_c: float = 25.0  # assumption: test chamber air
-
-    def __post_init__(self) -> None:
-        _positive("heat_capacity_j_k", self.heat_capacity_j_k)
-        _non_negative("cooling_w_k", self.cooling_w_k)
 
 
 @dataclass(frozen=True, slots=True)
@@ -44,10 +38,26 @@ class TwinParameters:
     """Everything the twin simulates; defaults are the issue-3 bench and the physics brakes."""
 
     bench: Bench = field(default_factory=Bench)
-    brakes: BrakeSystem = field(default_factory=BrakeSystem)
-    disc: Disc = field(default_factory=Disc)
+    brakes: BrakeSystem = field(default_factory=BrakeSystem)  # its disc too
     axle: Axle = field(default_factory=Axle)
     seed: int = 0
+    truth: TwinTruth = field(default_factory=TwinTruth.nominal)
+
+    def as_built(self) -> TwinParameters:
+        """The static deviations applied: flywheels, the drive's lag, the shaft's stiffness and
+        damping."""
+        t, bench = self.truth, self.bench
+        built = dataclasses.replace(
+            bench,
+            flywheels_kgm2=tuple(j * t.flywheel_inertia_scale for j in bench.flywheels_kgm2),
+            motor=dataclasses.replace(bench.motor, lag_s=t.motor_lag_s),
+        )
+        axle = dataclasses.replace(
+            self.axle,
+            stiffness_nm_rad=self.axle.stiffness_nm_rad * t.shaft_stiffness_scale,
+            damping_ratio=self.axle.damping_ratio * t.shaft_damping_scale,
+        )
+        return dataclasses.replace(self, bench=built, axle=axle)
 
 
 @dataclass(slots=True)
@@ -61,18 +71,36 @@ class Commands:
     flywheels: list[int] = field(default_factory=lambda: [0b111, 0b111])  # bit masks
 
 
-class _Side:
-    """One spindle with its brake and disc."""
+def _delay_line(delay_s: float, period_s: float) -> collections.deque[float]:
+    """A delay of whole periods: push the new value, read the oldest (zeros at first)."""
+    periods = round(delay_s / period_s)
+    return collections.deque([0.0] * (periods + 1), maxlen=periods + 1)
 
-    __slots__ = ("bench", "disc_c", "lag", "mechanical_nm", "plant", "retarder_nm")
+
+class _Side:
+    """One spindle with its brake, its disc and the truth's delays."""
+
+    __slots__ = ("actuators", "bench", "disc_c", "mechanical_nm", "meter", "plant", "retarder_nm")
 
     def __init__(self, params: TwinParameters, engaged: int, seed: int) -> None:
         self.bench = reseeded(params.bench, seed)  # independent noise
         self.plant = BenchPlant(self.bench, inertia_of(self.bench, engaged), 0.0)
-        self.lag = brk.PressureLag(params.brakes.pressure_time_constant_s)
-        self.disc_c = params.disc.ambient_c
+        truth, dt = params.truth, params.bench.period_s
+        self.actuators = brk.BrakeActuators(
+            params.brakes.pressure_time_constant_s,
+            truth.pressure_dead_time_s,
+            truth.retarder_time_constant_s,
+            dt,
+        )
+        self.disc_c = params.brakes.disc.ambient_c
         self.retarder_nm = 0.0
         self.mechanical_nm = 0.0
+        self.meter = _delay_line(truth.torque_meter_delay_s, dt)  # torque readings in transit
+
+    @property
+    def measured_torque(self) -> float:
+        """The torque meter's reading as it leaves the meter (its delay passed)."""
+        return self.meter[0]
 
 
 def inertia_of(bench: Bench, mask: int) -> float:
@@ -84,7 +112,9 @@ class TwinModel:
     """Both sides of the bench, one control period per `step()`."""
 
     def __init__(self, params: TwinParameters | None = None) -> None:
-        self.params = params = params or TwinParameters()
+        self.nominal = params or TwinParameters()  # what it was made from: a restart's base
+        self.params = params = self.nominal.as_built()
+        self.truth = params.truth
         self.commands = Commands()
         self.sides = [
             _Side(params, mask, params.seed * 2 + i)
@@ -130,24 +160,26 @@ class TwinModel:
 
         Safe torque off cuts the motor torque at once, not through the drive's lag.
         """
-        cmd, brakes, dt = self.commands, self.params.brakes, self.period_s
+        cmd, brakes, dt, truth = self.commands, self.params.brakes, self.period_s, self.truth
         if safe_torque_off:
             for side in self.sides:
                 side.plant.cut_torque()
-        disc = self.params.disc
+        disc = brakes.disc
         left, right = self.sides
         for i, side in enumerate(self.sides):
             speed = side.plant.speed
-            side.retarder_nm = brk.retarder_torque(brakes, speed, cmd.retarder_excitation[i])
-            side.mechanical_nm = brk.mechanical_torque(brakes, side.lag.pressure_pa)
-            side.lag.step(cmd.pressure_pa[i], dt)
-            heat = side.mechanical_nm * speed - disc.cooling_w_k * (side.disc_c - disc.ambient_c)
-            side.disc_c += heat / disc.heat_capacity_j_k * dt
+            pressure, field_ = side.actuators.step(cmd.pressure_pa[i], cmd.retarder_excitation[i])
+            side.retarder_nm = brk.retarder_torque(brakes, speed, field_)
+            friction = truth.mu_factor(speed, side.disc_c)
+            side.mechanical_nm = friction * brk.mechanical_torque(brakes, pressure)
+            side.disc_c = disc.step(side.disc_c, side.mechanical_nm, speed, dt)
         brake_left = -(left.retarder_nm + left.mechanical_nm)
         brake_right = -(right.retarder_nm + right.mechanical_nm)
         drive = cmd.motor_enable and not safe_torque_off
         motor = cmd.motor_torque_nm
         self.axle.sense(brake_left, brake_right)
+        for side in self.sides:
+            side.meter.append(side.plant.measured_torque)
         self.axle.step(
             motor[0] if drive else 0.0, motor[1] if drive else 0.0, brake_left, brake_right
         )

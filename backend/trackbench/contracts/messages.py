@@ -40,6 +40,7 @@ class RunSummary:
     bus_load: float | None = None  # fraction of the bus bitrate, None without a bus
     frames_per_s: float | None = None
     rejected: dict[str, int] = field(default_factory=dict)  # frames refused, by kind
+    link_lag_s: float = 0.0  # how long after a command the recorded measurements show it
 
 
 @dataclass(frozen=True)

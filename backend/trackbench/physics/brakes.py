@@ -9,12 +9,39 @@ print `i_r·T_bh + T_bmec + T_motor` are both one setting away.
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass, field
 
 from trackbench.physics.parameters import ParameterError, _finite, _positive, _require
 
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
 PA_PER_MPA = 1e6  # line pressures are commanded and reported in MPa
+
+
+@dataclass(frozen=True, slots=True)
+class Disc:
+    """The mechanical brake's disc as one thermal mass: C·dϑ/dt = T_mech·ω − h·(ϑ − ϑ_amb)."""
+
+    heat_capacity_j_k: float = 6900.0  # assumption: 15 kg of cast iron × 460 J/(kg·K)
+    cooling_w_k: float = 25.0  # assumption: convection of a ventilated disc at test speed
+    ambient_c: float = 25.0  # assumption: test chamber air
+
+    def __post_init__(self) -> None:
+        _positive("heat_capacity_j_k", self.heat_capacity_j_k)
+        _require(
+            _finite(self.cooling_w_k) and self.cooling_w_k >= 0.0,
+            "cooling_w_k",
+            "a conductance ≥ 0 W/K",
+            self.cooling_w_k,
+        )
+
+    def step(
+        self, temperature_c: float, mechanical_nm: float, speed_rad_s: float, dt_s: float
+    ) -> float:
+        """The disc's temperature one step later (forward Euler; its time constant is minutes)."""
+        cooling = self.cooling_w_k * (temperature_c - self.ambient_c)
+        heat = mechanical_nm * abs(speed_rad_s) - cooling
+        return temperature_c + heat / self.heat_capacity_j_k * dt_s
 
 
 @dataclass(frozen=True, slots=True)
@@ -32,6 +59,15 @@ class BrakeSystem:
     effective_radius_m: float = 0.2  # assumption: mean friction radius of the disc
     piston_count: int = 2  # assumption
     pressure_time_constant_s: float = 0.1  # assumption: hydraulic line + caliper, 0.05–0.15 s
+    # assumption: the servo valve's dead time before the line's lag (benches: 10–30 ms)
+    pressure_dead_time_s: float = 0.01
+    # F: Telma: an eddy-current retarder switches in ≈ 120 ms ≈ 3τ; its field as a first-order lag
+    retarder_time_constant_s: float = 0.04
+    # fade of the pads' friction with the disc's temperature: F: sintered pads stable to 450 °C
+    # (Kateel datasheet); I: −10 % per 100 K beyond it (twin-truth.md: −10…−20 % at 450 °C)
+    fade_onset_c: float = 450.0
+    fade_per_100k: float = 0.10
+    disc: Disc = field(default_factory=Disc)
     # Eddy-current retarder (the paper's bench, Section 5.3), curve of Wouterse (1991):
     # T(n) = T_peak·2·(n/n_c) / (1 + (n/n_c)²), a maximum T_peak at the critical speed n_c.
     # assumption, at the spindle: the largest peak that keeps side 2 rolling at 3 MPa on all three
@@ -57,8 +93,16 @@ class BrakeSystem:
             "retarder_critical_speed_rpm",
             "retarder_only_above_rpm",
             "mechanical_only_below_rpm",
+            "fade_onset_c",
         ):
             _positive(name, getattr(self, name))
+        for name in ("pressure_dead_time_s", "retarder_time_constant_s", "fade_per_100k"):
+            _require(
+                _finite(getattr(self, name)) and getattr(self, name) >= 0.0,
+                name,
+                "a number ≥ 0",
+                getattr(self, name),
+            )
         _require(
             isinstance(self.piston_count, int) and self.piston_count >= 1,
             "piston_count",
@@ -87,9 +131,21 @@ def retarder_torque(
     return excitation * brakes.retarder_peak_torque_nm * 2.0 * x / (1.0 + x * x)
 
 
-def mechanical_torque(brakes: BrakeSystem, line_pressure_pa: float) -> float:
-    """Mechanical brake torque at the spindle (N·m) from the line pressure (Pa), never negative."""
-    return brakes.mechanical_gain_nm_per_pa * max(line_pressure_pa, 0.0)
+def mechanical_torque(
+    brakes: BrakeSystem, line_pressure_pa: float, disc_c: float | None = None
+) -> float:
+    """Mechanical brake torque at the spindle (N·m) from the line pressure (Pa), never negative;
+    faded at the disc's temperature `disc_c` (°C) when given."""
+    torque = brakes.mechanical_gain_nm_per_pa * max(line_pressure_pa, 0.0)
+    if disc_c is None:
+        return torque
+    return torque * fade(brakes.fade_onset_c, brakes.fade_per_100k, disc_c)
+
+
+def fade(onset_c: float, per_100k: float, disc_c: float) -> float:
+    """The pads' friction at the disc's temperature against their cold friction: 1 up to the
+    onset, then falling `per_100k` per 100 K (never below 0)."""
+    return max(1.0 - per_100k * max(disc_c - onset_c, 0.0) / 100.0, 0.0)
 
 
 def blending(brakes: BrakeSystem, spindle_speed_rad_s: float) -> tuple[bool, bool]:
@@ -139,3 +195,48 @@ class PressureLag:
             self._dt_s, self._decay = dt_s, math.exp(-dt_s / self.time_constant_s)
         self.pressure_pa = command_pa + (self.pressure_pa - command_pa) * self._decay
         return self.pressure_pa
+
+
+class BrakeActuators:
+    """One side's brake actuators, stepped once per period: the pressure command through the
+    valve's dead time (whole periods) into the line's first-order lag, the retarder's
+    excitation through its field's first-order lag (exact for a held command). `step` returns
+    what acts on the disc this period: the line pressure (Pa) and the field (0–1)."""
+
+    __slots__ = ("_field_step", "_line", "excitation", "lag", "period_s")
+
+    def __init__(
+        self,
+        pressure_time_constant_s: float,
+        pressure_dead_time_s: float,
+        retarder_time_constant_s: float,
+        period_s: float,
+    ) -> None:
+        _positive("period_s", period_s)
+        self.period_s = period_s
+        self.lag = PressureLag(pressure_time_constant_s)
+        periods = round(pressure_dead_time_s / period_s)
+        self._line: deque[float] = deque([0.0] * (periods + 1), maxlen=periods + 1)
+        tau = retarder_time_constant_s
+        self._field_step = 1.0 - math.exp(-period_s / tau) if tau > 0 else 1.0
+        self.excitation = 0.0
+
+    @classmethod
+    def of(cls, brakes: BrakeSystem, period_s: float) -> BrakeActuators:
+        return cls(
+            brakes.pressure_time_constant_s,
+            brakes.pressure_dead_time_s,
+            brakes.retarder_time_constant_s,
+            period_s,
+        )
+
+    @property
+    def pressure_pa(self) -> float:
+        return self.lag.pressure_pa
+
+    def step(self, pressure_cmd_pa: float, excitation_cmd: float) -> tuple[float, float]:
+        self.excitation += (excitation_cmd - self.excitation) * self._field_step
+        acting = self.lag.pressure_pa
+        self._line.append(pressure_cmd_pa)
+        self.lag.step(self._line[0], self.period_s)
+        return acting, self.excitation

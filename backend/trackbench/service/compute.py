@@ -20,7 +20,7 @@ from concurrent.futures import Executor, Future, ProcessPoolExecutor
 import numpy as np
 
 from trackbench.analysis.reference import reference_stop
-from trackbench.analysis.stops import analyse_run, brake_commands, compare_stop
+from trackbench.analysis.stops import analyse_run, brake_commands, compare_stop, disc_temperatures
 from trackbench.contracts.channels import COLUMN
 from trackbench.contracts.plans import Plan, Step, StopWindow
 from trackbench.service.progress import step_estimates_s
@@ -38,17 +38,22 @@ def stop_error(settings: LoopSettings, step: Step, rows: np.ndarray) -> dict[str
     speeds = rows[0, [COLUMN["speed_rpm_left"], COLUMN["speed_rpm_right"]]]
     commands = brake_commands(rows)
     reference = reference_stop(
-        settings, step.road, step.pressure_mpa, float(speeds.mean()), commands
+        settings,
+        step.road,
+        step.pressure_mpa,
+        float(speeds.mean()),
+        commands,
+        disc_temperatures(rows[0]),
     )
-    return compare_stop(rows, 0, len(rows), reference, settings.period_s, settings.axle).e_max
+    return compare_stop(rows, reference, settings, settings.period_s).e_max
 
 
 def stop_results(
-    settings: LoopSettings, window: StopWindow, rows: np.ndarray
+    settings: LoopSettings, window: StopWindow, rows: np.ndarray, lag_s: float
 ) -> list[dict[str, object]]:
     """A finished stop's Table 3 row, its samples `rows` alone (the window's own)."""
     alone = dataclasses.replace(window, first_sample=0, last_sample=len(rows))
-    return [r.as_json() for r in analyse_run(rows, [alone], settings)]
+    return [r.as_json() for r in analyse_run(rows, [alone], settings, lag_s=lag_s)]
 
 
 def plan_estimates(plan: Plan, settings: LoopSettings) -> list[float]:
@@ -85,9 +90,9 @@ class ComputePool:
         return self._executor.submit(stop_error, settings, step, rows)
 
     def stop_results(
-        self, settings: LoopSettings, window: StopWindow, rows: np.ndarray
+        self, settings: LoopSettings, window: StopWindow, rows: np.ndarray, lag_s: float
     ) -> list[dict[str, object]]:
-        return self._executor.submit(stop_results, settings, window, rows).result()
+        return self._executor.submit(stop_results, settings, window, rows, lag_s).result()
 
     def estimates(self, plan: Plan, settings: LoopSettings) -> list[float]:
         return self._executor.submit(plan_estimates, plan, settings).result()

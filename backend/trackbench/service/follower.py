@@ -336,7 +336,7 @@ class Follower:
                 continue
             with self.store.session() as s:
                 rows = read_rows(s, self.a.run_id, window.first_sample, window.last_sample)
-            results += self.pool.stop_results(self.a.settings, window, rows)
+            results += self.pool.stop_results(self.a.settings, window, rows, summary.link_lag_s)
         return results
 
     def _store_end(self, fields: dict[str, Any]) -> None:

@@ -21,6 +21,8 @@ from trackbench.bench.client import BenchClient
 from trackbench.bench.errors import BenchError
 from trackbench.bench.port import wire
 from trackbench.bench.protocol import Decoded
+from trackbench.bench.truth import FIELDS as TRUTH_FIELDS
+from trackbench.bench.truth import TwinTruth
 from trackbench.bench.twin import TwinNode
 from trackbench.bench.twin_model import Commands as BenchCommands
 from trackbench.bench.twin_model import TwinModel
@@ -231,9 +233,11 @@ class LockstepLink(CanLink):
     """The twin on the worker's clock: each MOTOR_CMD is one step, answered before the next
     period reads (docs/bench.md, "Two clocks"; ../shared/design/lockstep.md)."""
 
-    def __init__(self, client: BenchClient, period_s: float, seed: int) -> None:
+    def __init__(
+        self, client: BenchClient, period_s: float, seed: int, truth: TwinTruth | None = None
+    ) -> None:
         super().__init__(client, period_s)
-        self.seed = seed
+        self.seed, self.truth = seed, truth or TwinTruth()
         protocol = client.protocol
         self._answers = {
             name: counter[0]
@@ -246,8 +250,11 @@ class LockstepLink(CanLink):
         self._lost = False
 
     def wait_for_bench(self, timeout_s: float = BENCH_WAIT_S) -> None:
-        """Ask for lockstep; the twin restarts and sends its state (answer 0) after a status
-        with Lockstep set. Frames from before the restart are dropped."""
+        """Ask for lockstep with the run's truth; the twin restarts and sends its state (answer
+        0) after a status with Lockstep set. Frames from before the restart are dropped."""
+        for index, name in enumerate(TRUTH_FIELDS):
+            value = getattr(self.truth, name)
+            self.client.send("TWIN_TRUTH", {"TruthField": index, "TruthValue": value})
         self.client.send(
             "TWIN_CLOCK",
             {
@@ -308,12 +315,14 @@ class LockstepLink(CanLink):
         self.client.send("TWIN_CLOCK", REALTIME_CLOCK)
 
 
-def in_process_bench(period_s: float, seed: int, model: TwinModel) -> tuple[LockstepLink, TwinNode]:
+def in_process_bench(
+    period_s: float, seed: int, model: TwinModel, truth: TwinTruth | None = None
+) -> tuple[LockstepLink, TwinNode]:
     """A LockstepLink to a twin (stepping `model`) on an in-process wire: the dry run. The twin
     steps inside the worker's MOTOR_CMD; its answer is in the worker's inbox when it returns."""
     worker_end, bench_end = wire()
     twin = TwinNode(bench_end, model)
     bench_end.listen(twin.take)
-    link = LockstepLink(BenchClient(worker_end), period_s, seed)
+    link = LockstepLink(BenchClient(worker_end), period_s, seed, truth)
     link.wait_for_bench()
     return link, twin

@@ -16,6 +16,7 @@ import time
 from dataclasses import dataclass, field
 
 from trackbench.bench.errors import BenchError
+from trackbench.bench.truth import TwinTruth
 from trackbench.contracts.channels import Sample
 from trackbench.contracts.events import (
     CONTROLLED,
@@ -30,7 +31,7 @@ from trackbench.contracts.plans import STANDSTILL_RPM, Plan, Step, StopWindow
 from trackbench.loadsim.controllers import Variant
 from trackbench.loadsim.coupled import AxleLayout, Pair, make_pair
 from trackbench.loadsim.plant import Bench
-from trackbench.pacing import Clock, Pace
+from trackbench.pacing import BIN_US, Clock, Histogram, Pace
 from trackbench.physics import brakes as brk
 from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S, BrakeSystem
 from trackbench.physics.parameters import ParameterError, Vehicle
@@ -68,6 +69,8 @@ class LoopSettings:
     clock: Clock = "lockstep"
     pace: Pace = "realtime"  # lockstep only: live runs look real; "max" as fast as the link
     seed: int = 0  # the twin's sensor noise in a lockstep run (and a dry run)
+    # the twin's own hardware in a lockstep run (and a dry run); a real bench is what it is
+    twin: TwinTruth = field(default_factory=TwinTruth)
 
     def __post_init__(self) -> None:
         if self.clock not in CLOCKS:
@@ -124,6 +127,7 @@ class BenchLoop:
         self._stuck_names: set[str] = set()
         self.events: list[Event] = []
         self.stops: list[StopWindow] = []
+        self.frame_age = Histogram()  # the fast frames' age when read: the link's latency
         self.step_index = -1
         self.outcome: Outcome | None = None
         self.done = False
@@ -137,6 +141,16 @@ class BenchLoop:
         self._operator_stop: tuple[StopCause, str] | None = None
         self._t0: float | None = None
         self._tick_started = 0.0
+
+    @property
+    def link_lag_s(self) -> float:
+        """How long after a command the recorded measurements show it: the bench applies it in
+        its next tick and senses with it, one period, and the worker reads the frames that
+        carry it their median age later (0 in lockstep, where period k reads the answer to
+        command k − 1; 0 to a period on the bench's own clock). Measured, not fitted."""
+        # the median's bin by its lower edge: exactly 0 in lockstep
+        age_us = max(self.frame_age.percentile_us(0.5) - BIN_US, 0.0)
+        return self.settings.period_s + age_us * 1e-6
 
     # -- control from outside (the API, signals) ----------------------------------------------
     def estop(
@@ -167,6 +181,7 @@ class BenchLoop:
             self._link_failed(t, exc)
             return
         self._check_safety(m, t)
+        self.frame_age.add(m.fast_age_s)
         if self._safe_since is None:
             try:
                 self._run_step(m, t)

@@ -150,20 +150,21 @@ def dry_run(plan: Plan, settings: LoopSettings | None = None) -> RunResult:
     settings = settings or LoopSettings()
     chunks: list[Chunk] = []
     started = time.perf_counter()
-    link, _ = in_process_bench(settings.period_s, settings.seed, _twin_model(settings))
+    link, _ = in_process_bench(
+        settings.period_s, settings.seed, _twin_model(settings), settings.twin
+    )
     loop, _ = execute(plan, link, settings, lambda c, _: chunks.append(c.copy()), pacer=None)
     return RunResult(
-        outcome=loop.outcome or "aborted",
-        events=loop.events,
-        stops=loop.stops,
-        data=_stack(chunks),
-        wall_s=time.perf_counter() - started,
+        **vars(_summary(loop, None)), data=_stack(chunks), wall_s=time.perf_counter() - started
     )
 
 
 def _twin_model(settings: LoopSettings) -> TwinModel:
-    """The twin of a dry run: its period and seed come from the run (TWIN_CLOCK)."""
-    return TwinModel(TwinParameters(axle=Axle(mode=settings.axle)))
+    """The twin of a dry run: the run's nominal bench and brakes; its truth, period and seed
+    come over the wire (TWIN_TRUTH, TWIN_CLOCK), as they would to a twin over CAN."""
+    return TwinModel(
+        TwinParameters(bench=settings.bench, brakes=settings.brakes, axle=Axle(mode=settings.axle))
+    )
 
 
 def _stack(chunks: list[Chunk]) -> np.ndarray:
@@ -171,7 +172,14 @@ def _stack(chunks: list[Chunk]) -> np.ndarray:
 
 
 def _summary(loop: BenchLoop, pacing: PacingReport | None, **figures: Any) -> RunSummary:
-    return RunSummary(loop.outcome or "aborted", loop.events, loop.stops, pacing, **figures)
+    return RunSummary(
+        loop.outcome or "aborted",
+        loop.events,
+        loop.stops,
+        pacing,
+        link_lag_s=loop.link_lag_s,
+        **figures,
+    )
 
 
 def _take_orders(control: Connection, loop: BenchLoop) -> None:
@@ -223,7 +231,9 @@ def _worker_main(job: _Job, out: Any, control: Connection) -> None:
 def _work(job: _Job, out: Any, control: Connection) -> None:
     plan, settings, config, chunk_samples = job.plan, job.settings, job.config, job.chunk_samples
     if config is None:
-        link: Link = in_process_bench(settings.period_s, settings.seed, _twin_model(settings))[0]
+        link: Link = in_process_bench(
+            settings.period_s, settings.seed, _twin_model(settings), settings.twin
+        )[0]
         loop, pacing = execute(
             plan,
             link,
@@ -245,7 +255,7 @@ def _work(job: _Job, out: Any, control: Connection) -> None:
     try:
         client = BenchClient(CanPort(bus))
         if settings.clock == "lockstep":
-            link = LockstepLink(client, settings.period_s, settings.seed)
+            link = LockstepLink(client, settings.period_s, settings.seed, settings.twin)
         else:
             link = CanLink(client, settings.period_s)
         try:
