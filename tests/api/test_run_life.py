@@ -14,6 +14,7 @@ from websockets.sync.client import connect
 from tests.api.helpers import FIRST_STOP, create, launch, wait_end, wait_until
 from trackbench.analysis.export import read_mdf4_metadata
 from trackbench.analysis.record import raw_sha256
+from trackbench.bench.truth import TwinTruth
 from trackbench.contracts.channels import CHANNELS, COLUMN
 
 
@@ -215,3 +216,35 @@ def test_the_blending_thresholds_of_a_run_decide_where_the_brakes_switch(service
     )
     assert target[np.argmax(pressure > 0)] == pytest.approx(1200.0, abs=2.0)
     assert target[np.argmax(retarder == 0)] == pytest.approx(700.0, abs=2.0)
+
+
+def test_the_twins_truth_is_a_field_of_the_run_and_its_report_carries_it(service):
+    """Pads 10 % strong on a nominal twin, a dry run: it fails, the report points at the brake
+    model and shows the truth the twin had; bad truths are one 422 naming the field."""
+    with service.client("tech") as tech:
+        body = {**FIRST_STOP, "twin_truth": "nominal", "twin_set": {"brake_mu_scale": 1.1}}
+        source = create(tech, **body)
+        stored = tech.get(f"/api/v1/runs/{source}").json()["settings"]["twin"]
+        assert stored == {**TwinTruth.nominal().as_json(), "brake_mu_scale": 1.1}
+        run = wait_end(tech, tech.post(f"/api/v1/runs/{source}/dry-run").json()["id"], 60)
+        report = tech.get(f"/api/v1/runs/{run['id']}/report").json()
+        assert report["verdict"] == "fail"
+        assert report["configuration"]["settings"]["twin"] == stored
+        (stop,) = report["results"]
+        assert "brake model's calibration" in stop["attribution"]
+        assert stop["fidelity"]["speed_e_max"] < 0.01  # the load simulation followed
+        page = tech.get(f"/api/v1/runs/{run['id']}/report.html").text
+        for heading in ("What E rests on", "Load-simulation fidelity", "The twin's truth"):
+            assert heading in page, heading
+        for bad, field in (
+            ({"twin_set": {"brake_mu_scale": 9.0}}, "twin_set.brake_mu_scale"),
+            ({"twin_set": {"pad_mu": 1.0}}, "twin_set.pad_mu"),
+            ({"twin_set": {"seed": 1.5}}, "twin_set.seed"),
+            ({"twin_truth": "perfect"}, "twin_truth"),
+            ({"clock": "realtime", "twin_set": {"brake_mu_scale": 1.1}}, "twin_set"),
+        ):
+            r = tech.post("/api/v1/runs", json={**FIRST_STOP, **bad})
+            assert r.status_code == 422, (bad, r.text)
+            assert field in json.dumps(r.json()), (bad, r.text)
+        seeded = create(tech, **FIRST_STOP, twin_set={"seed": 5})
+        assert tech.get(f"/api/v1/runs/{seeded}").json()["settings"]["seed"] == 5

@@ -18,9 +18,10 @@ import numpy as np
 import pytest
 
 from trackbench.analysis.reference import load_measurement, reference_stop
-from trackbench.analysis.stops import BRAKE_COMMANDS, analyse_run
+from trackbench.analysis.stops import ACCEPTANCE_LIMIT, BRAKE_COMMANDS, analyse_run
 from trackbench.bench.errors import BenchError
 from trackbench.bench.protocol import Protocol
+from trackbench.bench.truth import TwinTruth
 from trackbench.bench.twin_model import TwinModel
 from trackbench.contracts.channels import BENCH_COLUMNS, COLUMN
 from trackbench.service.estop import EStopLine
@@ -398,7 +399,13 @@ def test_trackbench_run_dry_run_json_and_bad_input(trackbench, tmp_path):
     assert out["outcome"] == "completed" and len(out["stops"]) == 1
     stop = out["stops"][0]
     assert set(stop["e_max"]) == {"left_torque", "right_torque", "speed", "chamber_torque"}
-    assert stop["verdict"] == "pass" and stop["e_max"]["speed"] < 0.01
+    assert stop["verdict"] == "pass" and stop["e_max"]["speed"] < ACCEPTANCE_LIMIT
+    for key in ("e_max_unaligned", "lag_s", "masked", "removed", "fitted_lag_s", "fit_at_bound"):
+        assert set(stop[key]) >= {"left_torque", "right_torque"}, key
+    assert stop["lag_s"]["left_torque"] == 0.001  # lockstep: the link's one period, measured
+    assert set(stop["fidelity"]) >= {"speed_e_max", "inertia_error", "rig_inertia_error"}
+    assert set(stop["brake_model"]) == {"left", "right"} and stop["attribution"] == ""
+    assert out["twin"] == TwinTruth().as_json()  # the twin as built, by default
     assert set(out["loop"]) >= {"period_p50_us", "period_p99_us", "deadline_misses", "stalls"}
     assert set(out["bus"]) >= {"load", "frames_per_s"}
     for args, word in (
@@ -409,9 +416,33 @@ def test_trackbench_run_dry_run_json_and_bad_input(trackbench, tmp_path):
         (["--plan", "paper", "--stops", "one"], "--stops"),
         (["--plan", "paper", "--seed", "-3"], "--seed"),
         (["--plan", str(plan), "--reference", str(tmp_path / "none.csv")], "--reference"),
+        (["--plan", "paper", "--twin-set", "pad_mu=1.1"], "--twin-set"),
+        (["--plan", "paper", "--twin-set", "brake_mu_scale=9"], "--twin-set"),
+        (["--plan", "paper", "--twin-set", "brake_mu_scale"], "--twin-set"),
+        (["--plan", "paper", "--twin-set", "seed=1.5"], "--twin-set"),
+        (
+            ["--plan", "paper", "--bus", "interface=socketcand", "--twin-set", "seed=1"],
+            "--twin-set",
+        ),
     ):
         bad = trackbench("run", *args, "--dry-run")
         assert bad.returncode == 2 and word in bad.stderr and bad.stdout == "", (args, bad.stderr)
+
+
+def test_trackbench_run_twin_set_injects_a_defect_the_verdict_catches(trackbench):
+    """A nominal twin whose torque meters read 10 ms late: the stop fails, the fitted lag says
+    ≈ 10 ms beyond the link's, and the run's JSON carries the truth it ran with."""
+    args = ["--plan", "paper", "--stops", "3", "--dry-run", "--json", "--twin-truth", "nominal"]
+    clean = json.loads(trackbench("run", *args).stdout)
+    late = json.loads(trackbench("run", *args, "--twin-set", "torque_meter_delay_s=0.01").stdout)
+    assert clean["stops"][0]["verdict"] == "pass"
+    assert clean["twin"] == TwinTruth.nominal().as_json()
+    stop = late["stops"][0]
+    assert stop["verdict"] == "fail" and stop["e_max"]["left_torque"] > 0.2
+    assert stop["fitted_lag_s"]["left_torque"] == pytest.approx(0.011, abs=0.001)
+    assert stop["lag_s"]["left_torque"] == 0.001  # never the fitted one
+    assert "trail the reference" in stop["attribution"]
+    assert late["twin"]["torque_meter_delay_s"] == 0.01
 
 
 def test_trackbench_run_stops_and_seed_select_what_runs(trackbench):

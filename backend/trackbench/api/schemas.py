@@ -8,6 +8,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from trackbench.bench.truth import FIELDS as TRUTH_FIELDS
 from trackbench.loadsim.plant import Motor
 from trackbench.physics.brakes import RPM_PER_RAD_S, BrakeSystem
 from trackbench.worker.loop import LINK_TIMEOUT_RANGE_S
@@ -178,6 +179,17 @@ class RunIn(Strict):
         "realtime", description="lockstep only: paced to the wall clock, or as fast as it goes"
     )
     seed: int = Field(0, ge=0, le=2**32 - 1, description="the twin's sensor noise (lockstep)")
+    twin_truth: Literal["default", "nominal"] | None = Field(
+        None,
+        description="lockstep and dry runs: the twin's hardware as built (default) or exactly "
+        "the nominal models (nominal); unset: default",
+    )
+    twin_set: dict[str, float] = Field(
+        default_factory=dict,
+        max_length=len(TRUTH_FIELDS),
+        description="lockstep and dry runs: deviations of the twin's hardware, {field: value}; "
+        "fields: " + ", ".join(TRUTH_FIELDS),
+    )
     dry_run: bool = False
 
 

@@ -18,7 +18,9 @@ from trackbench.analysis.stops import ACCEPTANCE_LIMIT, StopResult, analyse_run
 from trackbench.bench.bus import BusConfig
 from trackbench.bench.embedded import embedded_twin
 from trackbench.bench.errors import BenchError, BusConfigError
+from trackbench.bench.truth import TwinTruth
 from trackbench.cli.errors import UsageError
+from trackbench.cli.truth_args import add_truth_arguments, truth_flags, truth_from_args
 from trackbench.contracts.plans import Plan, PlanError
 from trackbench.pacing import pacing_json
 from trackbench.physics.parameters import ParameterError
@@ -81,6 +83,7 @@ def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
     run.add_argument(
         "--seed", type=int, default=0, help="the twin's sensor noise seed (lockstep, dry run)"
     )
+    add_truth_arguments(run)
     run.add_argument("--json", action="store_true", help="print one JSON object")
     run.set_defaults(func=run_plan, prog=run.prog)
 
@@ -92,7 +95,9 @@ def _run(
         return dry_run(plan, settings)
     if bus is not None:
         return BenchRun(plan, settings, bus).collect()
-    with embedded_twin(args.axle) as config:
+    # on its own clock the twin keeps the truth it starts with; in lockstep the run sends it
+    twin = [*truth_flags(settings.twin), "--seed", str(settings.seed)]
+    with embedded_twin(args.axle, *twin) as config:
         return BenchRun(plan, settings, config).collect()
 
 
@@ -100,8 +105,8 @@ def _finite(x: float | None) -> float | None:
     return None if x is None or not math.isfinite(x) else x
 
 
-def summary(result: RunResult, stops: list[StopResult]) -> dict[str, Any]:
-    """The command's JSON object (issue 4 item 8)."""
+def summary(result: RunResult, stops: list[StopResult], twin: TwinTruth | None) -> dict[str, Any]:
+    """The command's JSON object (issue 4 item 8); `twin`: the twin's truth (None: hardware)."""
     return {
         "outcome": result.outcome,
         "stops": [s.as_json() for s in stops],
@@ -114,6 +119,7 @@ def summary(result: RunResult, stops: list[StopResult]) -> dict[str, Any]:
         "events": [e.as_json() for e in result.events if e.kind != "step"],
         "simulated_s": result.duration_s,
         "wall_s": result.wall_s,
+        "twin": None if twin is None else twin.as_json(),
     }
 
 
@@ -152,7 +158,10 @@ def _stops(text: str | None) -> list[int]:
 def _settings(args: argparse.Namespace) -> LoopSettings:
     if args.bus and args.clock == "lockstep":
         raise UsageError("--clock: a bench on --bus keeps its own clock: expected realtime")
+    if args.bus and (args.twin_truth or args.twin_set):
+        raise UsageError("--twin-set: a bench on --bus is real hardware: there is no twin to set")
     clock = args.clock or ("realtime" if args.bus else "lockstep")
+    truth, seed = truth_from_args(args)
     try:
         return LoopSettings(
             variant=args.variant,
@@ -160,7 +169,8 @@ def _settings(args: argparse.Namespace) -> LoopSettings:
             period_s=args.period_s,
             clock=clock,
             pace=args.pace,
-            seed=args.seed,
+            seed=seed,
+            twin=truth,
         )
     except ParameterError as exc:
         flag = {"period_s": "--period-s"}.get(exc.field, f"--{exc.field}")
@@ -195,6 +205,7 @@ def run_plan(args: argparse.Namespace) -> int:
     except BenchError as exc:
         print(f"{args.prog}: {exc}", file=sys.stderr)
         return EXIT_ABORTED
-    data = summary(result, analyse_run(result.data, result.stops, settings, measured))
+    stops = analyse_run(result.data, result.stops, settings, measured, result.link_lag_s)
+    data = summary(result, stops, None if bus else settings.twin)
     print(json.dumps(data, allow_nan=False) if args.json else _table(data))
     return 0 if result.outcome == "completed" else EXIT_ABORTED

@@ -17,6 +17,7 @@ from trackbench.bench.port import CanPort
 from trackbench.bench.twin import Fault, TwinNode
 from trackbench.bench.twin_model import Axle, TwinModel, TwinParameters
 from trackbench.cli.errors import UsageError
+from trackbench.cli.truth_args import add_truth_arguments, truth_from_args
 
 
 def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
@@ -46,6 +47,7 @@ def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
         help="lockstep (default): a worker may ask the twin to step once per command; "
         "realtime: always on its own clock, as a real bench",
     )
+    add_truth_arguments(twin)  # a lockstep run brings its own
     twin.add_argument(
         "--exit-with-parent",
         action="store_true",
@@ -99,7 +101,8 @@ def run_twin(args: argparse.Namespace) -> int:
         faults = tuple(Fault.parse(spec) for spec in args.fault)
     except ValueError as exc:
         raise UsageError(f"--fault: {exc}") from None
-    params = TwinParameters(axle=Axle(mode=args.axle), seed=args.seed)
+    truth, seed = truth_from_args(args)
+    params = TwinParameters(axle=Axle(mode=args.axle), seed=seed, truth=truth)
     stop = threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())

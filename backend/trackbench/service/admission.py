@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from trackbench.bench.truth import TwinTruth
 from trackbench.contracts.channels import CHANNELS
 from trackbench.contracts.plans import Plan
 from trackbench.loadsim.plant import Bench
@@ -120,7 +121,17 @@ def run_settings(run: Run, bench: BenchRow, vehicle: VehicleVersion) -> LoopSett
         clock=run.settings.get("clock", "realtime"),  # runs made before the clocks: realtime
         pace=run.settings.get("pace", "realtime"),
         seed=int(run.settings.get("seed", 0)),
+        twin=stored_truth(run),
     )
+
+
+def stored_truth(run: Run) -> TwinTruth:
+    """The twin's truth a run was created with; runs made before the truth met a nominal twin,
+    and a run whose bench is its own hardware (None) sends none."""
+    if "twin" not in run.settings:
+        return TwinTruth.nominal()
+    stored = run.settings["twin"]
+    return TwinTruth() if stored is None else TwinTruth().with_changes(stored)
 
 
 def stored_estimates(run: Run) -> list[float] | None:

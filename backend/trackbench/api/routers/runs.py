@@ -24,6 +24,7 @@ from trackbench.api.deps import ID_MAX, Id, IdQuery, audit, manager, not_found, 
 from trackbench.api.errors import unprocessable
 from trackbench.api.routers.catalog import plan_error
 from trackbench.api.schemas import EventOut, RunDetail, RunIn, RunList, RunOut, StopOrder
+from trackbench.bench.truth import TwinTruth, split_seed, truth_of
 from trackbench.contracts.channels import CHANNELS, COLUMN
 from trackbench.contracts.plans import Plan, PlanError
 from trackbench.contracts.verdict import Verdict
@@ -121,6 +122,38 @@ def _admitted(
     return runs.pool.estimates(plan, settings)  # in the compute process: the GIL stays free
 
 
+def _twin_truth(body: RunIn, settable: bool) -> TwinTruth | None:
+    """The twin's truth for the run: where the run sets it (lockstep, a dry run), the body's;
+    None where the bench's hardware is its own (a real bench, the twin on its own clock)."""
+    if not settable:
+        if body.twin_truth is not None or body.twin_set:
+            raise unprocessable(
+                "twin_set",
+                "only a lockstep run or a dry run sets the twin's truth: a hardware bench, and "
+                "the twin on its own clock, keep theirs",
+            )
+        return None
+    try:
+        changes, _ = split_seed(body.twin_set)  # the seed itself: run_seed
+        return truth_of(body.twin_truth or "default", changes)
+    except ParameterError as exc:
+        name = exc.field.removeprefix("twin.")
+        raise unprocessable(
+            f"twin_set.{name}", f"expected {exc.expected}, got {exc.got!r}"
+        ) from None
+
+
+def _seed(body: RunIn) -> int:
+    """The twin's noise seed: `seed`, or `twin_set.seed` (422 when both differ)."""
+    try:
+        _, seed = split_seed(body.twin_set)
+    except ParameterError as exc:
+        raise unprocessable("twin_set.seed", f"expected {exc.expected}, got {exc.got!r}") from None
+    if seed is not None and body.seed not in (0, seed):
+        raise unprocessable("twin_set.seed", f"contradicts seed {body.seed}")
+    return body.seed if seed is None else seed
+
+
 @router.post("", response_model=RunDetail, status_code=201)
 def create_run(body: RunIn, who: Launcher, db: StoreDep, runs: ManagerDep) -> RunDetail:
     """A run configured and stored (status "created"); `launch` starts it."""
@@ -141,6 +174,7 @@ def create_run(body: RunIn, who: Launcher, db: StoreDep, runs: ManagerDep) -> Ru
         if body.clock == "lockstep" and not bench.twin:
             raise unprocessable("clock", "a hardware bench keeps its own clock: realtime")
         clock = body.clock or ("lockstep" if bench.twin else "realtime")
+        twin = _twin_truth(body, bench.twin and (body.dry_run or clock == "lockstep"))
         if body.vehicle_id is None:
             vehicle = s.scalar(select(VehicleVersion).order_by(VehicleVersion.id.desc()).limit(1))
         else:
@@ -162,7 +196,8 @@ def create_run(body: RunIn, who: Launcher, db: StoreDep, runs: ManagerDep) -> Ru
                 "axle": bench.axle,
                 "clock": clock,
                 "pace": body.pace,
-                "seed": body.seed,
+                "seed": _seed(body),
+                "twin": None if twin is None else twin.as_json(),
             },
             operator=who.username,
             steps_total=len(plan.steps),

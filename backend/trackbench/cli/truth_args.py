@@ -1,0 +1,53 @@
+"""`--twin-truth` and `--twin-set`, shared by `trackbench run` and `trackbench twin`: how the
+twin's hardware deviates from the nominal models (bench/truth.py)."""
+
+from __future__ import annotations
+
+import argparse
+
+from trackbench.bench.truth import (
+    FIELDS,
+    TRUTHS,
+    TwinTruth,
+    parse_twin_set,
+    split_seed,
+    truth_of,
+)
+from trackbench.cli.errors import UsageError
+from trackbench.physics.parameters import ParameterError
+
+
+def add_truth_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--twin-truth",
+        choices=tuple(TRUTHS),
+        help="the twin's hardware: default (as built, within its tolerances) or nominal "
+        "(exactly the controllers' and the reference's models)",
+    )
+    parser.add_argument(
+        "--twin-set",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="one deviation of the twin's hardware (repeatable); NAME one of "
+        f"{', '.join(FIELDS)}, or seed (the sensors' noise, as --seed)",
+    )
+
+
+def truth_from_args(args: argparse.Namespace) -> tuple[TwinTruth, int]:
+    """The truth and the noise seed the flags give (UsageError naming the field when bad)."""
+    try:
+        changes, seed = split_seed(parse_twin_set(args.twin_set))
+        truth = truth_of(args.twin_truth or "default", changes)
+    except ParameterError as exc:
+        raise UsageError(
+            f"--twin-set: {exc.field}: expected {exc.expected}, got {exc.got!r}"
+        ) from None
+    if seed is not None and args.seed not in (0, seed):
+        raise UsageError(f"--twin-set: seed={seed} contradicts --seed {args.seed}")
+    return truth, args.seed if seed is None else seed
+
+
+def truth_flags(truth: TwinTruth) -> list[str]:
+    """Arguments that give a `trackbench twin` process `truth` (every field)."""
+    return [f"--twin-set={name}={value!r}" for name, value in truth.as_json().items()]
