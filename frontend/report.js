@@ -7,6 +7,7 @@ import { clockOf, dateTime, text } from "./format.js";
 import { drawnRadius } from "./live-plots.js";
 import { CONFIG, layout, line, loadPlotly } from "./plots.js";
 import { go } from "./router.js";
+import { attributions, basisTable, fidelityTable, truthOf } from "./stop-basis.js";
 import { table3 } from "./table3.js";
 
 const POINTS = 2000;
@@ -127,8 +128,13 @@ export async function reportView(root, { params, me }) {
     heading,
     downloads(id),
     pairs(info),
-    h("h2", { id: "results" }, "Table 3: error per stop"),
+    h("h2", { id: "results" }, "Vehicle equivalence (the verdict): Table 3, error per stop"),
     table3(report.results),
+    attributions(report.results),
+    h("h2", { id: "basis" }, "What E rests on"),
+    basisTable(report.results),
+    h("h2", { id: "fidelity" }, "Load-simulation fidelity"),
+    fidelityTable(report.results),
     h("h2", { id: "plots" }, "Plots"),
     plots,
     h("h2", { id: "configuration" }, "Configuration"),
@@ -136,7 +142,8 @@ export async function reportView(root, { params, me }) {
     h("h3", null, "Vehicle"), pairs({ name: config.vehicle.name, version: config.vehicle.version }),
     h("h4", null, "Parameters (overrides of the paper's Table 1)"), pairs(config.vehicle.parameters),
     h("h3", null, "Bench"), pairs(config.bench),
-    h("h3", null, "Settings"), pairs(config.settings),
+    h("h3", null, "Settings"), pairs(Object.fromEntries(Object.entries(config.settings).filter(([k]) => k !== "twin"))),
+    h("h3", null, "The twin's truth"), truthOf(config.settings, pairs),
     h("h2", { id: "events" }, "Alarms and events"),
     eventsTable(report.events),
     h("h2", { id: "loop" }, "Loop and bus"),

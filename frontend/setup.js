@@ -3,7 +3,7 @@
 
 import { BLENDING, STEP_RANGES, roadKind } from "./constants.js";
 import { h, replace } from "./dom.js";
-import { numberField, numberOf, selectField } from "./fields.js";
+import { numberField, numberOf, selectField, textField } from "./fields.js";
 import { roadDiagram } from "./road-diagram.js";
 
 const WAIT_S = 0.5; // the pause after each custom stop, as in the paper plan
@@ -148,7 +148,9 @@ export function setupForm({ benches, vehicles, plans, roads }) {
     }
     if (event.target.name === "clock") {
       form.querySelector('[name="pace"]').disabled = event.target.value !== "lockstep";
-      form.querySelector('[name="seed"]').disabled = event.target.value !== "lockstep";
+      for (const name of ["seed", "twin_truth", "twin_set"]) {
+        form.querySelector(`[name="${name}"]`).disabled = event.target.value !== "lockstep";
+      }
     }
     if (event.target.name === "source") {
       const custom = event.target.value === "custom";
@@ -170,6 +172,7 @@ export function setupForm({ benches, vehicles, plans, roads }) {
       clock: form.querySelector('[name="clock"]').value,
       pace: form.querySelector('[name="pace"]').value,
       seed: numberOf(form, "seed"),
+      ...twinOf(form),
     };
     if (form.querySelector('[name="source"]:checked').value === "paper") {
       const chosen = [...form.querySelectorAll('[name="stop"]:checked')].map((c) => Number(c.value));
@@ -198,7 +201,25 @@ function clockFields(bench) {
     selectField({ label: "Pace", loc: "pace", name: "pace", disabled: !lockstep,
       options: [["realtime", "real time"], ["max", "as fast as the link allows"]], value: "realtime" }),
     numberField({ label: "Noise seed", loc: "seed", name: "seed", value: 0, range: [0, 4294967295], step: 1, disabled: !lockstep }),
+    selectField({ label: "Twin's hardware", loc: "twin_truth", name: "twin_truth", disabled: !lockstep,
+      options: [["default", "as built (within its tolerances)"], ["nominal", "nominal (exactly the models)"]], value: "default" }),
+    textField({ label: "Twin deviations", loc: "twin_set", name: "twin_set", disabled: !lockstep,
+      hint: "NAME=VALUE, … e.g. brake_mu_scale=1.1 (issue 13's defects)" }),
   );
+}
+
+/** The twin's truth for a lockstep run: the base and "NAME=VALUE, …" as {NAME: VALUE} (a value
+ * that is no number goes as null: the server names the field). */
+function twinOf(form) {
+  const truth = form.querySelector('[name="twin_truth"]');
+  if (truth.disabled) return {};
+  const entries = form.querySelector('[name="twin_set"]').value.split(/[\s,]+/).filter(Boolean);
+  const twinSet = Object.fromEntries(entries.map((entry) => {
+    const [name, value] = entry.split("=");
+    const number = value === undefined || value.trim() === "" ? NaN : Number(value);
+    return [name, Number.isFinite(number) ? number : null];
+  }));
+  return { twin_truth: truth.value, twin_set: twinSet };
 }
 
 function planNameField() {

@@ -96,6 +96,13 @@ def test_report_has_table3_and_downloads_mdf4(
             expect(cell.locator(".paper")).to_contain_text("paper")
         expect(page.locator('[data-field="verdict"]')).to_have_text("pass")
         expect(page.locator(".events-table")).to_contain_text("plan complete")
+        basis = page.locator("table.basis tbody tr")
+        expect(basis).to_have_count(1)
+        expect(basis.locator("td").nth(2)).to_have_text("1.0 ms")  # lockstep: one period
+        expect(page.locator("table.fidelity tbody tr")).to_have_count(1)
+        truth = page.get_by_role("heading", name="The twin's truth")
+        expect(truth).to_be_visible()
+        expect(page.locator("body")).to_contain_text("brake_mu_scale")
         page.wait_for_function("document.getElementById('report-speed')?.data?.length === 4")
         assert min(point_counts(page, "report-torque")) > 100
         with page.expect_download() as download:

@@ -101,23 +101,28 @@ def test_the_run_takes_its_clock_from_the_form_and_the_report_shows_it(
     """The twin offers both clocks, lockstep first; pace and seed go with lockstep only."""
     context, page = log_in(browser, service, "tech")
     try:
-        clock, pace, seed = (page.get_by_label(name) for name in ("Clock", "Pace", "Noise seed"))
+        labels = ("Clock", "Pace", "Noise seed", "Twin's hardware", "Twin deviations")
+        clock, pace, seed, hardware, deviations = (page.get_by_label(name) for name in labels)
         expect(clock).to_have_value("lockstep")
         clock.select_option("realtime")
-        expect(pace).to_be_disabled()
+        for twin_only in (pace, seed, hardware, deviations):
+            expect(twin_only).to_be_disabled()
         clock.select_option("lockstep")
         pace.select_option("max")
         seed.fill("42")
+        deviations.fill("brake_mu_scale=1.1")
         page.get_by_role("button", name="Dry run").click()
         panel = page.locator(".dry-run")
         expect(panel.locator("h3")).to_contain_text("completed", timeout=60_000)
         with service.client("tech") as client:
             run = client.get("/api/v1/runs").json()["items"][0]
-        assert (run["settings"]["clock"], run["settings"]["pace"], run["settings"]["seed"]) == (
-            "lockstep",
-            "max",
-            42,
-        )
+        settings = run["settings"]
+        assert (settings["clock"], settings["pace"], settings["seed"]) == ("lockstep", "max", 42)
+        assert settings["twin"]["brake_mu_scale"] == 1.1
+        deviations.fill("brake_mu_scale=2")
+        page.get_by_role("button", name="Launch").click()
+        expect(page.locator('[data-loc="twin_set"] .field-error')).to_contain_text("1.5")
+        deviations.fill("")
         seed.fill("-1")
         page.get_by_role("button", name="Launch").click()
         expect(page.locator('[data-loc="seed"] .field-error')).to_contain_text("0")

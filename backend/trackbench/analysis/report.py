@@ -114,6 +114,8 @@ def report_html(record: RunRecord, plotlyjs: str = "inline") -> str:
             _nav(),
             _header(record, overall),
             _table3(record),
+            _basis(record),
+            _fidelity(record),
             _configuration(record),
             _events(record),
             _summary(record),
@@ -198,6 +200,8 @@ def _pairs(mapping: Mapping[str, Any]) -> str:
 def _nav() -> str:
     links = (
         ("results", "Table 3"),
+        ("basis", "What E rests on"),
+        ("fidelity", "Load-simulation fidelity"),
         ("configuration", "Configuration"),
         ("events", "Alarms and events"),
         ("loop", "Loop and bus"),
@@ -270,7 +274,95 @@ def _table3(record: RunRecord) -> str:
         "paper's Table 3 figure for that road"
     )
     table = _table(headers, rows, caption) if rows else "<p>No stop was compared.</p>"
-    return f'<h2 id="results">Table 3: error per stop</h2>\n{table}'
+    notes = "".join(
+        f"<li>Stop {number}: {_esc(result['attribution'])}</li>"
+        for number, result in enumerate(record.results, start=1)
+        if result.get("attribution")
+    )
+    attribution = f'<ul class="attribution">{notes}</ul>' if notes else ""
+    return (
+        '<h2 id="results">Vehicle equivalence (the verdict): Table 3, error per stop</h2>\n'
+        f"{table}{attribution}"
+    )
+
+
+def _ms(value: Any) -> str:
+    return "—" if value is None else f"{1e3 * float(value):.1f} ms"
+
+
+def _pct(value: Any) -> str:
+    return "—" if value is None else f"{100 * float(value):.2f} %"
+
+
+def _per_channel(mapping: Mapping[str, Any] | None, show: Any = _text) -> str:
+    """L / R / speed of one per-channel figure."""
+    values = mapping or {}
+    return " / ".join(html.escape(show(values.get(c))) for c in VERDICT_CHANNELS)
+
+
+def _basis(record: RunRecord) -> str:
+    """Per stop: the lag applied, E without it, the lag a fit finds (reported, not applied),
+    what the masks and the spike filter took (physics.md §5)."""
+    rows = []
+    for number, r in enumerate(record.results, start=1):
+        fitted = r.get("fitted_lag_s") or {}
+        bound = r.get("fit_at_bound") or {}
+        fit = " / ".join(
+            _ms(fitted.get(k)) + (" (at its bound)" if bound.get(k) else "")
+            for k in ("left_torque", "right_torque")
+        )
+        rows.append(
+            [
+                str(number),
+                _esc(r.get("reference", "nominal models")),
+                _ms((r.get("lag_s") or {}).get("left_torque")),
+                _per_channel(r.get("e_max_unaligned"), _pct),
+                html.escape(fit),
+                _per_channel(r.get("masked")),
+                _per_channel(r.get("removed")),
+            ]
+        )
+    headers = [
+        "Stop",
+        "Reference",
+        "Lag applied (the link's, measured)",
+        "E_max without it: left / right / speed",
+        "Torque lag fitted, not applied: left / right",
+        "Masked samples",
+        "Spikes removed",
+    ]
+    table = _table(headers, rows) if rows else "<p>No stop was compared.</p>"
+    return f'<h2 id="basis">What E rests on</h2>\n{table}'
+
+
+def _fidelity(record: RunRecord) -> str:
+    """Per stop: the load simulation against its own vehicle, and the brakes against their
+    model (the reference's)."""
+    rows = []
+    for number, r in enumerate(record.results, start=1):
+        f = r.get("fidelity") or {}
+        brakes = r.get("brake_model") or {}
+        at_limit = f.get("motor_at_limit_s")
+        rows.append(
+            [
+                str(number),
+                html.escape(_pct(f.get("speed_e_max"))),
+                html.escape(_pct(f.get("inertia_error"))),
+                html.escape(_pct(f.get("rig_inertia_error"))),
+                "—" if at_limit is None else f"{float(at_limit):.3f} s",
+                " / ".join(html.escape(_pct(brakes.get(side))) for side in ("left", "right")),
+            ]
+        )
+    headers = [
+        "Stop",
+        "Speed E_max against the emulated vehicle",
+        "Inertia the brakes felt − the vehicle's",
+        "Rig inertia fitted − nominal",
+        "Loading motor at its limit",
+        "Brakes − their model: left / right",
+    ]
+    table = _table(headers, rows) if rows else "<p>No stop was compared.</p>"
+    return f'<h2 id="fidelity">Load-simulation fidelity</h2>\n{table}'
 
 
 def _configuration(record: RunRecord) -> str:
@@ -288,8 +380,20 @@ def _configuration(record: RunRecord) -> str:
         f'<h2 id="configuration">Configuration</h2>\n<h3>Plan {_esc(record.plan_name)}</h3>\n'
         f"{plan}\n<h3>Vehicle</h3>\n{_pairs(vehicle)}\n<h4>Parameters</h4>\n"
         f"{_pairs(record.vehicle.get('parameters') or {})}\n<h3>Bench</h3>\n{_pairs(record.bench)}"
-        f"\n<h3>Settings</h3>\n{_pairs(record.settings)}"
+        f"\n<h3>Settings</h3>\n{_pairs({k: v for k, v in record.settings.items() if k != 'twin'})}"
+        f"\n<h3>The twin's truth</h3>\n{_truth(record.settings)}"
     )
+
+
+def _truth(settings: Mapping[str, Any]) -> str:
+    """How the twin's hardware differed from the nominal models in this run (bench/truth.py)."""
+    if "twin" not in settings:
+        return "<p>Not recorded: the run is older than the twin's truth (a nominal twin).</p>"
+    if settings["twin"] is None:
+        return (
+            "<p>None set by the run: the bench's own hardware (or the twin on its own clock).</p>"
+        )
+    return _pairs(settings["twin"])
 
 
 def _events(record: RunRecord) -> str:
