@@ -12,6 +12,7 @@ SUITES = (
     "benchmarks.physics",
     "benchmarks.loadsim",
     "benchmarks.bench",
+    "benchmarks.verdict",
     "benchmarks.store",
     "benchmarks.service",
     "benchmarks.safety",

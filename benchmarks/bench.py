@@ -1,4 +1,4 @@
-"""The bench over CAN (issues 4, 11): both clocks, E on Table 3, safety deadlines, dry run.
+"""The bench over CAN (issues 4, 11): both clocks, safety deadlines, the dry run, the E floor.
 
 The paper plan runs REPEATS times in lockstep at max pace over CAN, every other run beside a
 CPU hog: each must complete with the dry run's very samples. The realtime clock's figures
@@ -18,7 +18,7 @@ import numpy as np
 
 from benchmarks.report import Figure, cpu_hog, host_steal_s
 from trackbench.analysis.error import relative_error
-from trackbench.analysis.stops import analyse_run, simulated_reference
+from trackbench.analysis.stops import simulated_reference
 from trackbench.bench.bus import open_bus
 from trackbench.bench.embedded import embedded_twin
 from trackbench.bench.protocol import Protocol
@@ -86,25 +86,6 @@ def paper_over_can() -> Iterator[Figure]:
     )
 
 
-def table3(result: RunResult) -> Iterator[Figure]:
-    """E_max of the nine paper stops, worst cell per channel, against the 1 % target."""
-    stops = analyse_run(result.data, result.stops, LoopSettings())
-    for channel in ("left_torque", "right_torque", "speed"):
-        worst = max((s.e_max[channel] or float("inf")) for s in stops) if stops else float("inf")
-        cells = " ".join(
-            f"{s.road[:3]}{s.pressure_mpa:g}:"
-            + (f"{s.e_max[channel] * 100:.2f}" if s.e_max[channel] is not None else "-")
-            for s in stops
-        )
-        yield Figure(
-            f"Table 3 E_max {channel}, worst of {len(stops)} stops",
-            100 * worst,
-            "%",
-            1.0,
-            note=cells,
-        )
-
-
 def lockstep_paper(dry: RunResult) -> Iterator[Figure]:
     """The paper plan in lockstep at max pace over CAN, REPEATS times, every other one beside a
     CPU hog: each completes, each gives the dry run's samples, how fast it goes."""
@@ -158,7 +139,6 @@ def lockstep_paper(dry: RunResult) -> Iterator[Figure]:
             note=f"median of {len(ratios)}; the loop's wall time; longest stall "
             f"{1e3 * max((st.longest_s for st in stalls), default=0):.1f} ms",
         )
-    yield from table3(completed[0] if completed else dry)
 
 
 def _same_samples(a: RunResult, b: RunResult) -> bool:
