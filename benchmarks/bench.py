@@ -240,7 +240,7 @@ def e_noise_floor(result: RunResult, draws: int = 30) -> Figure:
         "%",
         1.0,
         note=f"worst of 18 cells, median of {draws} draws, max {100 * max(worst):.2f} %,"
-        f" over 1 % in {sum(w > 0.01 for w in worst)}: the floor under the E figures below",
+        f" over 1 % in {sum(w > 0.01 for w in worst)}: the floor under the verdict suite's Table 3",
     )
 
 
