@@ -47,6 +47,16 @@ def test_yaw_when_the_moment_beats_the_steering_resistance():
     assert_allclose(q.radius, v.yaw_inertia * (F1 + F2) / (v.mass_kg * ((F2 - F1) * 1.3 - M)))
 
 
+def test_on_a_combined_slope_a_negative_resistance_turns_the_vehicle_towards_side_1():
+    """α = β = 10°: M_μβ towards side 1 is −566 N·m, so even brakes yaw the vehicle towards
+    side 1 (ψ̈ < 0, R < 0) by exactly that moment; before issue 14 it kept straight."""
+    road = Road(phi=(0.7, 0.7), alpha_deg=10.0, beta_deg=10.0)
+    q = evaluate(V, road, (5e4, 5e4), 10.0)
+    assert float(q.steering_moment_total) < 0.0  # the resistance of the turn it takes
+    assert_allclose(q.yaw_acceleration, float(q.steering_moment_total) / V.yaw_inertia)
+    assert float(q.radius) < 0.0
+
+
 BETA_STAR_DEG = math.degrees(math.atan(2.6 / (2 * 1.0) * (0.8 - 0.45) / (0.8 + 0.45)))
 
 

@@ -19,18 +19,23 @@ from trackbench.physics import (
     simulate_stop,
     speed_from_spindle_rpm,
 )
+from trackbench.physics.quasistatic import road_loads, steering_resistance
 
 V, BRAKES = Vehicle(), BrakeSystem()
 V0 = speed_from_spindle_rpm(V, 1500.0)
 
 
 def dissipated_work(run) -> float:
-    """∫(F1·v1 + F2·v2 + M·|ψ̇|) dt from the recorded series (trapezoid), independent of the step."""
+    """∫(F1·v1 + F2·v2 + M·|ψ̇| + Σ(T_b − F_b·r)·ω) dt from the recorded series (trapezoid),
+    independent of the step: the body's losses, and the wheels' (their brake against the
+    ground's force on them; zero while a wheel rolls, the slip's loss while it is locked)."""
     F, v = run.resultant_force_n, run.track_speed_mps
-    power = (
+    body = (
         F[:, 0] * v[:, 0] + F[:, 1] * v[:, 1] + run.steering_moment_nm * np.abs(run.yaw_rate_rad_s)
     )
-    return float(np.trapezoid(power, run.t_s))
+    on_wheels = run.brake_torque_nm - run.ground_brake_force_n * run.vehicle.wheel_radius_m
+    wheels = (on_wheels * run.wheel_speed_rad_s).sum(axis=1)
+    return float(np.trapezoid(body + wheels, run.t_s))
 
 
 @pytest.mark.parametrize("road", sorted(TABLE2_ROADS))
@@ -51,7 +56,8 @@ def test_energy_balance_holds_while_the_vehicle_yaws():
 
 
 def test_constant_torque_stop_matches_the_closed_form():
-    """No resistances, no retarder, a fast lag: a = 2·T/(r·m), t_stop = v0/a (+ the lag τ)."""
+    """No resistances, no retarder, a fast lag: a = 2·T/(r·(m + 2·J_w/r²)), t_stop = v0/a (+ the
+    lag τ): the rolling wheels' inertia is braked too, as in the target's J_eq."""
     v = V.replace(rolling_resistance=0.0, drag_coefficient=0.0)
     b = BrakeSystem(
         retarder_only_above_rpm=1e9, mechanical_only_below_rpm=1e9, pressure_time_constant_s=1e-3
@@ -59,7 +65,8 @@ def test_constant_torque_stop_matches_the_closed_form():
     road = Road(phi=(1.5, 1.5))
     run = simulate_stop(v, road, b, PressureProfile.constant(1.0), V0, dt_s=1e-3)
     torque = b.mechanical_ratio * b.mechanical_gain_nm_per_pa * 1e6
-    decel = 2 * torque / (v.wheel_radius_m * v.mass_kg)
+    r = v.wheel_radius_m
+    decel = 2 * torque / (r * (v.mass_kg + 2 * v.wheel_inertia_kgm2 / r**2))
     assert_allclose(run.t_s[-1], V0 / decel + 1e-3, rtol=2e-3)
     assert not run.locked.any() and run.heading_rad[-1] == 0.0
 
@@ -144,3 +151,17 @@ def test_outside_the_model_range_no_run_is_made():
 def test_no_brake_runs_out_of_time_without_stopping():
     run = simulate_stop(V, Road(), BRAKES, PressureProfile.constant(0.0), 1.0, max_time_s=1.0)
     assert not run.stopped and run.speed_mps[-1] > 0
+
+
+def test_on_a_combined_slope_the_vehicle_yaws_the_way_the_net_moment_turns_it():
+    """α = β = 10°: the net steering resistance towards side 1 is negative (−566 N·m, gravity's
+    pull about the turning centre), so with even brakes the vehicle yaws towards side 1 (ψ̇ < 0)
+    and never the other way (before the fix: ψ̇ > 0 in 359 of 718 steps at 1 MPa)."""
+    road = Road(phi=(0.7, 0.7), alpha_deg=10.0, beta_deg=10.0)
+    loads = road_loads(V, road.alpha, road.beta)
+    assert float(steering_resistance(V, loads, -1.0)[2]) < 0.0
+    run = simulate_stop(V, road, BRAKES, PressureProfile.constant(1.0), V0)
+    assert (run.yaw_rate_rad_s <= 0.0).all() and run.heading_rad[-1] < 0.0
+    ke = run.kinetic_energy_j()
+    # the slope's pull is among the resultant forces, gravity's yaw moment in M_s·|ψ̇| (< 0)
+    assert_allclose(ke[0] - ke[-1], dissipated_work(run), rtol=5e-3)

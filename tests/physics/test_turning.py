@@ -40,7 +40,7 @@ forces = st.floats(1e3, 2e5)
 @settings(max_examples=100, deadline=None)
 @given(F1=forces, F2=forces, M=st.floats(0.0, 1e5))
 def test_transfer_torque_and_radius_solve_the_papers_equations(F1, F2, M):
-    yaw_acc = turning.yaw_acceleration(F1, F2, M, J, B)
+    yaw_acc = turning.yaw_acceleration(F1, F2, M, M, J, B)
     T_d = turning.transfer_torque(F1, F2, m, yaw_acc, B, r)
     R = turning.instantaneous_radius(F1, F2, m, yaw_acc)
     if abs((F2 - F1) * B / 2) > M:
@@ -59,15 +59,15 @@ def test_transfer_torque_and_radius_solve_the_papers_equations(F1, F2, M):
 
 
 def test_equal_forces_keep_the_vehicle_straight_without_transfer_torque():
-    yaw_acc = turning.yaw_acceleration(5e4, 5e4, 0.0, J, B)
+    yaw_acc = turning.yaw_acceleration(5e4, 5e4, 0.0, 0.0, J, B)
     assert yaw_acc == 0.0
     assert math.isinf(turning.instantaneous_radius(5e4, 5e4, m, yaw_acc))
     assert turning.transfer_torque(5e4, 5e4, m, yaw_acc, B, r) == 0.0
 
 
 def test_turn_towards_side_2_has_positive_radius_and_mirror_negative():
-    yaw = turning.yaw_acceleration(4e4, 1.2e5, 5e4, J, B)
-    mirror = turning.yaw_acceleration(1.2e5, 4e4, 5e4, J, B)
+    yaw = turning.yaw_acceleration(4e4, 1.2e5, 5e4, 5e4, J, B)
+    mirror = turning.yaw_acceleration(1.2e5, 4e4, 5e4, 5e4, J, B)
     R = turning.instantaneous_radius(4e4, 1.2e5, m, yaw)
     assert R > 0
     assert_allclose(turning.instantaneous_radius(1.2e5, 4e4, m, mirror), -R)
@@ -75,6 +75,20 @@ def test_turn_towards_side_2_has_positive_radius_and_mirror_negative():
         turning.transfer_torque(1.2e5, 4e4, m, mirror, B, r),
         -turning.transfer_torque(4e4, 1.2e5, m, yaw, B, r),
     )
+
+
+def test_a_negative_resistance_yaws_the_vehicle_its_way_against_a_small_brake_moment():
+    """On a combined slope M_μβ towards side 1 is negative (−566 N·m at α = β = 10°): the vehicle
+    yaws towards side 1 by the net moment, whatever the sign of a smaller brake moment."""
+    resist2, resist1 = 18_948.7, -565.8
+    for F1, F2 in ((5e4, 5e4), (5e4, 5e4 + 400.0), (5e4 + 400.0, 5e4)):
+        moment = (F2 - F1) * B / 2
+        yaw_acc = turning.yaw_acceleration(F1, F2, resist2, resist1, J, B)
+        assert_allclose(yaw_acc, (moment + resist1) / J, rtol=1e-12)  # J·ψ̈ = M_z − (−1)·M_1
+        assert yaw_acc < 0.0
+    # a brake moment beyond its resistance towards side 2 wins
+    yaw_acc = turning.yaw_acceleration(5e4, 5e4 + 2e4, resist2, resist1, J, B)
+    assert_allclose(yaw_acc, (2e4 * B / 2 - resist2) / J, rtol=1e-12)
 
 
 def test_resultant_forces_share_each_resistance_half_and_half():

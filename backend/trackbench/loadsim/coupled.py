@@ -155,12 +155,14 @@ class Turning:
             self._wind * v * v,
             self._grade,
         )
-        moment = self._resistance[0] if f2 >= f1 else self._resistance[1]
-        # physics.turning: ψ̈ = 0 while |(F2 − F1)·B/2| ≤ M, the usual case; skip numpy for it
-        if abs(f2 - f1) * 0.5 * self._gauge <= moment:
+        towards2, towards1 = self._resistance
+        # physics.turning: ψ̈ = 0 while −M_1 ≤ (F2 − F1)·B/2 ≤ M_2, the usual case; skip numpy
+        if -towards1 <= (f2 - f1) * 0.5 * self._gauge <= towards2:
             yaw = 0.0
         else:
-            yaw = float(turning.yaw_acceleration(f1, f2, moment, self._yaw_inertia, self._gauge))
+            yaw = float(
+                turning.yaw_acceleration(f1, f2, towards2, towards1, self._yaw_inertia, self._gauge)
+            )
         t_d = turning.transfer_torque(f1, f2, self._mass, yaw, self._gauge, self._radius)
         self.force_left_n, self.force_right_n, self.yaw_acceleration = f1, f2, yaw
         self.transfer_torque_nm = float(t_d) / self._ratio

@@ -24,5 +24,6 @@ def rolling_resistance(coefficient: F, normal_force_n: F) -> F:
 
 
 def wind_resistance(air_density: F, drag_coefficient: F, frontal_area_m2: F, speed_mps: F) -> F:
-    """F_w = ½·ρ·C_D·A·v² (SI; the paper's C_D·A·v²/21.15 with v in km/h and ρ ≈ 1.2)."""
+    """F_w = ½·ρ·C_D·A·v², the only drag formula here. The paper's C_D·A·v²/21.15 (v in km/h)
+    is this with ρ = 2·3.6²/21.15 = 1.226 kg/m³, not Table 1's ρ = 1.0 (physics.md §2)."""
     return 0.5 * air_density * drag_coefficient * frontal_area_m2 * speed_mps * speed_mps

@@ -167,10 +167,13 @@ def _evaluate_block(
     )
     F1, F2 = turning.resultant_forces(fb1, fb2, loads.rolling, wind, loads.grade)
 
-    turn = np.where(F2 >= F1, 1.0, -1.0)
-    lam, m_mu, m_total = steering_resistance(vehicle, loads, turn)
     B = vehicle.track_gauge_m
-    yaw_acc = turning.yaw_acceleration(F1, F2, m_total, vehicle.yaw_inertia, B)
+    towards2 = steering_resistance(vehicle, loads, 1.0)
+    towards1 = steering_resistance(vehicle, loads, -1.0)
+    yaw_acc = turning.yaw_acceleration(F1, F2, towards2[2], towards1[2], vehicle.yaw_inertia, B)
+    # the resistance of the turn the vehicle takes, or of the brakes' moment while it keeps straight
+    turn2 = np.where(yaw_acc != 0.0, yaw_acc > 0.0, F2 >= F1)
+    lam, m_mu, m_total = (np.where(turn2, a, b) for a, b in zip(towards2, towards1, strict=True))
     radius = turning.instantaneous_radius(F1, F2, vehicle.mass_kg, yaw_acc)
     t_d = turning.transfer_torque(F1, F2, vehicle.mass_kg, yaw_acc, B, vehicle.wheel_radius_m)
 

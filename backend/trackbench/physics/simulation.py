@@ -5,8 +5,11 @@ wheel speed, line pressure and rolling/locked mode. Each step holds the forces o
 zero-order hold, as a digital model would) and advances:
 
     m·v̇ = −(F1 + F2)
-    J·ψ̈ = (F2 − F1)·B/2 − M_μβ·sign(ψ̇)     (sticks at ψ̇ = 0 while |(F2 − F1)·B/2| ≤ M_μβ)
-    rolling side:  F_b = T_b/r, wheel speed = v_i/r with v_{1,2} = v ± ψ̇·B/2
+    J·ψ̈ = (F2 − F1)·B/2 − s·M_s       turning towards s = sign(ψ̇) (s = +1: side 2); at rest it
+                                        breaks away as physics.turning.yaw_acceleration says
+    rolling side:  F_b = T_b/r − (J_w/r²)·a_i, wheel speed = v_i/r with v_{1,2} = v ± ψ̇·B/2:
+                   the wheel's own inertia takes its share of the brake (as in the target's
+                   J_eq = ½·m·r² + J_w, physics.md §2); a_i = −v̇_i
     locked side:   F_b = φ·N,  J_w·ω̇ = φ·N·r − T_b (the wheel spins down; it rolls again once
                    ω·r has caught up with the track, which needs T_b < φ·N·r)
 
@@ -122,9 +125,11 @@ class BrakingRun:
         return np.column_stack((self.speed_mps + half, self.speed_mps - half))
 
     def kinetic_energy_j(self) -> Array:
-        """½·m·v² + ½·J·ψ̇² of the vehicle body."""
-        v, w = self.speed_mps, self.yaw_rate_rad_s
-        return 0.5 * self.vehicle.mass_kg * v * v + 0.5 * self.vehicle.yaw_inertia * w * w
+        """½·m·v² + ½·J·ψ̇² of the vehicle body and ½·J_w·ω² of each drive wheel."""
+        v, w, wheels = self.speed_mps, self.yaw_rate_rad_s, self.wheel_speed_rad_s
+        body = 0.5 * self.vehicle.mass_kg * v * v + 0.5 * self.vehicle.yaw_inertia * w * w
+        spin = 0.5 * self.vehicle.wheel_inertia_kgm2 * np.sum(wheels * wheels, axis=1)
+        return np.asarray(body + spin, dtype=np.float64)
 
 
 def speed_from_spindle_rpm(vehicle: Vehicle, spindle_speed_rpm: float) -> float:
@@ -171,6 +176,13 @@ class _Track:
         self.ground_force_n = self.adhesion_limit_n if self.locked else self.torque_nm / r
         return self.ground_force_n
 
+    @property
+    def wheel_mass_kg(self) -> float:
+        """The wheel's inertia at its track while it rolls with it, J_w/r²; 0 when locked."""
+        return (
+            0.0 if self.locked else self.vehicle.wheel_inertia_kgm2 / self.vehicle.wheel_radius_m**2
+        )
+
     def advance_wheel(self, track_speed_mps: float, h_s: float) -> None:
         """Rolling: ω = v_i/r. Locked: J_w·ω̇ = φ·N·r − T_b, rolling again once ω·r ≥ v_i."""
         r = self.vehicle.wheel_radius_m
@@ -192,13 +204,18 @@ def _yaw_acceleration(
 ) -> tuple[float, float, bool]:
     """(ψ̈, resisting moment, sticks): Coulomb-like steering resistance against the yaw rate.
 
-    At rest the vehicle breaks away only when |M_z| exceeds the resistance of that direction;
-    turning, the resistance opposes ψ̇, and a step that would reverse ψ̇ ends at ψ̇ = 0 instead.
+    At rest the vehicle breaks away towards the side s whose drive s·M_z − M_s is positive (the
+    larger, if both are: physics.turning.yaw_acceleration, in scalars: this runs every step);
+    a negative M_s on a combined slope yaws it towards s against a smaller brake moment.
+    Turning, the resistance opposes ψ̇, and a step that would reverse ψ̇ ends at ψ̇ = 0 instead.
     """
     if yaw_rate == 0.0:
-        resist = resist_side2 if yaw_moment > 0 else resist_side1
-        excess = abs(yaw_moment) - resist
-        return (math.copysign(excess, yaw_moment) / J if excess > 0 else 0.0), resist, False
+        drive2, drive1 = yaw_moment - resist_side2, -yaw_moment - resist_side1
+        if drive2 > 0.0 and drive2 >= drive1:
+            return drive2 / J, resist_side2, False
+        if drive1 > 0.0:
+            return -drive1 / J, resist_side1, False
+        return 0.0, (resist_side2 if yaw_moment > 0 else resist_side1), False
     resist = resist_side2 if yaw_rate > 0 else resist_side1
     acc = (yaw_moment - math.copysign(resist, yaw_rate)) / J
     if (yaw_rate + acc * dt) * yaw_rate < 0:
@@ -274,9 +291,22 @@ def simulate_stop(
             vehicle.air_density, vehicle.drag_coefficient, vehicle.frontal_area_m2, v
         )
         F1, F2 = turning.resultant_forces(fb1, fb2, rolling, wind, grade)
+        # the rolling wheels' inertia: m·a = ΣF_i − Σk_i·a_i and J·ψ̈ = (F2' − F1')·B/2 − s·M_s
+        # with a_{1,2} = a ∓ ψ̈·B/2 solved for a and ψ̈ (k_i = J_w/r², 0 for a locked wheel)
+        k1, k2 = side1.wheel_mass_kg, side2.wheel_mass_kg
+        mass, coupling = m + k1 + k2, (k2 - k1) * half_b
+        decel_straight = (F1 + F2) / mass
         yaw_acc, resist, sticks = _yaw_acceleration(
-            yaw_rate, (F2 - F1) * half_b, resist_side2, resist_side1, J, dt_s
+            yaw_rate,
+            (F2 - F1) * half_b - coupling * decel_straight,
+            resist_side2,
+            resist_side1,
+            J + (k1 + k2) * half_b * half_b - coupling * coupling / mass,
+            dt_s,
         )
+        decel = decel_straight - coupling / mass * yaw_acc
+        taken1, taken2 = k1 * (decel - yaw_acc * half_b), k2 * (decel + yaw_acc * half_b)
+        fb1, fb2, F1, F2 = fb1 - taken1, fb2 - taken2, F1 - taken1, F2 - taken2
         rows.append(
             (
                 t,
@@ -300,14 +330,14 @@ def simulate_stop(
             )
         )
 
-        v_next, yaw_next = v - (F1 + F2) / m * dt_s, yaw_rate + yaw_acc * dt_s
+        v_next, yaw_next = v - decel * dt_s, yaw_rate + yaw_acc * dt_s
         frac = _stop_fraction(
             (v + yaw_rate * half_b, v - yaw_rate * half_b),
             (v_next + yaw_next * half_b, v_next - yaw_next * half_b),
         )
         h = frac * dt_s
         heading += (yaw_rate + 0.5 * yaw_acc * h) * h
-        v -= (F1 + F2) / m * h
+        v -= decel * h
         yaw_rate = 0.0 if sticks and frac == 1.0 else yaw_rate + yaw_acc * h
         t += h
         side1.advance_wheel(v + yaw_rate * half_b, h)

@@ -21,12 +21,27 @@ def resultant_forces(
 
 
 def yaw_acceleration(
-    F1: F, F2: F, net_steering_moment_nm: F, yaw_inertia_kgm2: F, track_gauge_m: F
+    F1: F,
+    F2: F,
+    resistance_side2_nm: F,
+    resistance_side1_nm: F,
+    yaw_inertia_kgm2: F,
+    track_gauge_m: F,
 ) -> F:
-    """ψ̈ = sign(M_z)·(|M_z| − M)/J with M_z = (F2 − F1)·B/2, zero while |M_z| ≤ M (no yaw)."""
+    """ψ̈ of a vehicle not yet turning: J·ψ̈ = M_z − s·M_s towards the side s whose drive
+    s·M_z − M_s is positive (the larger, if both are), zero while neither is; M_z = (F2 − F1)·B/2.
+
+    M_s is the net steering resistance M_μβ of a turn towards s (s = +1: side 2). On a combined
+    slope it can be negative: gravity's lateral pull about the turning centre outweighs the
+    ground's resistance (−566 N·m towards side 1 at α = β = 10° for Table 1's vehicle), and the
+    vehicle yaws towards s with no brake moment at all, or against a small one.
+    """
     yaw_moment = 0.5 * (F2 - F1) * track_gauge_m
-    excess = np.maximum(np.abs(yaw_moment) - net_steering_moment_nm, 0.0)
-    return np.sign(yaw_moment) * excess / yaw_inertia_kgm2
+    drive2 = yaw_moment - resistance_side2_nm
+    drive1 = -yaw_moment - resistance_side1_nm
+    toward2 = np.maximum(drive2, 0.0)
+    toward1 = np.maximum(drive1, 0.0)
+    return np.where(drive2 >= drive1, toward2, -toward1) / yaw_inertia_kgm2
 
 
 def instantaneous_radius(F1: F, F2: F, mass_kg: F, yaw_acceleration_rad_s2: F) -> F:
