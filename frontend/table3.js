@@ -3,7 +3,7 @@
 
 import { ACCEPTANCE_LIMIT, E_CHANNELS, TABLE3, VERDICT_CHANNELS } from "./constants.js";
 import { h } from "./dom.js";
-import { pct, text } from "./format.js";
+import { num, pct, text } from "./format.js";
 
 function cell(result, channel) {
   const e = (result.e_max || {})[channel];
@@ -11,6 +11,12 @@ function cell(result, channel) {
   const within = e !== null && e !== undefined && e < limit;
   const paper = (result.table3 || TABLE3[result.road] || {})[channel];
   const note = (result.notes || {})[channel];
+  const rms = (result.difference_rms || {})[channel];
+  const peak = (result.difference_peak || {})[channel];
+  // the chamber torque against T_d in N·m too (error.py step 6): T_d passes through zero
+  const difference = channel === "chamber_torque" && rms !== null && rms !== undefined && peak !== null && peak !== undefined
+    ? h("span", { class: "difference" }, `RMS ${num(rms, 1)} N·m, peak ${num(peak, 0)} N·m`)
+    : null;
   let mark = null;
   if (VERDICT_CHANNELS.includes(channel)) mark = h("span", { class: within ? "pass" : "fail" }, within ? "pass" : "fail");
   else if (e !== null && e !== undefined) mark = h("span", { class: "reported" }, within ? "within limit" : "over limit");
@@ -19,6 +25,7 @@ function cell(result, channel) {
     { class: VERDICT_CHANNELS.includes(channel) ? (within ? "cell-pass" : "cell-fail") : "", dataset: { channel } },
     pct(e), " ", mark,
     paper !== undefined ? h("span", { class: "paper" }, `paper ${pct(paper, 1)}`) : null,
+    difference,
     note ? h("span", { class: "note" }, note) : null,
   );
 }

@@ -29,6 +29,19 @@ def test_constant_ratio_gives_that_error_and_masks_the_last_tenth_and_the_edges(
     assert e.removed == 0 and e.samples == 5000
 
 
+def test_the_difference_in_the_channels_unit_covers_a_reference_passing_through_zero():
+    """Step 6: a transfer torque swinging through zero with the bench 3 N·m off everywhere:
+    E masks the samples near zero, the difference keeps all but the edges."""
+    t = np.arange(5000) / FS
+    vehicle = 110.0 * np.sin(2 * np.pi * 0.5 * t)
+    e = relative_error(vehicle + 3.0, vehicle, FS)
+    assert_allclose([e.difference_rms, e.difference_peak], [3.0, 3.0], rtol=1e-6)
+    assert e.masked > 250  # |T_d| < 11 N·m: 2·asin(0.1)/π = 6.4 % of a sine, and the edges
+    assert e.e_max > 0.25  # 3 N·m over 11 N·m: what E says where T_d is small
+    flat = relative_error(np.full(5000, 2.0), np.zeros(5000), FS)  # T_d ≈ 0 (1 MPa)
+    assert_allclose([flat.difference_rms, flat.difference_peak], [2.0, 2.0], rtol=1e-9)
+
+
 def test_isolated_spike_is_removed_and_counted_not_reported():
     rng = np.random.default_rng(1)
     vehicle = stop()

@@ -25,6 +25,8 @@ def stop(road: str, pressure: float, left: float | None, **extra: object) -> dic
         "pressure_mpa": pressure,
         "e_max": {"left_torque": left, "right_torque": 0.02, "speed": 0.01, "chamber_torque": 0.2},
         "rms_error": {"left_torque": 3.0, "right_torque": 2.0, "speed": 1.0, "chamber_torque": 9.0},
+        "difference_rms": {"chamber_torque": 12.34},
+        "difference_peak": {"chamber_torque": 41.6},
         "verdict": "pass" if left is not None and left < 0.05 else "fail",
         "limit": 0.05,
         "table3": TABLE3.get(road),
@@ -152,7 +154,8 @@ def test_table3_has_each_stop_with_pass_fail_and_the_papers_figures(inline):
     assert horizontal[4] == "1.20 % pass paper 1.7 %"
     assert horizontal[5] == "2.00 % pass paper 1.6 %"
     assert horizontal[6] == "1.00 % pass paper 0.9 %"
-    assert horizontal[7] == "20.00 % over limit"  # chamber torque: reported, no pass/fail
+    # chamber torque: reported, no pass/fail, and in N·m (a relative E over a small T_d)
+    assert horizontal[7] == "20.00 % over limit RMS 12.3 N·m, peak 42 N·m"
     assert horizontal[8] == "pass"
     assert rows["longitudinal"][4] == "8.10 % fail paper 2.3 %"
     assert rows["longitudinal"][8] == "fail"

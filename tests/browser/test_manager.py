@@ -94,6 +94,8 @@ def test_report_has_table3_and_downloads_mdf4(
             cell = table.locator(f'td[data-channel="{channel}"]')
             expect(cell.locator(".pass")).to_have_text("pass")
             expect(cell.locator(".paper")).to_contain_text("paper")
+        chamber = table.locator('td[data-channel="chamber_torque"] .difference')
+        expect(chamber).to_contain_text("N·m")  # T_d ≈ 0 at 1 MPa: in N·m, not as E
         expect(page.locator('[data-field="verdict"]')).to_have_text("pass")
         expect(page.locator(".events-table")).to_contain_text("plan complete")
         basis = page.locator("table.basis tbody tr")

@@ -403,6 +403,11 @@ def test_trackbench_run_dry_run_json_and_bad_input(trackbench, tmp_path):
     for key in ("e_max_unaligned", "lag_s", "masked", "removed", "fitted_lag_s", "fit_at_bound"):
         assert set(stop[key]) >= {"left_torque", "right_torque"}, key
     assert stop["lag_s"]["left_torque"] == 0.001  # lockstep: the link's one period, measured
+    # the chamber torque in N·m too, where T_d is too small for a relative E (no lock here)
+    assert stop["e_max"]["chamber_torque"] is None
+    assert (
+        0.0 < stop["difference_rms"]["chamber_torque"] <= stop["difference_peak"]["chamber_torque"]
+    )
     assert set(stop["fidelity"]) >= {"speed_e_max", "inertia_error", "rig_inertia_error"}
     assert set(stop["brake_model"]) == {"left", "right"} and stop["attribution"] == ""
     assert out["twin"] == TwinTruth().as_json()  # the twin as built, by default

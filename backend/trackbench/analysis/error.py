@@ -16,7 +16,10 @@ so that a figure means the same in every run and cannot be tuned by the choice o
    E is also undefined where the vehicle's value is near zero (before braking, at standstill):
    samples with |x_vehicle| < 10 % of that channel's peak are masked; both counted as `masked`;
 5. E_max = max |E| over the rest; the RMS of x_bench − x_vehicle over the same samples is given
-   in the channel's unit.
+   in the channel's unit;
+6. the difference in the channel's unit over every sample but the edges, RMS and peak: for a
+   channel whose reference passes through zero (the transfer torque T_d: 10 % of a 110 N·m
+   peak at 2 MPa, nothing at 1 MPa), where a relative E divides by almost nothing.
 """
 
 from __future__ import annotations
@@ -50,6 +53,8 @@ class RelativeError:
     masked: int
     removed: int  # Hampel replacements, both series together
     samples: int
+    difference_rms: float  # step 6: x_bench − x_vehicle over all but the edges, channel unit
+    difference_peak: float  # step 6: its largest magnitude
 
 
 def hampel(
@@ -96,18 +101,26 @@ def relative_error(
     xb, out_b = hampel(xb, window, sigmas)
     xv, out_v = hampel(xv, window, sigmas)
     xb, xv = lowpass(xb, sample_rate_hz, cutoff_hz), lowpass(xv, sample_rate_hz, cutoff_hz)
-    masked = np.abs(xv) < floor_fraction * np.max(np.abs(xv))
     edge = round(EDGE_S * sample_rate_hz)
-    masked[:edge] = masked[len(masked) - edge :] = True
+    inner = np.ones(xb.size, dtype=bool)
+    inner[:edge] = inner[xb.size - edge :] = False
+    masked = ~inner | (np.abs(xv) < floor_fraction * np.max(np.abs(xv)))
     kept = ~masked
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         error = np.where(kept, (xb - xv) / xv, np.nan)
     diff = (xb - xv)[kept]
+    whole = (xb - xv)[inner]
     return RelativeError(
         error=error,
         e_max=float(np.max(np.abs(error[kept]))) if diff.size else float("nan"),
-        rms_error=float(np.sqrt(np.mean(diff * diff))) if diff.size else float("nan"),
+        rms_error=_rms(diff),
         masked=int(np.count_nonzero(masked)),
         removed=int(np.count_nonzero(out_b) + np.count_nonzero(out_v)),
         samples=int(xb.size),
+        difference_rms=_rms(whole),
+        difference_peak=float(np.max(np.abs(whole))) if whole.size else float("nan"),
     )
+
+
+def _rms(x: Array) -> float:
+    return float(np.sqrt(np.mean(x * x))) if x.size else float("nan")

@@ -55,8 +55,8 @@ th, td { border: 1px solid #bbb; padding: 0.2rem 0.5rem; text-align: left; verti
 th { background: #eee; }
 .pass { color: #075; font-weight: 600; }
 .fail { color: #b00; font-weight: 600; }
-.reported, .paper, .note { color: #555; font-size: 0.85em; }
-.paper, .note { display: block; }
+.reported, .paper, .difference, .note { color: #555; font-size: 0.85em; }
+.paper, .difference, .note { display: block; }
 .verdict { padding: 0.1rem 0.5rem; border: 2px solid currentColor; }
 .plot { height: 340px; }
 @media print {
@@ -246,10 +246,22 @@ def _e_cell(result: Mapping[str, Any], channel: str) -> str:
     cell = f"{value} {mark}"
     if paper is not None:
         cell += f' <span class="paper">paper {paper * 100:.1f} %</span>'
+    if channel == "chamber_torque":
+        cell += _difference(result, channel)
     note = (result.get("notes") or {}).get(channel)
     if note:
         cell += f' <span class="note">{_esc(note)}</span>'
     return cell
+
+
+def _difference(result: Mapping[str, Any], channel: str) -> str:
+    """The chamber torque against T_d in N·m (error.py step 6): a relative E over a reference
+    that passes through zero says little."""
+    rms = (result.get("difference_rms") or {}).get(channel)
+    peak = (result.get("difference_peak") or {}).get(channel)
+    if rms is None or peak is None:
+        return ""
+    return f' <span class="difference">RMS {rms:.1f} N·m, peak {peak:.0f} N·m</span>'
 
 
 def _table3(record: RunRecord) -> str:

@@ -131,6 +131,10 @@ class ChannelError:
     rms: float | None = None  # RMS of bench − reference over the compared samples, channel unit
     e_max_unaligned: float | None = None  # the bench read at the reference's own samples
     lag_s: float = 0.0  # the latency applied: the link's, measured
+    # bench − reference over the whole stop in the channel's unit (error.py step 6): what a
+    # reference near zero (T_d at 1 and 2 MPa) leaves for E to divide by
+    difference_rms: float | None = None
+    difference_peak: float | None = None
 
 
 @dataclass(frozen=True)
@@ -231,6 +235,8 @@ class StopResult:
             "masked": {k: c.masked for k, c in self.channels.items()},
             "removed": {k: c.removed for k, c in self.channels.items()},
             "rms_error": self.rms_error,
+            "difference_rms": {k: c.difference_rms for k, c in self.channels.items()},
+            "difference_peak": {k: c.difference_peak for k, c in self.channels.items()},
             "fidelity": self.fidelity.as_json() if self.fidelity else None,
             "brake_model": self.brake_model,
             "attribution": self.attribution,
@@ -253,9 +259,13 @@ def _channel(
     if n < 64:
         return ChannelError(None, 0, 0, "stop too short to compare", lag_s=lag_s)
     bench, unaligned, reference = bench[:n], unaligned[:n], reference[:n]
-    if np.max(np.abs(reference)) < MEANINGFUL_PEAK[kind]:
-        return ChannelError(None, n, 0, "reference within sensor noise throughout", lag_s=lag_s)
     err = relative_error(bench, reference, rate_hz)
+    rms, peak = _number(err.difference_rms), _number(err.difference_peak)
+    if np.max(np.abs(reference)) < MEANINGFUL_PEAK[kind]:
+        note = "reference within sensor noise throughout"
+        return ChannelError(
+            None, n, err.removed, note, lag_s=lag_s, difference_rms=rms, difference_peak=peak
+        )
     raw = relative_error(unaligned, reference, rate_hz)
     return ChannelError(
         _number(err.e_max),
@@ -264,6 +274,8 @@ def _channel(
         rms=_number(err.rms_error),
         e_max_unaligned=_number(raw.e_max),
         lag_s=lag_s,
+        difference_rms=rms,
+        difference_peak=peak,
     )
 
 

@@ -126,14 +126,16 @@ def summary(result: RunResult, stops: list[StopResult], twin: TwinTruth | None) 
 def _table(data: dict[str, Any]) -> str:
     lines = [
         f"outcome: {data['outcome']}",
-        "road          p/MPa  left   right  speed  chamber  verdict",
+        "road          p/MPa  left   right  speed  chamber (RMS N·m)  verdict",
     ]
     for stop in data["stops"]:
         cells = [f"{v * 100:5.2f}%" if v is not None else "   -  " for v in stop["e_max"].values()]
+        rms = stop["difference_rms"]["chamber_torque"]
         lines.append(
             f"{stop['road']:<13} {stop['pressure_mpa']:5.1f}  "
             + " ".join(cells)
-            + f"  {stop['verdict']}"
+            + (f" ({rms:6.1f})" if rms is not None else " (   -  )")
+            + f"        {stop['verdict']}"
         )
     loop = data["loop"]
     if loop["period_p99_us"] is None:
