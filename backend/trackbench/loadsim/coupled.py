@@ -46,18 +46,20 @@ T_d/i_r one period ahead:
    filter) gives b̂ = b + H·ḃ, and r = T_d/i_r of min(b̂_i, T_φi) (`Turning`, so the kink at
    the onset of saturation is predicted as well), H = Ts; ṙ from r at H + Ts.
 2. Shaft inversion: the reference twist φ_r with k·φ_r + c·φ̇_r = r (φ̇_r = (r − k·φ_r)/c) is
-   the twist that carries r exactly; its differential torque is D_r = r + J_red·φ̈_r =
-   r + (J_red/c)·(ṙ − k·φ̇_r).
-3. Active damping: D = D_r − K_v·((ω_L − ω_R) − φ̇_r) from the measured speeds. The twist rate
-   under D is the integrator 1/(J_red·s) behind the motor's latency, the loop of variant (d)'s
-   model gain: the total damping J_red·K_d (K_d = (π/6)/(2.5·Ts), 60° of margin), so
-   K_v = J_red·K_d − c (8.3 kN·m/(rad/s) at the defaults, ζ 0.3 → 1.6).
-4. Δ = D − (b_R − b_L)/2 + Δ_I,   Δ_I[k+1] = Δ_I[k] + K_s·Ts·(T_d/i_r − T_s,measured):
-   the slow integral takes out what the rule does not know (the friction difference, unequal
-   flywheels).
+   the twist that carries r exactly; its differential torque is D_r = r + τ_m·ṙ +
+   J_red·φ̈_r = r + τ_m·ṙ + (J_red/c)·(ṙ − k·φ̇_r), τ_m·ṙ inverting the motors' lag.
+3. The shaft's state estimated (`shaft_observer`, issue 14): a steady-state Kalman filter of
+   the mode fuses the chamber torque meter with ω_L − ω_R and gives φ̂, φ̂̇ and d̂, a
+   disturbance torque (the friction difference, unequal flywheels, a shaft unlike its model).
+   On the raw speed difference the damping put the speed sensors' noise on the motors: the
+   chamber torque read 12 N·m RMS from T_d at every pressure; on the estimate 0.7 N·m at 1 MPa.
+4. D = D_r − K_φ·(φ̂ − φ_r) − K_ω·(φ̂̇ − φ̇_r) places the error's mode at ω_cl = 70 rad/s,
+   ζ_cl = 1 (K_φ = J_red·ω_cl² − k, K_ω = 2·ζ_cl·ω_cl·J_red − c), and
+   Δ = D − (b_R − b_L)/2 − d̂: the disturbance is taken out as the filter sees it.
 
-k and ζ are those of the twin's default `Axle` (the loop's model of the shaft, as `Bench` is
-of the spindle), c = 2·ζ·sqrt(k·J_red). Speed has priority over the chamber torque: when a
+k and ζ are those of the bench's configured shaft (`SHAFT_MODEL`, the datasheet's; the twin
+as built differs, bench/truth.py), c = 2·ζ·sqrt(k·J_red); the filter is told the differential
+command that was actually sent. Speed has priority over the chamber torque: when a
 side's drive limits its command, Δ is cut so that u_L + u_R = u still holds where the other side
 can take it.
 
@@ -76,6 +78,7 @@ from trackbench.loadsim.axle import Axle
 from trackbench.loadsim.controllers import Controller, Variant, make_controller
 from trackbench.loadsim.loop import SideLoop
 from trackbench.loadsim.plant import Bench, Motor
+from trackbench.loadsim.shaft_observer import ObserverModel, ShaftObserver
 from trackbench.loadsim.target import VehicleWheel, WheelTarget
 from trackbench.loadsim.tuning import design
 from trackbench.physics import longitudinal, turning
@@ -84,14 +87,20 @@ from trackbench.physics.quasistatic import road_loads, steering_resistance
 
 AxleLayout = Literal["rigid", "independent"]
 AXLE_LAYOUTS: tuple[AxleLayout, ...] = ("rigid", "independent")
-# assumption: the chamber-torque trim's integral gain (1/s). The trim only takes out slow
-# differences (friction, flywheels), and its loop (unit gain from Δ to T_s) must stay well below
-# the shaft's torsional mode, ω_n = sqrt(k/J_red) = 64 rad/s with the twin's default axle and all
-# flywheels: K_s = 10 s⁻¹ is a crossover of 10 rad/s, a 0.1 s time constant.
-SHAFT_TRIM_GAIN_PER_S = 10.0
-# the loop's model of the shaft: the twin's default axle (k = 200 kN·m/rad, ζ = 0.3); the
-# constructor keeps its signature, as the worker builds it, so the model is this one
+# the loop's model of the shaft: the bench's configured axle (k = 200 kN·m/rad, ζ = 0.3, its
+# datasheet); the twin as built differs from it (bench/truth.py: k ×0.9, ζ ×1.2)
 SHAFT_MODEL = Axle()
+# assumption: the differential mode's closed loop, placed by the gains on the estimated twist
+# and twist rate: ω_cl = 70 rad/s, ζ_cl = 1.0. Measured in dry runs of the 3 MPa stop against
+# twins with the shaft's k ×0.5…×2 and ζ 0.1…0.5 of its model (docs/load-simulation.md): at
+# 100 rad/s the loop went unstable with the stiff, lightly damped shaft (k ×2, ζ 0.1); at 70 it
+# holds every case, at 1.9–7.1 N·m RMS from T_d
+SHAFT_LOOP_RAD_S = 70.0
+SHAFT_LOOP_DAMPING = 1.0
+# assumption: what the filter allows for the shaft model's own error, as a torque on the mode
+# (N·m RMS a period): 0 trusted the model so far that a shaft half or twice as stiff went
+# unstable; 500 follows the measurements where the model is off (the same dry runs)
+MODEL_TORQUE_NM = 500.0
 # assumption: T_d is predicted one period ahead. The inversion and the damping leave about one
 # period of the 3.5 ms latency uncompensated (on the 3 MPa axle stop H = 0, 1, 2 periods give a
 # chamber E_max of 8.2 %, 3.6 % and 9.7 %: two periods already lead)
@@ -303,18 +312,19 @@ class AxleLoop:
         "_brake_left",
         "_brake_right",
         "_damping",
-        "_damping_gain",
+        "_lead_s",
         "_limit",
+        "_observer",
         "_period",
         "_primed",
+        "_rate_gain",
         "_reduced",
         "_stiffness",
         "_trend_gain",
         "_trend_left",
         "_trend_right",
-        "_trim",
-        "_trim_gain",
         "_twist",
+        "_twist_gain",
         "command_left",
         "command_right",
         "controller",
@@ -336,25 +346,40 @@ class AxleLoop:
         speed_rad_s: float,
         period_s: float,
         inertia_kgm2: float | None = None,
-        trim_gain_per_s: float = SHAFT_TRIM_GAIN_PER_S,
+        shaft: Axle = SHAFT_MODEL,
     ) -> None:
-        """`inertia_kgm2`: J0 + engaged flywheels of each side (nominal; None: all engaged)."""
+        """`inertia_kgm2`: J0 + engaged flywheels of each side (nominal; None: all engaged);
+        `shaft`: the bench's axle as configured or identified (not the twin's own)."""
         bench, j = _engaged(bench, period_s, inertia_kgm2)
-        _positive("trim_gain_per_s", trim_gain_per_s)
         self.target = CoupledVehicle(vehicle, road, speed_rad_s, period_s)
         self.controller: Controller = make_controller(
             variant, design(pair_bench(bench), 2.0 * j), speed_rad_s
         )
         self._limit = bench.motor.limit
         self._period = period_s
-        self._trim_gain = trim_gain_per_s
-        self._trim = 0.0
         # the differential mode's model: J_red = J/2, the shaft's k and c (module docstring)
-        self._reduced = 0.5 * j
-        self._stiffness = SHAFT_MODEL.stiffness_nm_rad
-        self._damping = 2.0 * SHAFT_MODEL.damping_ratio * math.sqrt(self._stiffness * self._reduced)
-        model_gain = design(bench, j).model_gain_per_s  # K_d of variant (d), the same loop
-        self._damping_gain = max(self._reduced * model_gain - self._damping, 0.0)
+        self._reduced = reduced = 0.5 * j
+        self._stiffness = k = shaft.stiffness_nm_rad
+        self._damping = c = 2.0 * shaft.damping_ratio * math.sqrt(k * reduced)
+        # J_red·ë = −(k + K_φ)·e − (c + K_ω)·ė placed at SHAFT_LOOP_RAD_S, SHAFT_LOOP_DAMPING
+        w_cl = SHAFT_LOOP_RAD_S
+        self._twist_gain = max(reduced * w_cl * w_cl - k, 0.0)
+        self._rate_gain = max(2.0 * SHAFT_LOOP_DAMPING * w_cl * reduced - c, 0.0)
+        sensors = bench.sensors
+        self._observer = ShaftObserver(
+            ObserverModel(
+                reduced_inertia_kgm2=reduced,
+                stiffness_nm_rad=k,
+                damping_nm_s=c,
+                motor_lag_s=bench.motor.lag_s,
+                period_s=period_s,
+                meter_noise_nm=shaft.meter_noise_nm,
+                speed_noise_rad_s=sensors.speed_noise_rad_s,
+                brake_noise_nm=sensors.torque_noise_nm,
+                model_torque_nm=MODEL_TORQUE_NM,
+            )
+        )
+        self._lead_s = bench.motor.lag_s
         self._ahead = Turning(vehicle, road)  # T_d of the predicted brakes (own state)
         self._ahead_s = PREDICTION_PERIODS * period_s
         self._trend_gain = period_s / (BRAKE_TREND_FILTER_S + period_s)
@@ -405,26 +430,27 @@ class AxleLoop:
             ahead = self._ahead_s
             ref = self._predicted(b_l, b_r, ahead)
             ref_rate = (self._predicted(b_l, b_r, ahead + h) - ref) / h
+        observer = self._observer
+        observer.correct(chamber_torque_nm, speed_left_rad_s - speed_right_rad_s)
         k, c = self._stiffness, self._damping
-        twist_rate = (ref - k * self._twist) / c  # φ̇_r: k·φ_r + c·φ̇_r = r
+        twist = self._twist
+        twist_rate = (ref - k * twist) / c  # φ̇_r: k·φ_r + c·φ̇_r = r
         self._twist += h * twist_rate
         shaft = (
             ref
+            + self._lead_s * ref_rate  # the motors' lag τ_m, inverted
             + self._reduced / c * (ref_rate - k * twist_rate)
-            - self._damping_gain * (speed_left_rad_s - speed_right_rad_s - twist_rate)
+            - self._twist_gain * (observer.twist_rad - twist)
+            - self._rate_gain * (observer.twist_rate_rad_s - twist_rate)
         )
-        # Δ = D − (b_R − b_L)/2 + Δ_I, with b = −T: (b_R − b_L)/2 = (T_L − T_R)/2
-        delta = shaft - 0.5 * (torque_left_nm - torque_right_nm) + self._trim
+        # Δ = D − w − d̂, w = (b_R − b_L)/2 = (T_L − T_R)/2 with b = −T; d̂ the observer's
+        brakes = 0.5 * (torque_left_nm - torque_right_nm)
         limit = self._limit
-        asked = 0.5 * u + delta
-        left = limit(asked, speed_left_rad_s)
-        delivered = left == asked
+        left = limit(0.5 * u + shaft - brakes - observer.disturbance_nm, speed_left_rad_s)
         right = limit(u - left, speed_right_rad_s)
         if right != u - left:  # the right drive is at its limit: give the rest back to the left
             left = limit(u - right, speed_left_rad_s)
-            delivered = False
-        if delivered:  # anti-windup: the trim integrates only while Δ reaches the shaft
-            self._trim += self._trim_gain * h * (wanted - chamber_torque_nm)
+        observer.predict(0.5 * (left - right), brakes)  # what was sent, limits and all
         self.command_left, self.command_right = left, right
         return left, right
 

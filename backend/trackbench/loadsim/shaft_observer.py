@@ -1,0 +1,139 @@
+"""The hard axle's differential mode, estimated: a steady-state Kalman filter (issue 14).
+
+The shaft controller of `coupled.AxleLoop` damped the shaft on the measured speed difference
+ω_L − ω_R. The speed sensors' noise (0.1 rpm RMS each, physics.md §5) times its damping gain
+(≈ 8 kN·m·s/rad) put ≈ 125 N·m RMS on each motor command and 12 N·m RMS on the chamber torque.
+This filter fuses the chamber torque meter (5 N·m RMS) with the speed difference through the
+mode's own model, per period Ts (the plant's discretisation: loadsim.plant, loadsim.axle):
+
+    ω_d[k+1] = ω_d[k] + Ts/J_red·(w[k] + Δ_m[k] + d[k] − k_s·φ[k] − c·ω_d[k])
+    φ[k+1]   = φ[k] + Ts·ω_d[k+1]
+    Δ_m[k+1] = a·Δ_m[k] + (1 − a)·Δ_z[k],   a = exp(−Ts/τ_m)    (the motors' lag)
+    Δ_z[k+1] = Δ[k]                                             (their one-period delay)
+    d[k+1]   = d[k] + (a random walk)
+    y[k]     = (k_s·φ[k] + c·ω_d[k] + meter noise,  ω_d[k] + the two speed sensors' noise)
+
+with φ the twist, ω_d = ω_L − ω_R, Δ = (u_L − u_R)/2 the motors' differential command, Δ_m what
+acts of it, w = (T_L − T_R)/2 the brakes' differential torque (measured: its meters' noise is
+process noise), d what the model does not know (the spindles' friction difference, unequal
+flywheels, and a shaft stiffer or softer than its model: the filter takes it out as a
+disturbance). `design` solves the discrete Riccati equation once; `step` is scalar arithmetic
+(a 5-state filter in numpy would cost ~20 µs a period, this ~4 µs).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import linalg
+
+from trackbench.physics.parameters import _positive
+
+#: the state's order in the matrices and in `ShaftObserver`
+STATES = ("twist_rad", "twist_rate_rad_s", "motor_nm", "command_nm", "disturbance_nm")
+# assumption: the disturbance's random walk per period. Larger follows a model error sooner,
+# smaller keeps more of the meters' noise out; 2 N·m per √period is a 63 N·m/√s walk, so a
+# friction step of 50 N·m is taken out in ≈ 20 ms while the noise left on d̂ is ≈ 3 N·m RMS
+DISTURBANCE_WALK_NM = 2.0
+
+
+@dataclass(frozen=True, slots=True)
+class ObserverModel:
+    """The differential mode the filter assumes (SI), and the noise it weighs."""
+
+    reduced_inertia_kgm2: float  # J_red = J_L·J_R/(J_L + J_R)
+    stiffness_nm_rad: float  # k_s of the bench's configured (or identified) shaft
+    damping_nm_s: float  # c
+    motor_lag_s: float  # τ_m behind one period's delay
+    period_s: float
+    meter_noise_nm: float  # the chamber torque meter, RMS
+    speed_noise_rad_s: float  # one speed sensor, RMS (the difference has √2 of it)
+    brake_noise_nm: float  # one brake torque meter, RMS (w = (T_L − T_R)/2 has 1/√2 of it)
+    disturbance_walk_nm: float = DISTURBANCE_WALK_NM
+    model_torque_nm: float = 0.0  # the model's own error as a torque on the mode, RMS
+
+    def __post_init__(self) -> None:
+        for name in ("reduced_inertia_kgm2", "stiffness_nm_rad", "motor_lag_s", "period_s"):
+            _positive(name, getattr(self, name))
+
+    def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(A, B, G, C) of x[k+1] = A·x + B·Δ + G·w, y = C·x (the module docstring)."""
+        h, j = self.period_s, self.reduced_inertia_kgm2
+        k, c = self.stiffness_nm_rad, self.damping_nm_s
+        a = math.exp(-h / self.motor_lag_s)
+        rate = np.array([-h * k / j, 1.0 - h * c / j, h / j, 0.0, h / j])  # ω_d[k+1]
+        A = np.zeros((5, 5))
+        A[1] = rate
+        A[0] = h * rate
+        A[0, 0] += 1.0  # φ[k+1] = φ + Ts·ω_d[k+1]
+        A[2, 2], A[2, 3] = a, 1.0 - a
+        A[4, 4] = 1.0
+        B = np.array([0.0, 0.0, 0.0, 1.0, 0.0])
+        G = np.array([h * h / j, h / j, 0.0, 0.0, 0.0])
+        C = np.array([[k, c, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0, 0.0]])
+        return A, B, G, C
+
+    def gain(self) -> np.ndarray:
+        """The steady-state Kalman gain L (5 × 2) of the current-estimate form."""
+        A, _, G, C = self.matrices()
+        torque = math.hypot(self.brake_noise_nm / math.sqrt(2.0), self.model_torque_nm)
+        Q = np.outer(G, G) * torque**2
+        Q[4, 4] += self.disturbance_walk_nm**2
+        Q += np.eye(5) * 1e-12  # keeps the Riccati solve regular for the delay states
+        R = np.diag([self.meter_noise_nm**2, 2.0 * self.speed_noise_rad_s**2])
+        P = linalg.solve_discrete_are(A.T, C.T, Q, R)
+        return np.asarray(P @ C.T @ np.linalg.inv(C @ P @ C.T + R))
+
+
+class ShaftObserver:
+    """The running filter: `correct` with the period's measurements, then `predict` with the
+    command sent and the brakes' differential torque."""
+
+    __slots__ = ("_a", "_c", "_gain", "_h", "_j", "_k", "_x")
+
+    def __init__(self, model: ObserverModel) -> None:
+        self._gain = [tuple(float(v) for v in row) for row in model.gain()]
+        self._h, self._j = model.period_s, model.reduced_inertia_kgm2
+        self._k, self._c = model.stiffness_nm_rad, model.damping_nm_s
+        self._a = math.exp(-model.period_s / model.motor_lag_s)
+        self._x = [0.0] * 5
+
+    @property
+    def twist_rad(self) -> float:
+        return self._x[0]
+
+    @property
+    def twist_rate_rad_s(self) -> float:
+        return self._x[1]
+
+    @property
+    def shaft_torque_nm(self) -> float:
+        """T̂_s = k_s·φ̂ + c·ω̂_d."""
+        return self._k * self._x[0] + self._c * self._x[1]
+
+    @property
+    def disturbance_nm(self) -> float:
+        return self._x[4]
+
+    def correct(self, chamber_torque_nm: float, speed_difference_rad_s: float) -> None:
+        """x̂ += L·(y − C·x̂): the period's chamber torque and ω_L − ω_R."""
+        x = self._x
+        e_torque = chamber_torque_nm - (self._k * x[0] + self._c * x[1])
+        e_speed = speed_difference_rad_s - x[1]
+        for i, (l_torque, l_speed) in enumerate(self._gain):
+            x[i] += l_torque * e_torque + l_speed * e_speed
+
+    def predict(self, command_nm: float, brakes_nm: float) -> None:
+        """x̂ ← A·x̂ + B·Δ + G·w: Δ the differential command sent, w = (T_L − T_R)/2."""
+        phi, rate, motor, queued, dist = self._x
+        h, j = self._h, self._j
+        rate += h / j * (brakes_nm + motor + dist - self._k * phi - self._c * rate)
+        phi += h * rate
+        motor = self._a * motor + (1.0 - self._a) * queued
+        self._x = [phi, rate, motor, command_nm, dist]
+
+    def reset(self, twist_rad: float, twist_rate_rad_s: float) -> None:
+        """Start from a known twist and rate (a shaft at rest, untwisted: zeros)."""
+        self._x = [twist_rad, twist_rate_rad_s, 0.0, 0.0, 0.0]
