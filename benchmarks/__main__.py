@@ -13,6 +13,7 @@ SUITES = (
     "benchmarks.loadsim",
     "benchmarks.bench",
     "benchmarks.verdict",
+    "benchmarks.shaft",
     "benchmarks.store",
     "benchmarks.service",
     "benchmarks.safety",

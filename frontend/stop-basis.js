@@ -44,12 +44,13 @@ export function basisTable(results) {
 }
 
 /** Per stop: the bench against the emulated vehicle, the inertias, the motor's limit, the
- * brakes against the reference's brake model. */
+ * chamber torque against the vehicle's own T_d, the brakes against the reference's model. */
 export function fidelityTable(results) {
   if (!results || results.length === 0) return h("p", { class: "muted" }, "No stop was compared.");
   return table("fidelity", [
     "Stop", "Speed E_max against the emulated vehicle", "Inertia the brakes felt − the vehicle's",
-    "Rig inertia fitted − nominal", "Loading motor at its limit", "Brakes − their model: left / right",
+    "Rig inertia fitted − nominal", "Loading motor at its limit",
+    "Chamber torque against the vehicle's T_d: E_max, RMS", "Brakes − their model: left / right",
   ], results.map((r, k) => {
     const f = r.fidelity || {};
     return [
@@ -58,6 +59,7 @@ export function fidelityTable(results) {
       pct(f.inertia_error),
       pct(f.rig_inertia_error),
       f.motor_at_limit_s === undefined || f.motor_at_limit_s === null ? "—" : `${num(f.motor_at_limit_s, 3)} s`,
+      f.chamber_rms_nm === undefined || f.chamber_rms_nm === null ? "—" : `${pct(f.chamber_e_max)}, ${num(f.chamber_rms_nm, 1)} N·m`,
       SIDES.map((side) => pct((r.brake_model || {})[side])).join(" / "),
     ];
   }));

@@ -362,6 +362,7 @@ def _fidelity(record: RunRecord) -> str:
                 html.escape(_pct(f.get("inertia_error"))),
                 html.escape(_pct(f.get("rig_inertia_error"))),
                 "—" if at_limit is None else f"{float(at_limit):.3f} s",
+                html.escape(_shaft(f)),
                 " / ".join(html.escape(_pct(brakes.get(side))) for side in ("left", "right")),
             ]
         )
@@ -371,10 +372,19 @@ def _fidelity(record: RunRecord) -> str:
         "Inertia the brakes felt − the vehicle's",
         "Rig inertia fitted − nominal",
         "Loading motor at its limit",
+        "Chamber torque against the vehicle's T_d: E_max, RMS",
         "Brakes − their model: left / right",
     ]
     table = _table(headers, rows) if rows else "<p>No stop was compared.</p>"
     return f'<h2 id="fidelity">Load-simulation fidelity</h2>\n{table}'
+
+
+def _shaft(fidelity: Mapping[str, Any]) -> str:
+    """The hard axle's controller: the chamber torque against the emulated vehicle's T_d."""
+    rms = fidelity.get("chamber_rms_nm")
+    if rms is None:
+        return "—"
+    return f"{_pct(fidelity.get('chamber_e_max'))}, {float(rms):.1f} N·m"
 
 
 def _configuration(record: RunRecord) -> str:

@@ -150,6 +150,10 @@ class Fidelity:
     inertia_error: float | None  # J_bench / J_vehicle − 1, from the same torques
     rig_inertia_error: float | None = None  # J_rig identified / J_rig nominal − 1
     motor_at_limit_s: float = 0.0
+    # the shaft against the load simulation's own T_d (the hard axle's controller, issue 14):
+    # E where T_d is large enough, and the difference in N·m over the whole stop
+    chamber_e_max: float | None = None
+    chamber_rms_nm: float | None = None
 
     def as_json(self) -> dict[str, float | None]:
         return dataclasses.asdict(self)
@@ -339,7 +343,8 @@ def compare_stop(
 def fidelity(rows: np.ndarray, settings: LoopSettings) -> Fidelity | None:
     """The bench's speeds against the emulated vehicle's (recorded targets), the inertia the
     measured torques imply for each and for the rig, from the stop's start until the vehicle is
-    slow, and the time the loading motor spent at its limit."""
+    slow, the time the loading motor spent at its limit, and the chamber torque against the
+    vehicle's own T_d (recorded: transfer_torque_nm, read in the same period)."""
     target = rows[:, [COLUMN["target_rpm_left"], COLUMN["target_rpm_right"]]]
     model_on = np.all(np.isfinite(target), axis=1)
     rows, target = rows[model_on], target[model_on]
@@ -364,12 +369,19 @@ def fidelity(rows: np.ndarray, settings: LoopSettings) -> Fidelity | None:
         friction = 2.0 * np.array([settings.bench.friction.torque(w) for w in bench])
         engaged = settings.bench.inertia((True,) * len(settings.bench.flywheels_kgm2))
         rig = equivalent_inertia(t, bench, brake + motor + friction) / (2.0 * engaged) - 1.0
+    chamber = None
+    if settings.axle == "rigid":
+        rate = 1.0 / settings.period_s
+        own = rows[:, COLUMN["transfer_torque_nm"]]
+        chamber = _channel(rows[:, COLUMN["chamber_torque_nm"]], own, own, rate, "torque", 0.0)
     return Fidelity(
         _number(worst.e_max),
         _number(worst.rms_error),
         inertia,
         rig,
         motor_at_limit_s(rows, settings),
+        chamber.e_max if chamber else None,
+        chamber.difference_rms if chamber else None,
     )
 
 
