@@ -57,7 +57,8 @@ def test_energy_balance_holds_while_the_vehicle_yaws():
 
 def test_constant_torque_stop_matches_the_closed_form():
     """No resistances, no retarder, a fast lag: a = 2·T/(r·(m + 2·J_w/r²)), t_stop = v0/a (+ the
-    lag τ): the rolling wheels' inertia is braked too, as in the target's J_eq."""
+    lag τ and the valve's dead time): the rolling wheels' inertia is braked too, as in the
+    target's J_eq."""
     v = V.replace(rolling_resistance=0.0, drag_coefficient=0.0)
     b = BrakeSystem(
         retarder_only_above_rpm=1e9, mechanical_only_below_rpm=1e9, pressure_time_constant_s=1e-3
@@ -67,7 +68,7 @@ def test_constant_torque_stop_matches_the_closed_form():
     torque = b.mechanical_ratio * b.mechanical_gain_nm_per_pa * 1e6
     r = v.wheel_radius_m
     decel = 2 * torque / (r * (v.mass_kg + 2 * v.wheel_inertia_kgm2 / r**2))
-    assert_allclose(run.t_s[-1], V0 / decel + 1e-3, rtol=2e-3)
+    assert_allclose(run.t_s[-1], V0 / decel + 1e-3 + b.pressure_dead_time_s, rtol=2e-4)
     assert not run.locked.any() and run.heading_rad[-1] == 0.0
 
 
@@ -165,3 +166,17 @@ def test_on_a_combined_slope_the_vehicle_yaws_the_way_the_net_moment_turns_it():
     ke = run.kinetic_energy_j()
     # the slope's pull is among the resultant forces, gravity's yaw moment in M_s·|ψ̇| (< 0)
     assert_allclose(ke[0] - ke[-1], dissipated_work(run), rtol=5e-3)
+
+
+def test_the_stops_brakes_are_the_twins_retarder_lag_valve_dead_time_and_fade():
+    """physics.brakes as the twin and the reference have them: the retarder's field rises with
+    its 40 ms lag (63 % after one τ), and pads that fade from 30 °C lengthen the stop."""
+    run = simulate_stop(V, TABLE2_ROADS["horizontal"], BRAKES, PressureProfile.constant(1.0), V0)
+    tau = round(BRAKES.retarder_time_constant_s / 0.005)  # steps of 5 ms
+    torque = run.brake_torque_nm[:, 0]  # the field of step k: 1 − e^(−(k + 1)·Ts/τ)
+    assert torque[0] == pytest.approx((1 - math.exp(-1 / tau)) * torque[10 * tau], rel=0.02)
+    assert torque[tau - 1] == pytest.approx((1 - math.exp(-1)) * torque[10 * tau], rel=0.02)
+    faded = BrakeSystem(fade_onset_c=30.0, fade_per_100k=1.0)
+    hot = simulate_stop(V, TABLE2_ROADS["horizontal"], faded, PressureProfile.constant(3.0), V0)
+    cold = simulate_stop(V, TABLE2_ROADS["horizontal"], BRAKES, PressureProfile.constant(3.0), V0)
+    assert hot.t_s[-1] > cold.t_s[-1] * 1.01

@@ -13,8 +13,10 @@ zero-order hold, as a digital model would) and advances:
     locked side:   F_b = φ·N,  J_w·ω̇ = φ·N·r − T_b (the wheel spins down; it rolls again once
                    ω·r has caught up with the track, which needs T_b < φ·N·r)
 
-The brakes blend retarder and mechanical brake by spindle speed (Fig. 27); the commanded pressure
-reaches the caliper through a first-order lag. The run ends when the slower track stops.
+The brakes blend retarder and mechanical brake by spindle speed (Fig. 27) and are the ones the
+bench's twin and the reference use (`physics.brakes`): the commanded pressure reaches the caliper
+through the valve's dead time and a first-order lag, the retarder's field through its own lag,
+and the pads fade with the disc's temperature. The run ends when the slower track stops.
 """
 
 from __future__ import annotations
@@ -155,21 +157,25 @@ class _Track:
     adhesion_limit_n: float
     vehicle: Vehicle
     wheel_speed: float
-    lag: brk.PressureLag
+    actuators: brk.BrakeActuators
     locked: bool = False
     pressure_pa: float = 0.0  # at the start of the step, the one that acts during it
     torque_nm: float = 0.0
     ground_force_n: float = 0.0
+    disc_c: float = 25.0
 
     def brake(self, pressure_command_pa: float, dt_s: float) -> float:
-        """Brake torque and ground force held over the step (Fig. 7); returns F_b (N)."""
+        """Brake torque and ground force held over the step (Fig. 7); returns F_b (N). The
+        brakes as the bench's twin and the reference have them: the valve's dead time and the
+        line's lag, the retarder's field lag, the pads fading with the disc's temperature."""
         spindle = self.wheel_speed * self.vehicle.reducer_ratio
         retarder_on, mechanical_on = brk.blending(self.brakes, spindle)
-        retarder = brk.retarder_torque(self.brakes, spindle) if retarder_on else 0.0
-        self.pressure_pa = self.lag.pressure_pa
-        mechanical = brk.mechanical_torque(self.brakes, self.pressure_pa)
+        command = pressure_command_pa if mechanical_on else 0.0
+        self.pressure_pa, field = self.actuators.step(command, 1.0 if retarder_on else 0.0)
+        retarder = brk.retarder_torque(self.brakes, spindle, field)
+        mechanical = brk.mechanical_torque(self.brakes, self.pressure_pa, self.disc_c)
+        self.disc_c = self.brakes.disc.step(self.disc_c, mechanical, spindle, dt_s)
         self.torque_nm = brk.wheel_brake_torque(self.brakes, retarder, mechanical)
-        self.lag.step(pressure_command_pa if mechanical_on else 0.0, dt_s)
         r = self.vehicle.wheel_radius_m
         if not self.locked and self.torque_nm >= self.adhesion_limit_n * r:
             self.locked = True
@@ -277,7 +283,8 @@ def simulate_stop(
             phi * float(n),
             vehicle,
             v / vehicle.wheel_radius_m,
-            brk.PressureLag(brakes.pressure_time_constant_s),
+            brk.BrakeActuators.of(brakes, dt_s),
+            disc_c=brakes.disc.ambient_c,
         )
         for phi, n in zip(road.phi, (loads.normal_load1, loads.normal_load2), strict=True)
     ]
@@ -354,8 +361,8 @@ def simulate_stop(
             heading,
             side1.wheel_speed,
             side2.wheel_speed,
-            side1.lag.pressure_pa,
-            side2.lag.pressure_pa,
+            side1.actuators.pressure_pa,
+            side2.actuators.pressure_pa,
             *rows[-1][8:],
         )
     )
