@@ -1,5 +1,6 @@
-// #/runs/ID: a run's report — verdict, the Table 3 style table, plots, configuration, events,
-// loop and bus figures; downloads (CSV, MDF4, the self-contained HTML report); printable.
+// #/runs/ID: a run's report — verdict, the Table 3 style table, plots, the paper's Figs. 26–28,
+// configuration, events, loop and bus figures; downloads (CSV, MDF4, the self-contained HTML
+// report); printable.
 
 import { api, apiUrl } from "./api.js";
 import { h, replace } from "./dom.js";
@@ -78,6 +79,18 @@ async function drawPlots(container, id) {
     CONFIG)));
 }
 
+/** The paper's Figs. 26–28 as the server computes them for the report (analysis/report.py). */
+async function drawPaperFigures(container, id) {
+  const [Plotly, answer] = await Promise.all([loadPlotly(), api(`/runs/${id}/paper-figures`)]);
+  const ids = Object.keys(answer.figures);
+  if (!ids.length) {
+    replace(container, h("p", { class: "muted" }, "No samples were recorded."));
+    return;
+  }
+  replace(container, h("p", null, answer.note), ids.map((fid) => h("div", { id: fid, class: "plot" })));
+  await Promise.all(ids.map((fid) => Plotly.newPlot(fid, answer.figures[fid].data, answer.figures[fid].layout, CONFIG)));
+}
+
 function launchButton(id) {
   return h("button", { type: "button", class: "primary no-print", onclick: async (event) => {
     const out = event.target.nextElementSibling;
@@ -105,6 +118,7 @@ export async function reportView(root, { params, me }) {
   }
   const report = await api(`/runs/${id}/report`);
   const plots = h("div", { class: "plots-report" }, h("p", { class: "muted" }, "Plots…"));
+  const paperFigures = h("div", { class: "plots-report" }, h("p", { class: "muted" }, "Figures…"));
   const verdict = report.verdict;
   heading.append(" ", h("span", { class: `verdict ${verdict === "pass" ? "pass" : verdict === "fail" ? "fail" : "reported"}`, dataset: { field: "verdict" } }, verdict));
   const info = {
@@ -137,6 +151,8 @@ export async function reportView(root, { params, me }) {
     fidelityTable(report.results),
     h("h2", { id: "plots" }, "Plots"),
     plots,
+    h("h2", { id: "paper-figures" }, "The paper's Figs. 26–28"),
+    paperFigures,
     h("h2", { id: "configuration" }, "Configuration"),
     h("h3", null, `Plan ${run.plan_name}`), planTable(config.plan),
     h("h3", null, "Vehicle"), pairs({ name: config.vehicle.name, version: config.vehicle.version }),
@@ -149,5 +165,5 @@ export async function reportView(root, { params, me }) {
     h("h2", { id: "loop" }, "Loop and bus"),
     pairs(report.summary),
   );
-  await drawPlots(plots, id);
+  await Promise.all([drawPlots(plots, id), drawPaperFigures(paperFigures, id)]);
 }

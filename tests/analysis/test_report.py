@@ -212,7 +212,15 @@ def test_url_mode_references_the_served_script():
 
 def test_plots_are_decimated_and_keep_the_peaks(inline):
     plots = figures(inline)
-    assert list(plots) == ["plot-torque", "plot-chamber", "plot-speed", "plot-radius"]
+    assert list(plots) == [
+        "plot-torque",
+        "plot-chamber",
+        "plot-speed",
+        "plot-radius",
+        "fig-26",
+        "fig-27",
+        "fig-28",
+    ]
     for plot_id, figure in plots.items():
         assert f'id="{plot_id}"' in inline
         for trace in figure["data"]:
@@ -277,3 +285,29 @@ def test_report_json_unwraps_numpy_values():
     content = report_json(run)
     assert content["configuration"]["settings"] == {"period_s": 0.001, "gains": [1.0, None]}
     json.dumps(content, allow_nan=False)
+
+
+def test_the_papers_figures_26_to_28_mark_the_stages_of_the_stops_only():
+    """Spin-up (step 0) from 0 to 1500 rpm, then a stop (step 1) back to 0: Fig. 27's stage
+    lines at the stop's start (stage 1), at 1000 and 500 rpm, none in the spin-up; Fig. 26 the
+    sum beside twice
+    the chamber torque; Fig. 28 T_d and R (R on the second axis)."""
+    n = 6000
+    data = np.zeros((n, len(CHANNELS)))
+    data[:, 0] = np.arange(n) * 0.001
+    data[:, COLUMN["step"]] = np.repeat([0.0, 1.0], n // 2)
+    speed = np.concatenate([np.linspace(0.0, 1500.0, n // 2), np.linspace(1500.0, 0.0, n // 2)])
+    for side in ("left", "right"):
+        data[:, COLUMN[f"speed_rpm_{side}"]] = speed
+        data[:, COLUMN[f"target_rpm_{side}"]] = speed
+    data[:, COLUMN["brake_torque_nm_left"]] = 100.0
+    data[:, COLUMN["brake_torque_nm_right"]] = 300.0
+    data[:, COLUMN["chamber_torque_nm"]] = 100.0
+    plots = figures(report_html(record(data=data)))
+    fig26 = {t["name"]: t["y"] for t in plots["fig-26"]["data"]}
+    assert set(fig26["T_L + T_R"]) == {400.0} and set(fig26["2 × chamber torque"]) == {200.0}
+    lines = [shape["x0"] for shape in plots["fig-27"]["layout"]["shapes"]]
+    stop_at = lambda rpm: 3.0 + (1500.0 - rpm) / 1500.0 * 3.0  # noqa: E731
+    assert lines == pytest.approx([3.0, stop_at(1000.0), stop_at(500.0)], abs=0.002)
+    axes = {t["name"]: t["yaxis"] for t in plots["fig-28"]["data"]}
+    assert axes == {"T_d/i_r": "y", "R (m, right axis)": "y2"}

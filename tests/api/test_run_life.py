@@ -236,6 +236,11 @@ def test_the_twins_truth_is_a_field_of_the_run_and_its_report_carries_it(service
         page = tech.get(f"/api/v1/runs/{run['id']}/report.html").text
         for heading in ("What E rests on", "Load-simulation fidelity", "The twin's truth"):
             assert heading in page, heading
+        assert "The paper's Figs. 26–28" in page
+        paper = tech.get(f"/api/v1/runs/{run['id']}/paper-figures").json()
+        assert list(paper["figures"]) == ["fig-26", "fig-27", "fig-28"]
+        # one stop from 1500 rpm: its start, then 1000 and 500 rpm (the blending's stages)
+        assert len(paper["figures"]["fig-27"]["layout"]["shapes"]) == 3
         for bad, field in (
             ({"twin_set": {"brake_mu_scale": 9.0}}, "twin_set.brake_mu_scale"),
             ({"twin_set": {"pad_mu": 1.0}}, "twin_set.pad_mu"),

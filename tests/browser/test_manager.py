@@ -106,6 +106,8 @@ def test_report_has_table3_and_downloads_mdf4(
         expect(truth).to_be_visible()
         expect(page.locator("body")).to_contain_text("brake_mu_scale")
         page.wait_for_function("document.getElementById('report-speed')?.data?.length === 4")
+        page.wait_for_function("document.getElementById('fig-27')?.data?.length === 4")
+        expect(page.get_by_text("its meter carries one brake's whole torque")).to_be_visible()
         assert min(point_counts(page, "report-torque")) > 100
         with page.expect_download() as download:
             page.get_by_role("link", name="Download MDF4").click()

@@ -94,3 +94,11 @@ def test_pressure_lag_is_exact_and_independent_of_the_step():
 def test_brake_parameters_are_validated(field):
     with pytest.raises(ParameterError, match=field):
         BrakeSystem(**{field: 0.0})
+
+
+def test_a_runs_blending_thresholds_replace_the_defaults_and_are_checked():
+    brakes = brk.with_blending({"retarder_only_above_rpm": 1200.0})
+    assert (brakes.retarder_only_above_rpm, brakes.mechanical_only_below_rpm) == (1200.0, 500.0)
+    assert brk.with_blending({}) == brk.BrakeSystem()
+    with pytest.raises(ParameterError, match="mechanical_only_below_rpm"):
+        brk.with_blending({"retarder_only_above_rpm": 400.0})

@@ -16,12 +16,14 @@ from typing import Any
 import numpy as np
 from plotly.offline import get_plotlyjs  # type: ignore[import-untyped]
 
+from trackbench.analysis import paper_views as views
 from trackbench.analysis.decimate import minmax
 from trackbench.analysis.export import unit_of
 from trackbench.analysis.record import RunRecord, bench_sha256, raw_sha256
 from trackbench.analysis.stops import ACCEPTANCE_LIMIT, CHANNELS, TABLE3, VERDICT_CHANNELS
 from trackbench.contracts.channels import COLUMN
 from trackbench.contracts.verdict import run_verdict
+from trackbench.physics.brakes import with_blending
 
 PLOT_POINTS = 2000  # per figure: enough for a page width, little enough for a browser
 LABELS = {
@@ -109,6 +111,7 @@ def report_html(record: RunRecord, plotlyjs: str = "inline") -> str:
     overall = verdict(record)
     title = f"Run {record.run_id}: {record.plan_name} — {record.status}, {overall}"
     plots, figures = _plots(record)
+    views, view_figures = _paper_views(record)
     body = "\n".join(
         (
             _nav(),
@@ -120,8 +123,10 @@ def report_html(record: RunRecord, plotlyjs: str = "inline") -> str:
             _events(record),
             _summary(record),
             plots,
+            views,
         )
     )
+    figures.update(view_figures)
     return (
         "<!DOCTYPE html>\n"
         '<html lang="en">\n<head>\n<meta charset="utf-8">\n'
@@ -206,6 +211,7 @@ def _nav() -> str:
         ("events", "Alarms and events"),
         ("loop", "Loop and bus"),
         ("plots", "Plots"),
+        ("paper-figures", "The paper's Figs. 26–28"),
     )
     return "<nav>" + "".join(f'<a href="#{a}">{t}</a>' for a, t in links) + "</nav>"
 
@@ -467,6 +473,134 @@ def _figure(data: np.ndarray, title: str, channels: tuple[str, ...]) -> dict[str
         "xaxis": {"title": {"text": "t / s"}},
         "yaxis": {"title": {"text": unit_of(channels[0])}},
         "margin": {"l": 60, "r": 20, "t": 40, "b": 40},
+        "legend": {"orientation": "h"},
+    }
+    return {"data": traces, "layout": layout}
+
+
+#: what the paper's Figs. 26–28 show on this bench (the report and the dashboard say it)
+PAPER_FIGURES_NOTE = (
+    "The paper finds the sum of the end torques twice the chamber torque (Fig. 26): its meter "
+    "carries one brake's whole torque. On this bench each spindle has its own loading motor, and "
+    "the axle between them carries only what one side passes to the other, about T_d; the sum "
+    "goes to the motors and flywheels (docs/bench.md)."
+)
+
+
+def _paper_views(record: RunRecord) -> tuple[str, dict[str, Any]]:
+    """The section of the paper's Figs. 26–28, and their figures."""
+    heading = '<h2 id="paper-figures">The paper\'s Figs. 26–28</h2>\n'
+    figures = paper_figures(record)
+    if not figures:
+        return heading + "<p>No samples were recorded.</p>", {}
+    divs = "\n".join(f'<figure><div id="{k}" class="plot"></div></figure>' for k in figures)
+    return f"{heading}<p>{_esc(PAPER_FIGURES_NOTE)}</p>\n{divs}", figures
+
+
+def paper_figures(record: RunRecord) -> dict[str, Any]:
+    """The paper's Figs. 26–28 (analysis/paper_views.py) as plotly figures by id; none
+    without samples."""
+    data = record.data
+    if data.shape[0] == 0:
+        return {}
+    t = views.column(data, "t_s")
+    total, chamber = views.end_torques(data)
+    speed = 0.5 * (views.column(data, "speed_rpm_left") + views.column(data, "speed_rpm_right"))
+    # the stages by the emulated wheel's speed, which the brakes blend by (worker/loop.py)
+    target = 0.5 * (views.column(data, "target_rpm_left") + views.column(data, "target_rpm_right"))
+    stage = views.blending_stage(target, with_blending(record.settings.get("blending", {})))
+    braking = np.isin(views.column(data, "step"), _brake_steps(record.plan))
+    stage[~braking] = 0  # stages mark the stops only, not the spin-ups through the thresholds
+    lines = [_vertical(at) for at, entered in views.stage_changes(t, stage) if entered]
+    return {
+        "fig-26": _derived(
+            t,
+            {"T_L + T_R": total, "2 × chamber torque": chamber},
+            "Fig. 26: the end torques' sum and twice the chamber torque",
+            "N·m",
+        ),
+        "fig-27": _derived(
+            t,
+            {
+                "T_L − T_R": views.end_torque_difference(data),
+                "retarder left": views.column(data, "retarder_torque_nm_left"),
+                "retarder right": views.column(data, "retarder_torque_nm_right"),
+                "speed (rpm, right axis)": speed,
+            },
+            "Fig. 27: the end torques' difference, the retarders and the speed's three stages "
+            "(dotted: a stage begins)",
+            "N·m",
+            shapes=lines,
+        ),
+        "fig-28": _derived(
+            t,
+            {
+                "T_d/i_r": views.column(data, "transfer_torque_nm"),
+                "R (m, right axis)": views.column(data, "radius_m"),
+            },
+            "Fig. 28: the transfer torque and the turning radius R (∞ while straight: not drawn)",
+            "N·m",
+        ),
+    }
+
+
+def _vertical(t_s: float) -> dict[str, Any]:
+    """A dotted vertical line across the plot at t_s (a plotly shape)."""
+    line = {"dash": "dot", "width": 1}
+    return {
+        "type": "line",
+        "xref": "x",
+        "yref": "paper",
+        "x0": t_s,
+        "x1": t_s,
+        "y0": 0,
+        "y1": 1,
+        "line": line,
+    }
+
+
+def _brake_steps(plan: Mapping[str, Any]) -> list[int]:
+    """The indices of the plan's brake steps (the recorded `step` column's values)."""
+    steps = plan.get("steps") or []
+    return [
+        k
+        for k, step in enumerate(steps)
+        if isinstance(step, Mapping) and step.get("kind") == "brake"
+    ]
+
+
+def _derived(
+    t: np.ndarray,
+    series: Mapping[str, np.ndarray],
+    title: str,
+    unit: str,
+    shapes: list[dict[str, Any]] | None = None,
+) -> dict[str, Any]:
+    """A plotly figure of computed series against t (decimated by minmax); a series whose
+    name says "right axis" is drawn on the second y axis."""
+    points = minmax(
+        np.column_stack([t, *series.values()]), list(range(1, len(series) + 1)), PLOT_POINTS
+    )
+    x = _jsonable(points[:, 0])
+    traces = [
+        {
+            "type": "scatter",
+            "mode": "lines",
+            "name": name,
+            "x": x,
+            "y": _jsonable(points[:, k]),
+            "yaxis": "y2" if "right axis" in name else "y",
+            "line": {"width": 1},
+        }
+        for k, name in enumerate(series, start=1)
+    ]
+    layout = {
+        "title": {"text": title},
+        "xaxis": {"title": {"text": "t / s"}},
+        "yaxis": {"title": {"text": unit}},
+        "yaxis2": {"overlaying": "y", "side": "right", "showgrid": False},
+        "shapes": shapes or [],
+        "margin": {"l": 60, "r": 60, "t": 40, "b": 40},
         "legend": {"orientation": "h"},
     }
     return {"data": traces, "layout": layout}

@@ -8,8 +8,10 @@ print `i_r·T_bh + T_bmec + T_motor` are both one setting away.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import deque
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 from trackbench.physics.parameters import ParameterError, _finite, _positive, _require
@@ -118,6 +120,21 @@ class BrakeSystem:
         area = math.pi * self.piston_diameter_m**2 / 4.0
         gain = 2.0 * self.pad_friction * area * self.effective_radius_m * self.piston_count
         object.__setattr__(self, "mechanical_gain_nm_per_pa", gain)  # N·m per Pa at the spindle
+
+
+def with_blending(blending: Mapping[str, float]) -> BrakeSystem:
+    """The default brakes with a run's blending thresholds, those it gives (ParameterError when
+    they are out of order)."""
+    brakes = BrakeSystem()
+    return dataclasses.replace(
+        brakes,
+        retarder_only_above_rpm=blending.get(
+            "retarder_only_above_rpm", brakes.retarder_only_above_rpm
+        ),
+        mechanical_only_below_rpm=blending.get(
+            "mechanical_only_below_rpm", brakes.mechanical_only_below_rpm
+        ),
+    )
 
 
 def retarder_torque(

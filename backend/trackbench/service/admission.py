@@ -8,7 +8,6 @@ room on the disk for what the run may record.
 
 from __future__ import annotations
 
-import dataclasses
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,7 +17,7 @@ from trackbench.bench.truth import TwinTruth
 from trackbench.contracts.channels import CHANNELS
 from trackbench.contracts.plans import Plan
 from trackbench.loadsim.plant import Bench
-from trackbench.physics.brakes import BrakeSystem
+from trackbench.physics.brakes import with_blending
 from trackbench.physics.contract import parse_vehicle
 from trackbench.service.monitor import Latch
 from trackbench.store.models import BenchRow, Run, VehicleVersion
@@ -99,11 +98,6 @@ def latched_sentence(name: str, bench_id: int, latch: Latch) -> str:
     )
 
 
-def brakes_with(blending: dict[str, float]) -> BrakeSystem:
-    """The brakes with a run's blending thresholds (ParameterError when they are out of order)."""
-    return dataclasses.replace(BrakeSystem(), **blending)
-
-
 def run_settings(run: Run, bench: BenchRow, vehicle: VehicleVersion) -> LoopSettings:
     """The loop's settings from the run, its bench and its vehicle (ParameterError naming the
     field when they do not make a loop: checked at creation)."""
@@ -117,7 +111,7 @@ def run_settings(run: Run, bench: BenchRow, vehicle: VehicleVersion) -> LoopSett
         period_s=float(run.settings.get("period_s", 0.001)),
         link_timeout_s=float(run.settings.get("link_timeout_s", LINK_TIMEOUT_S)),
         limits=limits,
-        brakes=brakes_with(run.settings.get("blending", {})),
+        brakes=with_blending(run.settings.get("blending", {})),
         clock=run.settings.get("clock", "realtime"),  # runs made before the clocks: realtime
         pace=run.settings.get("pace", "realtime"),
         seed=int(run.settings.get("seed", 0)),

@@ -17,7 +17,12 @@ from sqlalchemy import delete, select
 
 from trackbench.analysis.decimate import minmax
 from trackbench.analysis.export import to_csv, to_mdf4
-from trackbench.analysis.report import report_html, report_json
+from trackbench.analysis.report import (
+    PAPER_FIGURES_NOTE,
+    paper_figures,
+    report_html,
+    report_json,
+)
 from trackbench.api import auth
 from trackbench.api.auth import Principal
 from trackbench.api.deps import ID_MAX, Id, IdQuery, audit, manager, not_found, store
@@ -28,11 +33,11 @@ from trackbench.bench.truth import TwinTruth, split_seed, truth_of
 from trackbench.contracts.channels import CHANNELS, COLUMN
 from trackbench.contracts.plans import Plan, PlanError
 from trackbench.contracts.verdict import Verdict
+from trackbench.physics.brakes import with_blending
 from trackbench.physics.parameters import ParameterError
 from trackbench.service.admission import (
     BusyError,
     CapError,
-    brakes_with,
     check_caps,
     run_settings,
 )
@@ -158,7 +163,7 @@ def _seed(body: RunIn) -> int:
 def create_run(body: RunIn, who: Launcher, db: StoreDep, runs: ManagerDep) -> RunDetail:
     """A run configured and stored (status "created"); `launch` starts it."""
     try:  # the brake model checks its thresholds' order
-        brakes_with(body.blending.model_dump())
+        with_blending(body.blending.model_dump())
     except ParameterError as exc:
         raise unprocessable(
             f"blending.{exc.field}", f"expected {exc.expected}, got {exc.got!r}"
@@ -449,6 +454,13 @@ def report(run_id: Id, _: Reader, db: StoreDep) -> dict[str, Any]:
     """The Table 3 style table, configuration, events and figures, as JSON (with the sample
     count and the raw data's SHA-256, so the samples are read)."""
     return report_json(_record(db, run_id))
+
+
+@router.get("/{run_id}/paper-figures")
+def paper_figures_of(run_id: Id, _: Reader, db: StoreDep) -> dict[str, Any]:
+    """The paper's Figs. 26–28 from the run's samples, as plotly figures, with what they show
+    on this bench (the report draws the same)."""
+    return {"note": PAPER_FIGURES_NOTE, "figures": paper_figures(_record(db, run_id))}
 
 
 @router.get("/{run_id}/report.html", response_class=HTMLResponse)
