@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 
 from trackbench.analysis.error import relative_error
-from trackbench.loadsim import Axle, AxleBench, Bench, RunConfig, simulate_axle
-from trackbench.loadsim.shaft_observer import ObserverModel, ShaftObserver
+from trackbench.loadsim import Axle, AxleBench, AxleLoop, Bench, RunConfig, simulate_axle
+from trackbench.loadsim.coupled import prepare_axle
+from trackbench.loadsim.shaft_observer import ObserverModel, ShaftObserver, steady_gain
+from trackbench.physics import TABLE2_ROADS, Vehicle
 
 H = 0.001
 J = 97.5  # each side with every flywheel engaged
@@ -96,3 +98,13 @@ def test_the_loop_stays_stable_with_a_shaft_unlike_its_model(stiffness, damping_
     first loop design, ω_cl 100 rad/s, the stiff and lightly damped shaft diverged)."""
     axle = Axle(stiffness_nm_rad=2e5 * stiffness, damping_ratio=damping_ratio)
     assert chamber_rms(3.0, axle) < 15.0
+
+
+def test_a_runs_filter_gain_is_solved_before_its_first_stop():
+    """The Riccati solve takes milliseconds: `prepare_axle` (the worker calls it before its
+    first period) solves the very model every hard-axle stop of the run then uses."""
+    steady_gain.cache_clear()
+    prepare_axle(Bench(), H)
+    assert steady_gain.cache_info().currsize == 1
+    AxleLoop(Vehicle(), TABLE2_ROADS["horizontal"], Bench(), "d", 120.0, H)
+    assert steady_gain.cache_info().hits == 1 and steady_gain.cache_info().currsize == 1

@@ -78,7 +78,7 @@ from trackbench.loadsim.axle import Axle
 from trackbench.loadsim.controllers import Controller, Variant, make_controller
 from trackbench.loadsim.loop import SideLoop
 from trackbench.loadsim.plant import Bench, Motor
-from trackbench.loadsim.shaft_observer import ObserverModel, ShaftObserver
+from trackbench.loadsim.shaft_observer import ObserverModel, ShaftObserver, steady_gain
 from trackbench.loadsim.target import VehicleWheel, WheelTarget
 from trackbench.loadsim.tuning import design
 from trackbench.physics import longitudinal, turning
@@ -187,6 +187,32 @@ class Turning:
                 self.force_left_n, self.force_right_n, self._mass, self.yaw_acceleration
             )
         )
+
+
+def observer_model(
+    bench: Bench, shaft: Axle, inertia_kgm2: float, period_s: float
+) -> ObserverModel:
+    """The shaft filter's model for sides of `inertia_kgm2` each, on `shaft` (as configured)."""
+    reduced = 0.5 * inertia_kgm2
+    k = shaft.stiffness_nm_rad
+    return ObserverModel(
+        reduced_inertia_kgm2=reduced,
+        stiffness_nm_rad=k,
+        damping_nm_s=2.0 * shaft.damping_ratio * math.sqrt(k * reduced),
+        motor_lag_s=bench.motor.lag_s,
+        period_s=period_s,
+        meter_noise_nm=shaft.meter_noise_nm,
+        speed_noise_rad_s=bench.sensors.speed_noise_rad_s,
+        brake_noise_nm=bench.sensors.torque_noise_nm,
+        model_torque_nm=MODEL_TORQUE_NM,
+    )
+
+
+def prepare_axle(bench: Bench, period_s: float, inertia_kgm2: float | None = None) -> None:
+    """Solve the shaft filter's gain for a run's hard axle now (several ms), so that no brake
+    step's first period pays for it (a real bench's clock does not wait)."""
+    bench, j = _engaged(bench, period_s, inertia_kgm2)
+    steady_gain(observer_model(bench, SHAFT_MODEL, j, period_s))
 
 
 def pair_target(left: WheelTarget, right: WheelTarget) -> WheelTarget:
@@ -365,20 +391,7 @@ class AxleLoop:
         w_cl = SHAFT_LOOP_RAD_S
         self._twist_gain = max(reduced * w_cl * w_cl - k, 0.0)
         self._rate_gain = max(2.0 * SHAFT_LOOP_DAMPING * w_cl * reduced - c, 0.0)
-        sensors = bench.sensors
-        self._observer = ShaftObserver(
-            ObserverModel(
-                reduced_inertia_kgm2=reduced,
-                stiffness_nm_rad=k,
-                damping_nm_s=c,
-                motor_lag_s=bench.motor.lag_s,
-                period_s=period_s,
-                meter_noise_nm=shaft.meter_noise_nm,
-                speed_noise_rad_s=sensors.speed_noise_rad_s,
-                brake_noise_nm=sensors.torque_noise_nm,
-                model_torque_nm=MODEL_TORQUE_NM,
-            )
-        )
+        self._observer = ShaftObserver(observer_model(bench, shaft, j, period_s))
         self._lead_s = bench.motor.lag_s
         self._ahead = Turning(vehicle, road)  # T_d of the predicted brakes (own state)
         self._ahead_s = PREDICTION_PERIODS * period_s

@@ -23,6 +23,7 @@ disturbance). `design` solves the discrete Riccati equation once; `step` is scal
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -76,7 +77,8 @@ class ObserverModel:
         return A, B, G, C
 
     def gain(self) -> np.ndarray:
-        """The steady-state Kalman gain L (5 × 2) of the current-estimate form."""
+        """The steady-state Kalman gain L (5 × 2) of the current-estimate form (a Riccati
+        solve of several ms: `steady_gain` keeps each model's)."""
         A, _, G, C = self.matrices()
         torque = math.hypot(self.brake_noise_nm / math.sqrt(2.0), self.model_torque_nm)
         Q = np.outer(G, G) * torque**2
@@ -87,6 +89,13 @@ class ObserverModel:
         return np.asarray(P @ C.T @ np.linalg.inv(C @ P @ C.T + R))
 
 
+@functools.cache
+def steady_gain(model: ObserverModel) -> tuple[tuple[float, float], ...]:
+    """`model.gain()` as rows of floats, solved once per model: a run's stops share one, and
+    the solve must not fall into a control period (`coupled.prepare_axle`)."""
+    return tuple((float(row[0]), float(row[1])) for row in model.gain())
+
+
 class ShaftObserver:
     """The running filter: `correct` with the period's measurements, then `predict` with the
     command sent and the brakes' differential torque."""
@@ -94,7 +103,7 @@ class ShaftObserver:
     __slots__ = ("_a", "_c", "_gain", "_h", "_j", "_k", "_x")
 
     def __init__(self, model: ObserverModel) -> None:
-        self._gain = [tuple(float(v) for v in row) for row in model.gain()]
+        self._gain = steady_gain(model)
         self._h, self._j = model.period_s, model.reduced_inertia_kgm2
         self._k, self._c = model.stiffness_nm_rad, model.damping_nm_s
         self._a = math.exp(-model.period_s / model.motor_lag_s)

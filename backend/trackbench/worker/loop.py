@@ -29,7 +29,7 @@ from trackbench.contracts.events import (
 )
 from trackbench.contracts.plans import STANDSTILL_RPM, Plan, Step, StopWindow
 from trackbench.loadsim.controllers import Variant
-from trackbench.loadsim.coupled import AxleLayout, Pair, make_pair
+from trackbench.loadsim.coupled import AxleLayout, Pair, make_pair, prepare_axle
 from trackbench.loadsim.plant import Bench
 from trackbench.pacing import BIN_US, Clock, Histogram, Pace
 from trackbench.physics import brakes as brk
@@ -111,6 +111,8 @@ class BenchLoop:
 
     def __init__(self, plan: Plan, link: Link, recorder: Recorder, settings: LoopSettings) -> None:
         self.plan, self.link, self.recorder, self.settings = plan, link, recorder, settings
+        if settings.axle == "rigid":  # the shaft filter's Riccati solve: not in a period
+            prepare_axle(settings.bench, settings.period_s)
         self.commands = Commands()
         self.alarms = AlarmMonitor(settings.limits or default_limits(settings.bench))
         # (sensor, Measurements field, live while turning (speed) or while braking (torque))
