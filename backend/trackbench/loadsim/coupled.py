@@ -101,9 +101,10 @@ SHAFT_LOOP_DAMPING = 1.0
 # (N·m RMS a period): 0 trusted the model so far that a shaft half or twice as stiff went
 # unstable; 500 follows the measurements where the model is off (the same dry runs)
 MODEL_TORQUE_NM = 500.0
-# assumption: T_d is predicted one period ahead. The inversion and the damping leave about one
-# period of the 3.5 ms latency uncompensated (on the 3 MPa axle stop H = 0, 1, 2 periods give a
-# chamber E_max of 8.2 %, 3.6 % and 9.7 %: two periods already lead)
+# assumption: T_d is predicted one period ahead, with the motors' lag inverted in D_r. Measured
+# on the 3 MPa axle stop (chamber E_max): offline, the plant's motors as the model's (2 ms),
+# H = 0, 1, 2 periods give 3.8 %, 8.8 %, 16.4 %; in dry runs against the twin as built (its
+# motors lag 3 ms) H = 0 gives 11.3 %, H = 1 4.6 %: the hardware is slower than its model
 PREDICTION_PERIODS = 1
 # assumption: the brakes' trend ḃ through a first-order filter of 3 ms: long enough that the
 # torque meters' 5 N·m noise adds < 2 N·m to r, short enough to follow the pressure lag
