@@ -454,28 +454,9 @@ def _plots(record: RunRecord) -> tuple[str, dict[str, Any]]:
 
 
 def _figure(data: np.ndarray, title: str, channels: tuple[str, ...]) -> dict[str, Any]:
-    """A plotly figure of `channels` against t_s; non-finite values leave gaps."""
-    points = minmax(data, [COLUMN[c] for c in channels], PLOT_POINTS)
-    x = _jsonable(points[:, 0])
-    traces = [
-        {
-            "type": "scatter",
-            "mode": "lines",
-            "name": name,
-            "x": x,
-            "y": _jsonable(points[:, k]),
-            "line": {"dash": "dash" if name in DASHED else "solid", "width": 1},
-        }
-        for k, name in enumerate(channels, start=1)
-    ]
-    layout = {
-        "title": {"text": title},
-        "xaxis": {"title": {"text": "t / s"}},
-        "yaxis": {"title": {"text": unit_of(channels[0])}},
-        "margin": {"l": 60, "r": 20, "t": 40, "b": 40},
-        "legend": {"orientation": "h"},
-    }
-    return {"data": traces, "layout": layout}
+    """A plotly figure of recorded `channels` against t_s; non-finite values leave gaps."""
+    series = {name: data[:, COLUMN[name]] for name in channels}
+    return _series_figure(data[:, 0], series, title, unit_of(channels[0]))
 
 
 #: what the paper's Figs. 26–28 show on this bench (the report and the dashboard say it)
@@ -513,13 +494,13 @@ def paper_figures(record: RunRecord) -> dict[str, Any]:
     stage[~braking] = 0  # stages mark the stops only, not the spin-ups through the thresholds
     lines = [_vertical(at) for at, entered in views.stage_changes(t, stage) if entered]
     return {
-        "fig-26": _derived(
+        "fig-26": _series_figure(
             t,
             {"T_L + T_R": total, "2 × chamber torque": chamber},
             "Fig. 26: the end torques' sum and twice the chamber torque",
             "N·m",
         ),
-        "fig-27": _derived(
+        "fig-27": _series_figure(
             t,
             {
                 "T_L − T_R": views.end_torque_difference(data),
@@ -532,7 +513,7 @@ def paper_figures(record: RunRecord) -> dict[str, Any]:
             "N·m",
             shapes=lines,
         ),
-        "fig-28": _derived(
+        "fig-28": _series_figure(
             t,
             {
                 "T_d/i_r": views.column(data, "transfer_torque_nm"),
@@ -569,15 +550,15 @@ def _brake_steps(plan: Mapping[str, Any]) -> list[int]:
     ]
 
 
-def _derived(
+def _series_figure(
     t: np.ndarray,
     series: Mapping[str, np.ndarray],
     title: str,
     unit: str,
     shapes: list[dict[str, Any]] | None = None,
 ) -> dict[str, Any]:
-    """A plotly figure of computed series against t (decimated by minmax); a series whose
-    name says "right axis" is drawn on the second y axis."""
+    """A plotly figure of `series` against t, decimated by minmax: a reference or target
+    (DASHED) drawn dashed, a series whose name says "right axis" on the second y axis."""
     points = minmax(
         np.column_stack([t, *series.values()]), list(range(1, len(series) + 1)), PLOT_POINTS
     )
@@ -590,7 +571,7 @@ def _derived(
             "x": x,
             "y": _jsonable(points[:, k]),
             "yaxis": "y2" if "right axis" in name else "y",
-            "line": {"width": 1},
+            "line": {"dash": "dash" if name in DASHED else "solid", "width": 1},
         }
         for k, name in enumerate(series, start=1)
     ]
