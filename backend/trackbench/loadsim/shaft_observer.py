@@ -32,11 +32,11 @@ from scipy import linalg
 
 from trackbench.physics.parameters import _positive
 
-#: the state's order in the matrices and in `ShaftObserver`
-STATES = ("twist_rad", "twist_rate_rad_s", "motor_nm", "command_nm", "disturbance_nm")
-# assumption: the disturbance's random walk per period. Larger follows a model error sooner,
-# smaller keeps more of the meters' noise out; 2 N·m per √period is a 63 N·m/√s walk, so a
-# friction step of 50 N·m is taken out in ≈ 20 ms while the noise left on d̂ is ≈ 3 N·m RMS
+# assumption: the disturbance's random walk per period (N·m). Larger follows a model error
+# sooner, smaller keeps more of the meters' noise out. Measured with the loop's model (its
+# model-error noise of 500 N·m, coupled.MODEL_TORQUE_NM), open loop on the noisy two-spindle
+# plant: d̂ carries 0.5 N·m RMS of noise and reaches 63 % of an unknown 50 N·m friction step on
+# one spindle in 0.25 s (the servo's own feedback holds the shaft meanwhile)
 DISTURBANCE_WALK_NM = 2.0
 
 
@@ -60,7 +60,8 @@ class ObserverModel:
             _positive(name, getattr(self, name))
 
     def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(A, B, G, C) of x[k+1] = A·x + B·Δ + G·w, y = C·x (the module docstring)."""
+        """(A, B, G, C) of x[k+1] = A·x + B·Δ + G·w, y = C·x; x = (φ, ω_d, Δ_m, Δ_z, d) as in
+        the module docstring."""
         h, j = self.period_s, self.reduced_inertia_kgm2
         k, c = self.stiffness_nm_rad, self.damping_nm_s
         a = math.exp(-h / self.motor_lag_s)
