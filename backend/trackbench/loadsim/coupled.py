@@ -98,8 +98,8 @@ SHAFT_MODEL = Axle()
 SHAFT_LOOP_RAD_S = 70.0
 SHAFT_LOOP_DAMPING = 1.0
 # assumption: what the filter allows for the shaft model's own error, as a torque on the mode
-# (N·m RMS a period): 0 trusted the model so far that a shaft half or twice as stiff went
-# unstable; 500 follows the measurements where the model is off (the same dry runs)
+# (N·m RMS a period). In the same dry runs at 100 rad/s: with 0 every shaft damped at ζ 0.1
+# diverged, and k ×2 at ζ 0.3; with 500 only k ×2 at ζ 0.1 (then 70 rad/s held them all)
 MODEL_TORQUE_NM = 500.0
 # assumption: T_d is predicted one period ahead, with the motors' lag inverted in D_r. Measured
 # on the 3 MPa axle stop (chamber E_max): offline, the plant's motors as the model's (2 ms),
