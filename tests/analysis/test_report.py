@@ -300,6 +300,7 @@ def test_the_papers_figures_26_to_28_mark_the_stages_of_the_stops_only():
     for side in ("left", "right"):
         data[:, COLUMN[f"speed_rpm_{side}"]] = speed
         data[:, COLUMN[f"target_rpm_{side}"]] = speed
+        data[n // 2, COLUMN[f"target_rpm_{side}"]] = np.nan  # the stop's first sample has none
     data[:, COLUMN["brake_torque_nm_left"]] = 100.0
     data[:, COLUMN["brake_torque_nm_right"]] = 300.0
     data[:, COLUMN["chamber_torque_nm"]] = 100.0
@@ -308,6 +309,6 @@ def test_the_papers_figures_26_to_28_mark_the_stages_of_the_stops_only():
     assert set(fig26["T_L + T_R"]) == {400.0} and set(fig26["2 × chamber torque"]) == {200.0}
     lines = [shape["x0"] for shape in plots["fig-27"]["layout"]["shapes"]]
     stop_at = lambda rpm: 3.0 + (1500.0 - rpm) / 1500.0 * 3.0  # noqa: E731
-    assert lines == pytest.approx([3.0, stop_at(1000.0), stop_at(500.0)], abs=0.002)
+    assert lines == pytest.approx([3.001, stop_at(1000.0), stop_at(500.0)], abs=0.002)
     axes = {t["name"]: t["yaxis"] for t in plots["fig-28"]["data"]}
     assert axes == {"T_d/i_r": "y", "R (m, right axis)": "y2"}

@@ -41,11 +41,13 @@ def end_torque_difference(data: Array) -> Array:
 
 
 def blending_stage(speed_rpm: Array, brakes: BrakeSystem) -> npt.NDArray[np.int8]:
-    """Per sample the paper's stage: 1 retarder alone, 2 both, 3 mechanical alone (Fig. 27)."""
+    """Per sample the paper's stage: 1 retarder alone, 2 both, 3 mechanical alone (Fig. 27);
+    0 where there is no speed (a target not yet recorded: NaN)."""
     n = np.abs(speed_rpm)
     stage = np.full(n.shape, 2, dtype=np.int8)
     stage[n > brakes.retarder_only_above_rpm] = 1
     stage[n < brakes.mechanical_only_below_rpm] = 3
+    stage[~np.isfinite(n)] = 0
     return stage
 
 
