@@ -34,7 +34,7 @@ from trackbench.analysis.error import FLOOR_FRACTION, relative_error
 from trackbench.analysis.inertia import equivalent_inertia
 from trackbench.analysis.reference import ReferenceStop, reference_stop
 from trackbench.contracts.channels import COLUMN
-from trackbench.contracts.plans import StopWindow
+from trackbench.contracts.plans import Step, StopWindow
 from trackbench.physics import brakes as brk
 from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S, BrakeSystem
 from trackbench.worker.loop import LoopSettings
@@ -76,12 +76,19 @@ def simulated_reference(
 ) -> ReferenceStop:
     """The reference of one recorded stop: the true vehicle driven by the stop's own commands."""
     rows = data[window.first_sample : window.last_sample]
-    step = window.step
+    return reference_of(rows, window.step, window.initial_speed_rpm, settings)
+
+
+def reference_of(
+    rows: np.ndarray, step: Step, initial_speed_rpm: float, settings: LoopSettings
+) -> ReferenceStop:
+    """The reference of a stop's recorded `rows` (its first the brake's start), from
+    `initial_speed_rpm`, its discs as hot as the bench's were."""
     return reference_stop(
         settings,
         step.road,
         step.pressure_mpa,
-        window.initial_speed_rpm,
+        initial_speed_rpm,
         brake_commands(rows),
         disc_temperatures(rows[0]),
     )

@@ -19,8 +19,7 @@ from concurrent.futures import Executor, Future, ProcessPoolExecutor
 
 import numpy as np
 
-from trackbench.analysis.reference import reference_stop
-from trackbench.analysis.stops import analyse_run, brake_commands, compare_stop, disc_temperatures
+from trackbench.analysis.stops import analyse_run, compare_stop, reference_of
 from trackbench.contracts.channels import COLUMN
 from trackbench.contracts.plans import Plan, Step, StopWindow
 from trackbench.service.progress import step_estimates_s
@@ -36,15 +35,7 @@ def stop_error(settings: LoopSettings, step: Step, rows: np.ndarray) -> dict[str
     if len(rows) < MIN_ROWS:
         return {}
     speeds = rows[0, [COLUMN["speed_rpm_left"], COLUMN["speed_rpm_right"]]]
-    commands = brake_commands(rows)
-    reference = reference_stop(
-        settings,
-        step.road,
-        step.pressure_mpa,
-        float(speeds.mean()),
-        commands,
-        disc_temperatures(rows[0]),
-    )
+    reference = reference_of(rows, step, float(speeds.mean()), settings)
     return compare_stop(rows, reference, settings, settings.period_s).e_max
 
 
