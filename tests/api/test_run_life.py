@@ -245,6 +245,7 @@ def test_the_twins_truth_is_a_field_of_the_run_and_its_report_carries_it(service
             ({"twin_set": {"brake_mu_scale": 9.0}}, "twin_set.brake_mu_scale"),
             ({"twin_set": {"pad_mu": 1.0}}, "twin_set.pad_mu"),
             ({"twin_set": {"seed": 1.5}}, "twin_set.seed"),
+            ({"seed": 3, "twin_set": {"seed": 4}}, "twin_set.seed"),  # two seeds that differ
             ({"twin_truth": "perfect"}, "twin_truth"),
             ({"clock": "realtime", "twin_set": {"brake_mu_scale": 1.1}}, "twin_set"),
         ):

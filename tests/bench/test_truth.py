@@ -12,6 +12,7 @@ from trackbench.bench.truth import (
     FIELDS,
     TwinTruth,
     parse_twin_set,
+    run_seed,
     split_seed,
     truth_of,
 )
@@ -142,3 +143,9 @@ def test_the_runs_truth_reaches_the_twin_over_the_wire() -> None:
     assert node.model.params.seed == 3
     assert dataclasses.replace(got, **{n: getattr(truth, n) for n in FIELDS}) == truth
     link.close()
+
+
+def test_a_runs_seed_is_the_one_given_and_two_that_differ_are_refused():
+    assert run_seed(7, None) == 7 and run_seed(0, 9) == 9 and run_seed(9, 9) == 9
+    with pytest.raises(ParameterError, match=r"twin\.seed"):
+        run_seed(3, 4)

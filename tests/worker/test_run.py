@@ -425,6 +425,7 @@ def test_trackbench_run_dry_run_json_and_bad_input(trackbench, tmp_path):
         (["--plan", "paper", "--twin-set", "brake_mu_scale=9"], "--twin-set"),
         (["--plan", "paper", "--twin-set", "brake_mu_scale"], "--twin-set"),
         (["--plan", "paper", "--twin-set", "seed=1.5"], "--twin-set"),
+        (["--plan", "paper", "--seed", "3", "--twin-set", "seed=4"], "twin.seed"),
         (
             ["--plan", "paper", "--bus", "interface=socketcand", "--twin-set", "seed=1"],
             "--twin-set",

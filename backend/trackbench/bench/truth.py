@@ -143,6 +143,16 @@ def split_seed(changes: dict[str, float]) -> tuple[dict[str, float], int | None]
     return rest, int(seed)
 
 
+def run_seed(seed: int, twin_seed: int | None) -> int:
+    """The noise seed of a run given `seed` (0 when not given) and twin-set's `seed`: the one
+    given; ParameterError (twin.seed) when both are given and differ."""
+    if twin_seed is None:
+        return seed
+    if seed not in (0, twin_seed):
+        raise ParameterError("twin.seed", f"{seed}, the seed given beside it, or none", twin_seed)
+    return twin_seed
+
+
 def parse_twin_set(specs: list[str]) -> dict[str, float]:
     """`NAME=VALUE` items (the CLI's --twin-set) as {name: value}; ParameterError if bad."""
     changes: dict[str, float] = {}

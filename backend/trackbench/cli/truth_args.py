@@ -10,6 +10,7 @@ from trackbench.bench.truth import (
     TRUTHS,
     TwinTruth,
     parse_twin_set,
+    run_seed,
     split_seed,
     truth_of,
 )
@@ -38,14 +39,11 @@ def truth_from_args(args: argparse.Namespace) -> tuple[TwinTruth, int]:
     """The truth and the noise seed the flags give (UsageError naming the field when bad)."""
     try:
         changes, seed = split_seed(parse_twin_set(args.twin_set))
-        truth = truth_of(args.twin_truth or "default", changes)
+        return truth_of(args.twin_truth or "default", changes), run_seed(args.seed, seed)
     except ParameterError as exc:
         raise UsageError(
             f"--twin-set: {exc.field}: expected {exc.expected}, got {exc.got!r}"
         ) from None
-    if seed is not None and args.seed not in (0, seed):
-        raise UsageError(f"--twin-set: seed={seed} contradicts --seed {args.seed}")
-    return truth, args.seed if seed is None else seed
 
 
 def truth_flags(truth: TwinTruth) -> list[str]:

@@ -29,7 +29,7 @@ from trackbench.api.deps import ID_MAX, Id, IdQuery, audit, manager, not_found, 
 from trackbench.api.errors import unprocessable
 from trackbench.api.routers.catalog import plan_error
 from trackbench.api.schemas import EventOut, RunDetail, RunIn, RunList, RunOut, StopOrder
-from trackbench.bench.truth import TwinTruth, split_seed, truth_of
+from trackbench.bench.truth import TwinTruth, run_seed, split_seed, truth_of
 from trackbench.contracts.channels import CHANNELS, COLUMN
 from trackbench.contracts.plans import Plan, PlanError
 from trackbench.contracts.verdict import Verdict
@@ -151,12 +151,9 @@ def _twin_truth(body: RunIn, settable: bool) -> TwinTruth | None:
 def _seed(body: RunIn) -> int:
     """The twin's noise seed: `seed`, or `twin_set.seed` (422 when both differ)."""
     try:
-        _, seed = split_seed(body.twin_set)
+        return run_seed(body.seed, split_seed(body.twin_set)[1])
     except ParameterError as exc:
         raise unprocessable("twin_set.seed", f"expected {exc.expected}, got {exc.got!r}") from None
-    if seed is not None and body.seed not in (0, seed):
-        raise unprocessable("twin_set.seed", f"contradicts seed {body.seed}")
-    return body.seed if seed is None else seed
 
 
 @router.post("", response_model=RunDetail, status_code=201)
