@@ -112,22 +112,19 @@ def reference_stop(
     """The stop from `initial_speed_rpm` under `commands`, rows of per-period
     (pressure_left_mpa, pressure_right_mpa, retarder_left_pct, retarder_right_pct); the discs
     start at `disc_c` (°C; default the ambient)."""
-    brakes, dt = settings.brakes, settings.period_s
-    discs = list(disc_c or (brakes.disc.ambient_c, brakes.disc.ambient_c))
+    dt = settings.period_s
     speed = initial_speed_rpm / RPM_PER_RAD_S
     vehicle = (_Coupled if settings.axle == "rigid" else _IndependentWheels)(settings, road, speed)
-    actuators = [brk.BrakeActuators.of(brakes, dt) for _ in range(2)]
+    sides = [brk.SideBrakes(settings.brakes, dt, disc_c[i] if disc_c else None) for i in range(2)]
     rows: list[tuple[float, float, float, float, float]] = []
     last = len(commands) - 1
     for k in range(round(MAX_STOP_S / dt)):
         command = commands[min(k, last)]
         speeds = vehicle.speeds
         torques = []
-        for i, (side, w) in enumerate(zip(actuators, speeds, strict=True)):
-            pressure, field = side.step(command[i] * PA_PER_MPA, command[2 + i] / 100.0)
-            mechanical = brk.mechanical_torque(brakes, pressure, discs[i])
-            discs[i] = brakes.disc.step(discs[i], mechanical, w, dt)
-            torques.append(brk.retarder_torque(brakes, w, field) + mechanical)
+        for i, (side, w) in enumerate(zip(sides, speeds, strict=True)):
+            _, retarder, mechanical = side.step(command[i] * PA_PER_MPA, command[2 + i] / 100.0, w)
+            torques.append(retarder + mechanical)
         vehicle.step(-torques[0], -torques[1])
         rows.append((speeds[0], speeds[1], torques[0], torques[1], vehicle.transfer_torque_nm))
         if k >= last and max(speeds) * RPM_PER_RAD_S < STANDSTILL_RPM:

@@ -257,3 +257,26 @@ class BrakeActuators:
         self._line.append(pressure_cmd_pa)
         self.lag.step(self._line[0], self.period_s)
         return acting, self.excitation
+
+
+class SideBrakes:
+    """One side's brakes as the models have them, stepped once a period: the actuators, the
+    pads fading at their disc's temperature, the disc heated by the mechanical brake. The
+    reference vehicle and the time-domain stop step the same; the twin has its own truth."""
+
+    __slots__ = ("actuators", "brakes", "disc_c", "period_s")
+
+    def __init__(self, brakes: BrakeSystem, period_s: float, disc_c: float | None = None) -> None:
+        self.brakes, self.period_s = brakes, period_s
+        self.actuators = BrakeActuators.of(brakes, period_s)
+        self.disc_c = brakes.disc.ambient_c if disc_c is None else disc_c
+
+    def step(
+        self, pressure_cmd_pa: float, excitation_cmd: float, spindle_speed_rad_s: float
+    ) -> tuple[float, float, float]:
+        """(line pressure acting (Pa), retarder torque, mechanical torque (N·m, spindle))."""
+        brakes = self.brakes
+        pressure, field_ = self.actuators.step(pressure_cmd_pa, excitation_cmd)
+        mechanical = mechanical_torque(brakes, pressure, self.disc_c)
+        self.disc_c = brakes.disc.step(self.disc_c, mechanical, spindle_speed_rad_s, self.period_s)
+        return pressure, retarder_torque(brakes, spindle_speed_rad_s, field_), mechanical

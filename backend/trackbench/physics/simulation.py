@@ -157,24 +157,21 @@ class _Track:
     adhesion_limit_n: float
     vehicle: Vehicle
     wheel_speed: float
-    actuators: brk.BrakeActuators
+    side: brk.SideBrakes
     locked: bool = False
     pressure_pa: float = 0.0  # at the start of the step, the one that acts during it
     torque_nm: float = 0.0
     ground_force_n: float = 0.0
-    disc_c: float = 25.0
 
-    def brake(self, pressure_command_pa: float, dt_s: float) -> float:
+    def brake(self, pressure_command_pa: float) -> float:
         """Brake torque and ground force held over the step (Fig. 7); returns F_b (N). The
         brakes as the bench's twin and the reference have them: the valve's dead time and the
         line's lag, the retarder's field lag, the pads fading with the disc's temperature."""
         spindle = self.wheel_speed * self.vehicle.reducer_ratio
         retarder_on, mechanical_on = brk.blending(self.brakes, spindle)
         command = pressure_command_pa if mechanical_on else 0.0
-        self.pressure_pa, field = self.actuators.step(command, 1.0 if retarder_on else 0.0)
-        retarder = brk.retarder_torque(self.brakes, spindle, field)
-        mechanical = brk.mechanical_torque(self.brakes, self.pressure_pa, self.disc_c)
-        self.disc_c = self.brakes.disc.step(self.disc_c, mechanical, spindle, dt_s)
+        excitation = 1.0 if retarder_on else 0.0
+        self.pressure_pa, retarder, mechanical = self.side.step(command, excitation, spindle)
         self.torque_nm = brk.wheel_brake_torque(self.brakes, retarder, mechanical)
         r = self.vehicle.wheel_radius_m
         if not self.locked and self.torque_nm >= self.adhesion_limit_n * r:
@@ -283,8 +280,7 @@ def simulate_stop(
             phi * float(n),
             vehicle,
             v / vehicle.wheel_radius_m,
-            brk.BrakeActuators.of(brakes, dt_s),
-            disc_c=brakes.disc.ambient_c,
+            brk.SideBrakes(brakes, dt_s),
         )
         for phi, n in zip(road.phi, (loads.normal_load1, loads.normal_load2), strict=True)
     ]
@@ -293,7 +289,7 @@ def simulate_stop(
     stopped = False
     for _ in range(math.ceil(max_time_s / dt_s)):
         p_cmd = profile.at(t) * PA_PER_MPA
-        fb1, fb2 = side1.brake(p_cmd, dt_s), side2.brake(p_cmd, dt_s)
+        fb1, fb2 = side1.brake(p_cmd), side2.brake(p_cmd)
         wind = longitudinal.wind_resistance(
             vehicle.air_density, vehicle.drag_coefficient, vehicle.frontal_area_m2, v
         )
@@ -361,8 +357,8 @@ def simulate_stop(
             heading,
             side1.wheel_speed,
             side2.wheel_speed,
-            side1.actuators.pressure_pa,
-            side2.actuators.pressure_pa,
+            side1.side.actuators.pressure_pa,
+            side2.side.actuators.pressure_pa,
             *rows[-1][8:],
         )
     )
