@@ -57,16 +57,18 @@ def test_a_slow_retarder_field_fails_where_the_retarder_brakes() -> None:
 
 
 @pytest.mark.parametrize("scale", [0.5, 2.0])
-def test_the_shaft_moves_the_chamber_torque_not_the_verdict(scale: float) -> None:
+def test_a_shaft_unlike_its_datasheet_is_identified_and_moves_neither_chamber_nor_verdict(
+    scale: float,
+) -> None:
     """Both spindles follow one vehicle: the shaft carries only the sides' difference. The
-    shaft's controller, on its model's k, keeps the chamber near the vehicle's own T_d (issue
-    14, measured: 2.4 N·m RMS as built, 5.6 and 3.8 N·m at ×0.5 and ×2)."""
+    first spin-up identifies the shaft (issue 14), so the controller runs on the shaft the bench
+    has: the chamber stays near the vehicle's own T_d (measured: 2.7 N·m RMS as built, 3.3 and
+    2.3 N·m at ×0.5 and ×2; on the datasheet's k it was 5.6 and 3.8)."""
     base, changed = stop(LON3), stop(LON3, shaft_stiffness_scale=scale)
     assert changed.verdict == "pass"
     assert worst(changed) == pytest.approx(worst(base), abs=0.002)
-    assert changed.e_max["chamber_torque"] != pytest.approx(base.e_max["chamber_torque"], rel=0.05)
     assert changed.fidelity is not None and base.fidelity is not None
-    assert base.fidelity.chamber_rms_nm < changed.fidelity.chamber_rms_nm < 8.0  # type: ignore[operator]
+    assert changed.fidelity.chamber_rms_nm < base.fidelity.chamber_rms_nm + 1.5  # type: ignore[operator]
 
 
 def test_heavier_flywheels_show_in_the_rig_inertia_fit_not_in_the_verdict() -> None:

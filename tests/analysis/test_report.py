@@ -174,6 +174,23 @@ def test_configuration_events_and_figures_are_listed(inline):
     assert ["Raw data SHA-256", raw_sha256(record().data)] in rows
 
 
+@pytest.mark.parametrize(
+    ("events", "axle", "says"),
+    [
+        (
+            [{"t_s": 3.2, "kind": "identified", "cause": "shaft", "detail": "k = 99", "value": 1}],
+            "rigid",
+            "The shaft, identified at 3.2 s: k = 99.",
+        ),
+        ([], "rigid", "The shaft as configured: no spin-up identified it in this run."),
+        ([], "independent", "Independent sides: no shaft between them."),
+    ],
+)
+def test_the_report_says_which_shaft_the_controller_ran_on(events, axle, says):
+    document = report_html(record(events=events, bench={"name": "b", "axle": axle}), "x.js")
+    assert says in document
+
+
 def test_all_text_is_escaped():
     run = record(
         plan_name=HOSTILE,

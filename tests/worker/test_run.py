@@ -75,7 +75,12 @@ def test_dry_run_of_a_short_plan_completes_through_the_safe_state():
     result = dry_run(SHORT)
     assert result.outcome == "completed"
     kinds = [(e.kind, e.cause) for e in result.events]
-    assert kinds[:3] == [("step", "spin_up"), ("step", "brake"), ("step", "wait")]
+    assert kinds[:4] == [
+        ("step", "spin_up"),
+        ("identified", "shaft"),
+        ("step", "brake"),
+        ("step", "wait"),
+    ]
     assert ("safe_state", "end") in kinds and kinds[-1][0] == "end"
     (stop,) = result.stops
     assert 0 < stop.first_sample < stop.last_sample <= len(result.data)
@@ -83,6 +88,29 @@ def test_dry_run_of_a_short_plan_completes_through_the_safe_state():
     speed = result.data[:, COLUMN["speed_rpm_left"]]
     assert speed.max() > 590 and speed[-1] < 1.0
     np.testing.assert_allclose(np.diff(result.data[:, COLUMN["t_s"]]), 0.001, rtol=1e-9)
+
+
+@pytest.mark.parametrize("scale", [0.5, 2.0])
+def test_the_first_spin_up_identifies_the_twins_shaft_and_the_brake_step_uses_it(scale):
+    """The twin's shaft half or twice as stiff as configured (its truth, unknown to the loop):
+    the event reports k within 5 % of it, and the brake step's loop is built on that k."""
+    settings = LoopSettings(twin=TwinTruth().with_changes({"shaft_stiffness_scale": scale}))
+    link, _ = in_process_bench(settings.period_s, settings.seed, TwinModel(), settings.twin)
+    loop = BenchLoop(SHORT, link, Recorder(lambda c: None), settings)
+    pairs: list = []
+    run_to_end(loop, lambda loop: pairs.append(loop._pair))
+    truth = 2e5 * scale
+    (event,) = [e for e in loop.events if e.kind == "identified"]
+    assert event.value == pytest.approx(truth, rel=0.05) and "not used" not in event.detail
+    assert loop.shaft.stiffness_nm_rad == event.value
+    (pair,) = {id(p): p for p in pairs if p is not None}.values()
+    assert pair.shaft is loop.shaft
+
+
+def test_independent_sides_have_no_shaft_to_identify():
+    result = dry_run(SHORT, LoopSettings(axle="independent"))
+    assert result.outcome == "completed"
+    assert not [e for e in result.events if e.kind == "identified"]
 
 
 def test_the_dry_run_repeats_itself_and_the_seed_is_the_only_noise():

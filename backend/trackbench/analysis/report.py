@@ -382,7 +382,21 @@ def _fidelity(record: RunRecord) -> str:
         "Brakes − their model: left / right",
     ]
     table = _table(headers, rows) if rows else "<p>No stop was compared.</p>"
-    return f'<h2 id="fidelity">Load-simulation fidelity</h2>\n{table}'
+    return f'<h2 id="fidelity">Load-simulation fidelity</h2>\n{table}\n{_shaft_used(record)}'
+
+
+def _shaft_used(record: RunRecord) -> str:
+    """The shaft model the hard axle's controller ran on: identified at the first spin-up
+    (loadsim.shaft_identification), or the configured one when no spin-up identified it."""
+    found = [
+        e for e in record.events if e.get("kind") == "identified" and e.get("cause") == "shaft"
+    ]
+    if found:
+        when, what = _esc(found[0].get("t_s")), _esc(found[0].get("detail"))
+        return f"<p>The shaft, identified at {when} s: {what}.</p>"
+    if record.bench.get("axle") == "independent":
+        return "<p>Independent sides: no shaft between them.</p>"
+    return "<p>The shaft as configured: no spin-up identified it in this run.</p>"
 
 
 def _shaft(fidelity: Mapping[str, Any]) -> str:

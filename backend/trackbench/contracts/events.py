@@ -13,6 +13,7 @@ class EventKind(StrEnum):
     ALARM = "alarm"  # cause: the limit's name
     SAFE_STATE = "safe_state"  # cause: a StopCause
     END = "end"  # cause: the StopCause the run ended with
+    IDENTIFIED = "identified"  # cause: what (the shaft); value: its stiffness (N·m/rad)
     SERVICE = "service"  # recorded by the service, not the loop
 
 

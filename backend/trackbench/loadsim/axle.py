@@ -100,6 +100,10 @@ class AxleBench:
         self.left, self.right, self.shaft = left, right, shaft
         self._period = period_s
 
+    @property
+    def period_s(self) -> float:
+        return self._period
+
     @classmethod
     def at_speed(
         cls,

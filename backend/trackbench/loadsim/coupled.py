@@ -53,12 +53,14 @@ T_d/i_r one period ahead:
    disturbance torque (the friction difference, unequal flywheels, a shaft unlike its model).
    On the raw speed difference the damping put the speed sensors' noise on the motors: the
    chamber torque read 12 N·m RMS from T_d at every pressure; on the estimate 0.7 N·m at 1 MPa.
-4. D = D_r − K_φ·(φ̂ − φ_r) − K_ω·(φ̂̇ − φ̇_r) places the error's mode at ω_cl = 70 rad/s,
+4. D = D_r − K_φ·(φ̂ − φ_r) − K_ω·(φ̂̇ − φ̇_r) places the error's mode at ω_cl = 1.1·ω_n,
    ζ_cl = 1 (K_φ = J_red·ω_cl² − k, K_ω = 2·ζ_cl·ω_cl·J_red − c), and
    Δ = D − (b_R − b_L)/2 − d̂: the disturbance is taken out as the filter sees it.
 
-k and ζ are those of the bench's configured shaft (`SHAFT_MODEL`, the datasheet's; the twin
-as built differs, bench/truth.py), c = 2·ζ·sqrt(k·J_red); the filter is told the differential
+k and ζ are the shaft identified at the run's first spin-up (`shaft_identification`: a
+differential multisine, k and c fitted from the chamber meter and ω_L − ω_R), or the bench's
+configured one (`SHAFT_MODEL`, the datasheet's) when the fit is refused; c = 2·ζ·sqrt(k·J_red);
+the filter is told the differential
 command that was actually sent. Speed has priority over the chamber torque: when a
 side's drive limits its command, Δ is cut so that u_L + u_R = u still holds where the other side
 can take it.
@@ -91,15 +93,18 @@ AXLE_LAYOUTS: tuple[AxleLayout, ...] = ("rigid", "independent")
 # datasheet); the twin as built differs from it (bench/truth.py: k ×0.9, ζ ×1.2)
 SHAFT_MODEL = Axle()
 # assumption: the differential mode's closed loop, placed by the gains on the estimated twist
-# and twist rate: ω_cl = 70 rad/s, ζ_cl = 1.0. Measured in dry runs of the 3 MPa stop against
-# twins with the shaft's k ×0.5…×2 and ζ 0.1…0.5 of its model (docs/load-simulation.md): at
-# 100 rad/s the loop went unstable with the stiff, lightly damped shaft (k ×2, ζ 0.1); at 70 it
-# holds every case, at 1.9–7.1 N·m RMS from T_d
-SHAFT_LOOP_RAD_S = 70.0
+# and twist rate at ω_cl = 1.1·ω_n of the shaft model (ω_n = sqrt(k/J_red), 61 rad/s for the
+# twin as built), ζ_cl = 1.0. Measured in dry runs of the 3 MPa stop, the loop on the shaft
+# identified at spin-up, against twins with k ×0.5, ×1 (as built), ×2 and ζ ×1/3 (worst chamber
+# E of 3 seeds, docs/load-simulation.md): ×1.1 ω_n 6.8 / 5.0 / 2.8 %, ζ 0.1 17 %; a fixed
+# 70 rad/s 7.5 / 4.9 / 7.4 %, 15 %; ×1.3 and ×1.6 ω_n worse everywhere; ×0.9 ω_n 9.9 / 6.9 / 4.0;
+# ζ_cl = 0.7 at ω_n 12.9 / 10.1 / 6.9
+SHAFT_LOOP_RATIO = 1.1
 SHAFT_LOOP_DAMPING = 1.0
 # assumption: what the filter allows for the shaft model's own error, as a torque on the mode
-# (N·m RMS a period). In the same dry runs at 100 rad/s: with 0 every shaft damped at ζ 0.1
-# diverged, and k ×2 at ζ 0.3; with 500 only k ×2 at ζ 0.1 (then 70 rad/s held them all)
+# (N·m RMS a period). In the same dry runs with the datasheet's shaft, at 100 rad/s: with 0
+# every shaft damped at ζ 0.1 diverged, and k ×2 at ζ 0.3; with 500 only k ×2 at ζ 0.1. On the
+# identified shaft 200 gives 6.5 / 5.5 / 3.3 %, no better than 500
 MODEL_TORQUE_NM = 500.0
 # assumption: T_d is predicted one period ahead, with the motors' lag inverted in D_r. Measured
 # on the 3 MPa axle stop (chamber E_max): offline, the plant's motors as the model's (2 ms),
@@ -209,11 +214,13 @@ def observer_model(
     )
 
 
-def prepare_axle(bench: Bench, period_s: float, inertia_kgm2: float | None = None) -> None:
-    """Solve the shaft filter's gain for a run's hard axle now (several ms), so that no brake
+def prepare_axle(
+    bench: Bench, period_s: float, shaft: Axle = SHAFT_MODEL, inertia_kgm2: float | None = None
+) -> None:
+    """Solve the shaft filter's gain for a run's hard axle now (1–5 ms), so that no brake
     step's first period pays for it (a real bench's clock does not wait)."""
     bench, j = _engaged(bench, period_s, inertia_kgm2)
-    steady_gain(observer_model(bench, SHAFT_MODEL, j, period_s))
+    steady_gain(observer_model(bench, shaft, j, period_s))
 
 
 def pair_target(left: WheelTarget, right: WheelTarget) -> WheelTarget:
@@ -358,6 +365,7 @@ class AxleLoop:
         "locked_left",
         "locked_right",
         "radius_m",
+        "shaft",
         "target",
         "target_speed_left",
         "target_speed_right",
@@ -384,12 +392,13 @@ class AxleLoop:
         )
         self._limit = bench.motor.limit
         self._period = period_s
+        self.shaft = shaft
         # the differential mode's model: J_red = J/2, the shaft's k and c (module docstring)
         self._reduced = reduced = 0.5 * j
         self._stiffness = k = shaft.stiffness_nm_rad
         self._damping = c = 2.0 * shaft.damping_ratio * math.sqrt(k * reduced)
-        # J_red·ë = −(k + K_φ)·e − (c + K_ω)·ė placed at SHAFT_LOOP_RAD_S, SHAFT_LOOP_DAMPING
-        w_cl = SHAFT_LOOP_RAD_S
+        # J_red·ë = −(k + K_φ)·e − (c + K_ω)·ė placed at ω_cl = SHAFT_LOOP_RATIO·ω_n, ζ_cl
+        w_cl = SHAFT_LOOP_RATIO * math.sqrt(k / reduced)
         self._twist_gain = max(reduced * w_cl * w_cl - k, 0.0)
         self._rate_gain = max(2.0 * SHAFT_LOOP_DAMPING * w_cl * reduced - c, 0.0)
         self._observer = ShaftObserver(observer_model(bench, shaft, j, period_s))
@@ -557,10 +566,12 @@ def make_pair(
     speed_rad_s: float,
     period_s: float,
     inertia_kgm2: float | None = None,
+    shaft: Axle = SHAFT_MODEL,
 ) -> Pair:
-    """The loop body for the bench's axle: `AxleLoop` (rigid) or `IndependentPair`."""
+    """The loop body for the bench's axle: `AxleLoop` (rigid, on `shaft` as configured or
+    identified) or `IndependentPair`."""
     if axle == "rigid":
-        return AxleLoop(vehicle, road, bench, variant, speed_rad_s, period_s, inertia_kgm2)
+        return AxleLoop(vehicle, road, bench, variant, speed_rad_s, period_s, inertia_kgm2, shaft)
     if axle == "independent":
         return IndependentPair(vehicle, road, bench, variant, speed_rad_s, period_s, inertia_kgm2)
     raise ParameterError("axle", f"one of {', '.join(AXLE_LAYOUTS)}", axle)

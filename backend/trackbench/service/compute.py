@@ -49,7 +49,7 @@ def stop_results(
 
 def plan_estimates(plan: Plan, settings: LoopSettings) -> list[float]:
     """The plan's expected step durations (s), in plan order."""
-    return step_estimates_s(plan, settings.vehicle, settings.brakes, settings.bench)
+    return step_estimates_s(plan, settings.vehicle, settings.brakes, settings.bench, settings.axle)
 
 
 def analysis_process() -> None:

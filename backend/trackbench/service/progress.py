@@ -4,7 +4,8 @@ Brake steps: the vehicle model's own stop (physics.simulation.simulate_stop) fro
 speed, the best estimate available before the bench turns. Spin-up: the speed loop
 (worker/loop.py, bandwidth ω_c = 5 rad/s) first runs at the motor's torque limit, accelerating the
 bench's inertia J until the error is e_s = T_max / (J·ω_c); then the error decays as e^(−ω_c·t)
-down to the tolerance; then the settle time. Wait: its duration.
+down to the tolerance; then the settle time, and on a hard axle the first spin-up's shaft
+identification (loadsim.shaft_identification). Wait: its duration.
 """
 
 from __future__ import annotations
@@ -13,7 +14,9 @@ import functools
 import math
 
 from trackbench.contracts.plans import Plan, Step
+from trackbench.loadsim.coupled import AxleLayout
 from trackbench.loadsim.plant import Bench
+from trackbench.loadsim.shaft_identification import duration_s
 from trackbench.physics.brakes import RPM_PER_RAD_S, BrakeSystem
 from trackbench.physics.parameters import ParameterError, Road, Vehicle
 from trackbench.physics.simulation import PressureProfile, simulate_stop
@@ -21,15 +24,17 @@ from trackbench.worker.loop import SPEED_LOOP_BANDWIDTH_RAD_S
 
 
 def step_estimates_s(
-    plan: Plan, vehicle: Vehicle, brakes: BrakeSystem, bench: Bench
+    plan: Plan, vehicle: Vehicle, brakes: BrakeSystem, bench: Bench, axle: AxleLayout = "rigid"
 ) -> list[float]:
     """An expected duration per step, in plan order."""
     estimates: list[float] = []
     speed_rpm = 0.0
+    identify = axle == "rigid"  # the first spin-up identifies the shaft
     for step in plan.steps:
         if step.kind == "spin_up":
-            estimates.append(_spin_up_s(bench, speed_rpm, step))
-            speed_rpm = step.speed_rpm
+            extra = duration_s(bench.period_s) if identify else 0.0
+            estimates.append(_spin_up_s(bench, speed_rpm, step) + extra)
+            speed_rpm, identify = step.speed_rpm, False
         elif step.kind == "brake":
             estimates.append(_stop_s(vehicle, brakes, step.road, step.pressure_mpa, speed_rpm))
             speed_rpm = step.until_rpm

@@ -28,9 +28,11 @@ from trackbench.contracts.events import (
     StopCause,
 )
 from trackbench.contracts.plans import STANDSTILL_RPM, Plan, Step, StopWindow
+from trackbench.loadsim.axle import Axle
 from trackbench.loadsim.controllers import Variant
-from trackbench.loadsim.coupled import AxleLayout, Pair, make_pair, prepare_axle
+from trackbench.loadsim.coupled import SHAFT_MODEL, AxleLayout, Pair, make_pair, prepare_axle
 from trackbench.loadsim.plant import Bench
+from trackbench.loadsim.shaft_identification import ShaftIdentification
 from trackbench.pacing import BIN_US, Clock, Histogram, Pace
 from trackbench.physics import brakes as brk
 from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S, BrakeSystem
@@ -139,6 +141,10 @@ class BenchLoop:
         self._step_started = 0.0
         self._settled_since: float | None = None
         self._pair: Pair | None = None
+        # the hard axle as the loop knows it: configured, until the first spin-up identifies it
+        self._shaft: Axle = SHAFT_MODEL
+        self._identification: ShaftIdentification | None = None
+        self._identified = settings.axle != "rigid"  # independent sides: no shaft to identify
         self._speed_loops: list[_SpeedLoop] = []
         self._operator_stop: tuple[StopCause, str] | None = None
         self._t0: float | None = None
@@ -153,6 +159,11 @@ class BenchLoop:
         # the median's bin by its lower edge: exactly 0 in lockstep
         age_us = max(self.frame_age.percentile_us(0.5) - BIN_US, 0.0)
         return self.settings.period_s + age_us * 1e-6
+
+    @property
+    def shaft(self) -> Axle:
+        """The hard axle as the loop knows it: configured, or as the first spin-up found it."""
+        return self._shaft
 
     # -- control from outside (the API, signals) ----------------------------------------------
     def estop(
@@ -325,10 +336,39 @@ class BenchLoop:
         ]
         settled = all(abs(w * RPM_PER_RAD_S - step.speed_rpm) <= step.tolerance_rpm for w in speeds)
         self._settled_since = (self._settled_since or t) if settled else None
-        if self._settled_since is not None and t - self._settled_since >= step.settle_s:
+        at_speed = self._settled_since is not None and t - self._settled_since >= step.settle_s
+        if (at_speed or self._identification is not None) and self._identify_shaft(m, t):
             self._speed_loops = []
             return True
         return False
+
+    def _identify_shaft(self, m: Measurements, t: float) -> bool:
+        """The hard axle's stiffness and damping from a differential multisine on top of the
+        speed loops, once per run at the first spin-up's speed (loadsim.shaft_identification);
+        True when done, or when there is nothing to identify. The fit and the filter's solve
+        (≈ 2 ms, once) fall in a period where the brakes are off and the speed loops slow."""
+        if self._identified:
+            return True
+        s, c = self.settings, self.commands
+        ident = self._identification
+        if ident is None:
+            j = s.bench.inertia((True,) * len(s.bench.flywheels_kgm2))
+            ident = self._identification = ShaftIdentification(s.period_s, 0.5 * j, SHAFT_MODEL)
+        difference = (m.speed_rpm_left - m.speed_rpm_right) / RPM_PER_RAD_S
+        ident.record(m.chamber_torque_nm, difference)
+        if not ident.done:
+            x, cap = ident.torque(), s.bench.motor.torque_limit_nm
+            left, right = c.motor_torque_nm
+            c.motor_torque_nm[:] = [min(max(left + x, -cap), cap), min(max(right - x, -cap), cap)]
+            return False
+        fit = ident.fit()
+        self._shaft = fit.axle(SHAFT_MODEL)
+        prepare_axle(s.bench, s.period_s, self._shaft)
+        self.events.append(
+            Event(t, EventKind.IDENTIFIED, "shaft", fit.describe(SHAFT_MODEL), fit.stiffness_nm_rad)
+        )
+        self._identification, self._identified = None, True
+        return True
 
     def _brake(self, step: Step, m: Measurements, t: float) -> bool:
         s, c = self.settings, self.commands
@@ -345,7 +385,14 @@ class BenchLoop:
                 )
                 return False
             self._pair = make_pair(
-                s.axle, s.vehicle, step.road, s.bench, s.variant, initial, s.period_s
+                s.axle,
+                s.vehicle,
+                step.road,
+                s.bench,
+                s.variant,
+                initial,
+                s.period_s,
+                shaft=self._shaft,
             )
             self.stops.append(
                 StopWindow(
