@@ -55,7 +55,10 @@ T_d/i_r one period ahead:
    chamber torque read 12 N·m RMS from T_d at every pressure; on the estimate 0.7 N·m at 1 MPa.
 4. D = D_r − K_φ·(φ̂ − φ_r) − K_ω·(φ̂̇ − φ̇_r) places the error's mode at ω_cl = 1.1·ω_n,
    ζ_cl = 1 (K_φ = J_red·ω_cl² − k, K_ω = 2·ζ_cl·ω_cl·J_red − c), and
-   Δ = D − (b_R − b_L)/2 − d̂: the disturbance is taken out as the filter sees it.
+   Δ = D − ŵ − d̂: the disturbance is taken out as the filter sees it, and the brakes'
+   w = (b_R − b_L)/2 where the command will act, ŵ = w + (H + τ_m)·ẇ (through the same delay
+   and lag as D_r; cancelling the present w drove the shaft with (H + τ_m)·ẇ too much on
+   every ramp: a 7.5 N·m/ms ramp of T_d overshot by 30 %, now 24 %, a step 66 %, now 52 %).
 
 k and ζ are the shaft identified at the run's first spin-up (`shaft_identification`: a
 differential multisine, k and c fitted from the chamber meter and ω_L − ω_R), or the bench's
@@ -447,12 +450,16 @@ class AxleLoop:
         self._trend_left += gain * ((b_l - self._brake_left) / h - self._trend_left)
         self._trend_right += gain * ((b_r - self._brake_right) / h - self._trend_right)
         self._brake_left, self._brake_right = b_l, b_r
+        # w = (b_R − b_L)/2 = (T_L − T_R)/2 with b = −T, the brakes' own differential torque
+        brakes = 0.5 * (torque_left_nm - torque_right_nm)
         if target.pair_locked or speed == 0.0:  # nothing rolls: no trend to follow
-            ref, ref_rate = wanted, 0.0
+            ref, ref_rate, cancel = wanted, 0.0, brakes
         else:
             ahead = self._ahead_s
             ref = self._predicted(b_l, b_r, ahead)
             ref_rate = (self._predicted(b_l, b_r, ahead + h) - ref) / h
+            # ŵ: w where the command will act, through the same delay and lag as D_r
+            cancel = brakes + (ahead + self._lead_s) * 0.5 * (self._trend_right - self._trend_left)
         observer = self._observer
         observer.correct(chamber_torque_nm, speed_left_rad_s - speed_right_rad_s)
         k, c = self._stiffness, self._damping
@@ -466,10 +473,9 @@ class AxleLoop:
             - self._twist_gain * (observer.twist_rad - twist)
             - self._rate_gain * (observer.twist_rate_rad_s - twist_rate)
         )
-        # Δ = D − w − d̂, w = (b_R − b_L)/2 = (T_L − T_R)/2 with b = −T; d̂ the observer's
-        brakes = 0.5 * (torque_left_nm - torque_right_nm)
+        # Δ = D − ŵ − d̂; d̂ the observer's
         limit = self._limit
-        left = limit(0.5 * u + shaft - brakes - observer.disturbance_nm, speed_left_rad_s)
+        left = limit(0.5 * u + shaft - cancel - observer.disturbance_nm, speed_left_rad_s)
         right = limit(u - left, speed_right_rad_s)
         if right != u - left:  # the right drive is at its limit: give the rest back to the left
             left = limit(u - right, speed_left_rad_s)
