@@ -144,7 +144,8 @@ def damping() -> Figure:
         better="higher",
         note=f"at k ×{worst[0]:g}, ζ {worst[1]:g}; overshoot per k ×/ζ: "
         + " ".join(f"{k:g}/{z:g}:{100 * o:.0f} %" for (k, z), o in cases.items())
-        + "; the feed-forward's derivatives of the step arrive behind the motors' 3.5 ms",
+        + "; one overshoot, no second swing: the shaft lags its reference on the step and the "
+        "feedback's catch-up overshoots (docs/load-simulation.md)",
     )
 
 
