@@ -66,7 +66,9 @@ def test_the_browser_login_sets_an_httponly_samesite_cookie_that_authenticates(s
     assert r.status_code == 200 and r.json()["token_type"] == "bearer"
     cookie = r.headers["set-cookie"].lower()
     assert "httponly" in cookie and "samesite=strict" in cookie
-    with httpx.Client(base_url=service.url, cookies=r.cookies) as browser:
+    # a browser sends its page's Origin with every POST (api/security.py, issue 15)
+    origin = {"Origin": service.url}
+    with httpx.Client(base_url=service.url, cookies=r.cookies, headers=origin) as browser:
         assert browser.get(f"{API}/auth/me").json()["role"] == "manager"
         assert browser.post(f"{API}/auth/logout").status_code == 204
     with httpx.Client(base_url=service.url, cookies=r.cookies) as browser:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+import weakref
 from pathlib import Path
 
 import httpx
@@ -22,18 +23,41 @@ ARGS = [
 SCREENSHOTS = Path(__file__).resolve().parents[2] / "artifacts" / "screenshots"
 VIEWPORT = {"width": 1400, "height": 1000}
 RUN_TIMEOUT_S = 90.0
+# what Chromium logged against the Content-Security-Policy, per page (issue 15)
+_VIOLATIONS: weakref.WeakKeyDictionary[Page, list[str]] = weakref.WeakKeyDictionary()
 
 
 def log_in(browser: Browser, service: Service, user: str) -> tuple[BrowserContext, Page]:
     """A fresh context (its own cookies) logged in through the login page."""
     context = browser.new_context(viewport=VIEWPORT, accept_downloads=True)
     page = context.new_page()
+    violations = _VIOLATIONS.setdefault(page, [])
+    page.on(
+        "console",
+        lambda m: violations.append(m.text) if "Content Security Policy" in m.text else None,
+    )
     page.goto(f"{service.url}/")
     page.get_by_label("User name").fill(user)
     page.get_by_label("Password").fill(PASSWORDS[user])
     page.get_by_role("button", name="Log in").click()
     expect(page.locator("#who")).to_contain_text(user)
     return context, page
+
+
+def csp_violations(page: Page) -> list[str]:
+    """The page's console errors against the service's Content-Security-Policy so far."""
+    return list(_VIOLATIONS.get(page, []))
+
+
+def wait_for_js(page: Page, expression: str, timeout: float = 30_000) -> None:
+    """Until a JavaScript expression is truthy (timeout in ms, as Playwright's). Not
+    `page.wait_for_function`: it compiles its predicate with eval, which the dashboard's CSP
+    forbids (issue 15); `evaluate` runs it as the page's debugger would."""
+    deadline = time.monotonic() + timeout / 1000.0
+    while not page.evaluate(expression):
+        if time.monotonic() > deadline:
+            raise AssertionError(f"still false after {timeout / 1000.0:g} s: {expression}")
+        page.wait_for_timeout(50)
 
 
 def screenshot(page: Page, name: str) -> None:

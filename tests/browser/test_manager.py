@@ -8,7 +8,14 @@ from collections.abc import Iterator
 import pytest
 from playwright.sync_api import Browser, expect
 
-from tests.browser.pages import log_in, point_counts, screenshot, wait_ended
+from tests.browser.pages import (
+    csp_violations,
+    log_in,
+    point_counts,
+    screenshot,
+    wait_ended,
+    wait_for_js,
+)
 from tests.server import Service
 
 MDF_MAGIC = b"MDF     "
@@ -43,8 +50,11 @@ def test_manager_sees_no_launch_control(browser: Browser, service: Service) -> N
             expect(page.get_by_role("button", name=name)).to_have_count(0)
         expect(page.get_by_role("button", name="E-STOP")).to_be_visible()
         screenshot(page, "console-manager")
-        answer = page.request.post(f"{service.url}/api/v1/runs", data={"plan": "paper"})
-        assert answer.status == 403  # the server refuses it anyway
+        answer = page.request.post(
+            f"{service.url}/api/v1/runs", data={"plan": "paper"}, headers={"Origin": service.url}
+        )
+        assert answer.status == 403  # the server refuses it anyway: a manager may not launch
+        assert "role" in answer.json()["detail"]
     finally:
         context.close()
 
@@ -105,8 +115,8 @@ def test_report_has_table3_and_downloads_mdf4(
         truth = page.get_by_role("heading", name="The twin's truth")
         expect(truth).to_be_visible()
         expect(page.locator("body")).to_contain_text("brake_mu_scale")
-        page.wait_for_function("document.getElementById('report-speed')?.data?.length === 4")
-        page.wait_for_function("document.getElementById('fig-27')?.data?.length === 4")
+        wait_for_js(page, "document.getElementById('report-speed')?.data?.length === 4")
+        wait_for_js(page, "document.getElementById('fig-27')?.data?.length === 4")
         expect(page.get_by_text("its meter carries one brake's whole torque")).to_be_visible()
         assert min(point_counts(page, "report-torque")) > 100
         with page.expect_download() as download:
@@ -120,6 +130,7 @@ def test_report_has_table3_and_downloads_mdf4(
         expect(page.get_by_role("link", name="Download MDF4")).to_be_hidden()
         expect(table).to_be_visible()
         screenshot(page, "report-print")
+        assert csp_violations(page) == []  # the report's views work under the CSP (issue 15)
     finally:
         context.close()
 
@@ -132,9 +143,7 @@ def test_two_runs_compared(browser: Browser, service: Service, finished: list[in
         page.get_by_role("button", name="Compare the ticked runs (2)").click()
         ids = ",".join(str(i) for i in finished)
         expect(page).to_have_url(f"{service.url}/#/compare?ids={ids.replace(',', '%2C')}")
-        page.wait_for_function(
-            "document.getElementById('compare-speed_rpm_left')?.data?.length === 2"
-        )
+        wait_for_js(page, "document.getElementById('compare-speed_rpm_left')?.data?.length === 2")
         assert min(point_counts(page, "compare-speed_rpm_left")) > 100
         expect(page.locator(".compare-tables table.table3")).to_have_count(2)
         screenshot(page, "compare")

@@ -10,7 +10,14 @@ import time
 from playwright.sync_api import Browser, Page, Route, expect
 
 from tests.api.helpers import launch, wait_until
-from tests.browser.pages import log_in, point_counts, screenshot, wait_ended
+from tests.browser.pages import (
+    csp_violations,
+    log_in,
+    point_counts,
+    screenshot,
+    wait_ended,
+    wait_for_js,
+)
 from tests.server import Service
 
 LIVE = "live-plots"  # one figure: torques, chamber torque and T_d, speeds and targets, R, E
@@ -139,7 +146,7 @@ def test_dry_run_shows_predicted_torques_and_limit_hits(browser: Browser, servic
         panel = page.locator(".dry-run")
         expect(panel.locator('[data-field="limit-hits"]')).to_be_visible(timeout=60_000)
         expect(panel.locator("h3")).to_contain_text("completed")
-        page.wait_for_function("document.getElementById('dry-run-torque')?.data?.length === 3")
+        wait_for_js(page, "document.getElementById('dry-run-torque')?.data?.length === 3")
         assert min(point_counts(page, "dry-run-torque")) > 100
         expect(panel.locator("table.table3 tbody tr")).to_have_count(1)
         screenshot(page, "console-dry-run")
@@ -166,8 +173,8 @@ def test_launch_watch_live_and_estop_from_the_keyboard(browser: Browser, service
         page.wait_for_url("**/#/live/*")
         run_id = int(page.url.rsplit("/", 1)[1])
         # the live plots receive data: every trace grows while the run goes on
-        page.wait_for_function(
-            f"document.getElementById('{LIVE}')?.data?.[0]?.x?.length > 20", timeout=60_000
+        wait_for_js(
+            page, f"document.getElementById('{LIVE}')?.data?.[0]?.x?.length > 20", timeout=60_000
         )
         before = point_counts(page, LIVE)
         time.sleep(1.0)
@@ -190,6 +197,7 @@ def test_launch_watch_live_and_estop_from_the_keyboard(browser: Browser, service
         with service.client("tech") as client:
             assert wait_ended(client, run_id)["status"] == "aborted"
         reset_from_the_panel(page, f"run {run_id}")
+        assert csp_violations(page) == []  # live plots and the socket under the CSP (issue 15)
     finally:
         context.close()
 
@@ -225,8 +233,8 @@ def test_a_late_joiner_sees_the_recent_e_at_once(browser: Browser, service: Serv
         time.sleep(3.0)
         try:
             page.goto(f"{service.url}/#/live/{run_id}")
-            page.wait_for_function(
-                f"document.getElementById('{LIVE}')?.data?.[0]?.x?.length > 0", timeout=30_000
+            wait_for_js(
+                page, f"document.getElementById('{LIVE}')?.data?.[0]?.x?.length > 0", timeout=30_000
             )
             e_points = page.evaluate(
                 f"document.getElementById('{LIVE}').data.slice(-{E_TRACES})"

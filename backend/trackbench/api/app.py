@@ -21,6 +21,7 @@ from fastapi.staticfiles import StaticFiles
 from trackbench import __version__
 from trackbench.api import errors
 from trackbench.api.routers import auth, benches, catalog, live, runs
+from trackbench.api.security import BodyLimit, OriginCheck, SecurityHeaders
 from trackbench.api.settings import Settings
 from trackbench.bench.bus import BusConfig
 from trackbench.bench.embedded import embedded_twin
@@ -88,6 +89,11 @@ def create_app(
     )
     app.state.settings = settings
     errors.install(app)
+    # outermost last: headers on every answer, cross-site changes refused before their body
+    # is read, then the body cap (api/security.py)
+    app.add_middleware(BodyLimit)
+    app.add_middleware(OriginCheck, origins=settings.origins)
+    app.add_middleware(SecurityHeaders)
     for module in (auth, benches, catalog, runs, live):
         app.include_router(module.router, prefix=API)
 

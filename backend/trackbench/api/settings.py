@@ -33,6 +33,11 @@ class Settings(BaseSettings):
     admin_password: SecretStr | None = Field(
         None, description="the first admin's password; generated and printed once if unset"
     )
+    public_origins: list[str] = Field(
+        default_factory=list,
+        description="the origins (scheme://host:port) browsers reach the service at; unset: "
+        "http://host:port, and its localhost / 127.0.0.1 forms on loopback (issue 15: CSRF)",
+    )
     session_hours: float = Field(12.0, gt=0, le=24 * 30)  # one lab shift, assumption
     cookie_secure: bool = False
     # issue 12: what one request may make the service do (service.admission.Caps)
@@ -58,6 +63,17 @@ class Settings(BaseSettings):
                 "set environment=production (behind HTTPS) to serve a network"
             )
         return self
+
+    @property
+    def origins(self) -> list[str]:
+        """Where browser requests that change something may come from (api.security)."""
+        if self.public_origins:
+            return [o.rstrip("/").lower() for o in self.public_origins]
+        scheme = "https" if self.cookie_secure else "http"
+        hosts = [self.host]
+        if _loopback(self.host):
+            hosts += ["127.0.0.1", "localhost", "[::1]"]
+        return sorted({f"{scheme}://{h}:{self.port}".lower() for h in hosts})
 
     @property
     def url(self) -> str:

@@ -29,6 +29,7 @@ from trackbench.api.deps import ID_MAX, Id, IdQuery, audit, manager, not_found, 
 from trackbench.api.errors import unprocessable
 from trackbench.api.routers.catalog import plan_error
 from trackbench.api.schemas import EventOut, RunDetail, RunIn, RunList, RunOut, StopOrder
+from trackbench.api.security import policy, script_hashes
 from trackbench.bench.truth import TwinTruth, run_seed, split_seed, truth_of
 from trackbench.contracts.channels import CHANNELS, COLUMN
 from trackbench.contracts.plans import Plan, PlanError
@@ -465,11 +466,10 @@ def report_page(run_id: Id, _: Reader, db: StoreDep, download: bool = False) -> 
     """The printable report; `download=true` gives a self-contained file (plotly.js inside)."""
     record = _record(db, run_id)
     html = report_html(record, "inline" if download else "/static/plotly.min.js")
-    headers = (
-        {"Content-Disposition": f'attachment; filename="run-{run_id}-report.html"'}
-        if download
-        else {}
-    )
+    # its inline scripts (the figures; plotly.js too when downloaded) by hash, nothing else
+    headers = {"Content-Security-Policy": policy(script_hashes(html))}
+    if download:
+        headers["Content-Disposition"] = f'attachment; filename="run-{run_id}-report.html"'
     return HTMLResponse(html, headers=headers)
 
 

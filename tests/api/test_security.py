@@ -1,0 +1,167 @@
+"""Web security against the real server (issue 15): cross-site requests and sockets refused,
+the body cap before parsing, the security headers on every answer, an open socket closed when
+its session ends."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import socket
+import time
+from collections.abc import Iterator
+
+import httpx
+import pytest
+from websockets.exceptions import ConnectionClosed, InvalidStatus
+from websockets.sync.client import connect
+
+from tests.api.helpers import create, launch, wait_end
+from tests.server import PASSWORDS
+from trackbench.api.auth import COOKIE
+from trackbench.api.security import MAX_BODY_BYTES
+
+EVIL = "http://127.0.0.1:1"  # another port of the same host: same-site, another origin
+
+
+@contextlib.contextmanager
+def cookie_client(service, user="tech") -> Iterator[httpx.Client]:
+    """A browser-like client: logged in through the login form's request, the cookie only."""
+    with httpx.Client(base_url=service.url, timeout=30.0) as client:
+        r = client.post(
+            "/api/v1/auth/login",
+            json={"username": user, "password": PASSWORDS[user]},
+            headers={"Origin": service.url},
+        )
+        assert r.status_code == 200, r.text
+        assert COOKIE in client.cookies
+        yield client
+
+
+def runs_of(service) -> int:
+    with service.client("admin") as admin:
+        return int(admin.get("/api/v1/runs").json()["total"])
+
+
+def test_a_cross_origin_post_with_the_cookie_is_refused_and_changes_nothing(service):
+    with cookie_client(service) as browser:
+        before = runs_of(service)
+        for headers in ({"Origin": EVIL}, {"Referer": f"{EVIL}/page.html"}, {}):
+            r = browser.post("/api/v1/runs", json={"plan": "paper"}, headers=headers)
+            assert r.status_code == 403, (headers, r.text)
+            assert "cross-site" in r.json()["detail"]
+        assert runs_of(service) == before
+        # a body-less order too: the form POST a foreign page can send without a preflight
+        with service.client("tech") as tech:
+            run_id = create(tech)
+        r = browser.post(f"/api/v1/runs/{run_id}/launch", headers={"Origin": EVIL})
+        assert r.status_code == 403
+        # from the service's own page: accepted
+        r = browser.post("/api/v1/runs", json={"plan": "paper"}, headers={"Origin": service.url})
+        assert r.status_code == 201, r.text
+        assert runs_of(service) == before + 2
+
+
+def test_a_login_from_another_site_is_refused_and_bearer_requests_are_unaffected(service):
+    r = httpx.post(
+        f"{service.url}/api/v1/auth/login",
+        json={"username": "tech", "password": PASSWORDS["tech"]},
+        headers={"Origin": EVIL},
+    )
+    assert r.status_code == 403
+    with service.client("tech") as automation:
+        r = automation.post("/api/v1/runs", json={"plan": "paper"}, headers={"Origin": EVIL})
+        assert r.status_code == 201
+
+
+def test_a_body_over_the_cap_is_refused_before_it_is_read(service):
+    token = service.login("tech")
+    # declared 500 MB: the answer comes with only the headers sent
+    with socket.create_connection(("127.0.0.1", service.port), timeout=10) as raw:
+        raw.sendall(
+            b"POST /api/v1/runs HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
+            b"Content-Length: 524288000\r\n\r\n{"
+        )
+        answer = raw.recv(4096).decode()
+    assert answer.startswith("HTTP/1.1 413"), answer
+
+    # streamed without a length, anonymous: cut once past the cap, not parsed, nothing audited
+    def chunks():
+        for _ in range(2 * MAX_BODY_BYTES // 65536 + 1):
+            yield b" " * 65536
+
+    with service.client("admin") as admin:
+        audited = admin.get("/api/v1/audit", params={"limit": 1}).json()
+        r = httpx.post(f"{service.url}/api/v1/auth/login", content=chunks(), timeout=30.0)
+        assert r.status_code == 413 and "over 1048576 bytes" in r.json()["detail"]
+        r = httpx.post(
+            f"{service.url}/api/v1/runs",
+            content=chunks(),
+            headers={"Authorization": f"Bearer {token}"},
+            timeout=30.0,
+        )
+        assert r.status_code == 413
+        assert admin.get("/api/v1/audit", params={"limit": 1}).json() == audited
+    # a body under the cap still gets its 422 naming the field
+    with service.client("tech") as tech:
+        r = tech.post("/api/v1/runs", json={"plan": "x" * (MAX_BODY_BYTES // 2)})
+        assert r.status_code in (404, 422)
+
+
+@pytest.mark.parametrize("path", ["/", "/api/v1/health", "/static/app.js", "/api/v1/nothing"])
+def test_every_answer_carries_the_security_headers(service, path):
+    r = httpx.get(f"{service.url}{path}")
+    assert r.headers["x-content-type-options"] == "nosniff"
+    assert r.headers["x-frame-options"] == "DENY"
+    assert r.headers["referrer-policy"] == "same-origin"
+    policy = r.headers["content-security-policy"]
+    assert "frame-ancestors 'none'" in policy and "script-src 'self';" in policy
+    assert f"ws://127.0.0.1:{service.port}" in policy
+
+
+def test_the_report_page_allows_its_own_inline_scripts_by_hash_only(service):
+    with service.client("tech") as tech:
+        run_id = launch(tech)
+        assert wait_end(tech, run_id)["status"] == "completed"
+        r = tech.get(f"/api/v1/runs/{run_id}/report.html")
+    policy = r.headers["content-security-policy"]
+    assert "'sha256-" in policy and "'unsafe-inline'" not in policy.split("style-src")[0]
+    assert "frame-ancestors 'none'" in policy
+
+
+def _socket_url(service, run_id):
+    return service.url.replace("http", "ws") + f"/api/v1/runs/{run_id}/live"
+
+
+def test_a_cross_origin_socket_is_refused_and_a_same_origin_one_opens(service):
+    with cookie_client(service) as browser:
+        cookie = f"{COOKIE}={browser.cookies[COOKIE]}"
+    with service.client("tech") as tech:
+        run_id = create(tech)
+    url = _socket_url(service, run_id)
+    with pytest.raises(InvalidStatus):
+        connect(url, additional_headers={"Cookie": cookie}, origin=EVIL)
+    with pytest.raises(InvalidStatus):  # a cookie and no Origin: not a browser of ours
+        connect(url, additional_headers={"Cookie": cookie})
+    with connect(url, additional_headers={"Cookie": cookie}, origin=service.url) as ws:
+        assert json.loads(ws.recv(timeout=10))["type"] == "window"
+
+
+def test_an_open_socket_closes_within_seconds_of_its_session_ending(service):
+    with cookie_client(service) as browser, service.client("tech") as tech:
+        cookie = f"{COOKIE}={browser.cookies[COOKIE]}"
+        run_id = launch(tech)
+        with connect(
+            _socket_url(service, run_id), additional_headers={"Cookie": cookie}, origin=service.url
+        ) as ws:
+            assert json.loads(ws.recv(timeout=10))["type"] == "window"
+            r = browser.post("/api/v1/auth/logout", headers={"Origin": service.url})
+            assert r.status_code == 204
+            ended = time.monotonic()
+            with pytest.raises(ConnectionClosed) as closed:
+                while True:
+                    ws.recv(timeout=10)
+            gone_s = time.monotonic() - ended
+        assert closed.value.rcvd is not None and closed.value.rcvd.code == 4401
+        assert gone_s < 5.0  # RECHECK_S = 2 s, and a loaded machine's slack
+        tech.post(f"/api/v1/runs/{run_id}/abort")
+        wait_end(tech, run_id)
