@@ -26,7 +26,7 @@ from typing import Any
 import httpx
 import numpy as np
 from tests.api.test_lifecycle import _worker_pid
-from tests.server import Service
+from tests.server import Service, rss_mb
 
 from benchmarks.report import Figure
 from trackbench.bench.bus import BusConfig, open_bus
@@ -174,13 +174,6 @@ def hung_worker(service: Service, observer: Observer) -> Figure:
     )
 
 
-def _rss_mb(pid: int) -> float:
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) / 1024
-    raise ValueError("no VmRSS")
-
-
 def memory(service: Service) -> Figure:
     stops = max(1, round(RSS_RUN_S / (WAIT_S + 14.0)))  # a 1 MPa stop takes ≈ 14 s with spin-up
     steps = [
@@ -199,7 +192,7 @@ def memory(service: Service) -> Figure:
         tech.post(f"/api/v1/runs/{run['id']}/launch").raise_for_status()
         start = time.monotonic()
         while tech.get(f"/api/v1/runs/{run['id']}").json()["status"] == "running":
-            samples.append((time.monotonic() - start, _rss_mb(service.proc.pid)))
+            samples.append((time.monotonic() - start, rss_mb(service.proc.pid)))
             time.sleep(RSS_EVERY_S)
         status = tech.get(f"/api/v1/runs/{run['id']}").json()["status"]
     after_warmup = [mb for t, mb in samples if t >= 60.0] or [mb for _, mb in samples]

@@ -20,6 +20,14 @@ PASSWORDS = {"admin": ADMIN_PASSWORD, "tech": "technician-password", "boss": "ma
 START_TIMEOUT_S = 60.0  # a loaded 2-core machine starts the twin slowly
 
 
+def rss_mb(pid: int) -> float:
+    """A process's resident set (VmRSS), MB."""
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+    raise ValueError("no VmRSS")
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

@@ -20,6 +20,7 @@ from fastapi.staticfiles import StaticFiles
 
 from trackbench import __version__
 from trackbench.api import errors
+from trackbench.api.auth import unknown_user_hash
 from trackbench.api.routers import auth, benches, catalog, live, runs
 from trackbench.api.security import BodyLimit, OriginCheck, SecurityHeaders
 from trackbench.api.settings import Settings
@@ -28,6 +29,7 @@ from trackbench.bench.embedded import embedded_twin
 from trackbench.service.bootstrap import ensure_admin, ensure_catalog
 from trackbench.service.compute import ComputePool
 from trackbench.service.live import LiveHub
+from trackbench.service.logins import LoginThrottle
 from trackbench.service.manager import RunManager
 from trackbench.service.monitor import BenchMonitor
 from trackbench.store.db import Store, upgrade
@@ -53,6 +55,7 @@ def create_app(
             app.state.interrupted = mark_interrupted(s, "the service stopped while the run went on")
         password = settings.admin_password.get_secret_value() if settings.admin_password else None
         app.state.first_admin_password = ensure_admin(store, password)
+        await asyncio.to_thread(unknown_user_hash)  # not in the first unknown login's time
         with contextlib.ExitStack() as stack:
             if settings.bus:
                 config = BusConfig.parse(settings.bus)
@@ -88,6 +91,7 @@ def create_app(
         lifespan=lifespan,
     )
     app.state.settings = settings
+    app.state.logins = LoginThrottle()
     errors.install(app)
     # outermost last: headers on every answer, cross-site changes refused before their body
     # is read, then the body cap (api/security.py)

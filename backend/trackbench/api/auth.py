@@ -8,6 +8,7 @@ SHA-256 digests of secrets are stored: a stolen database opens nothing. Password
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import secrets
 from collections.abc import Mapping
@@ -43,6 +44,13 @@ def verify_password(stored: str, password: str) -> bool:
         return _hasher.verify(stored, password)
     except (VerificationError, InvalidHashError):
         return False
+
+
+@functools.cache
+def unknown_user_hash() -> str:
+    """A hash no password matches, verified for a user who does not exist: the same argon2
+    work, so the answer's time does not tell which user names exist (issue 15)."""
+    return hash_password(new_secret())
 
 
 def new_secret() -> str:

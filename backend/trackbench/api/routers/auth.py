@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Annotated
 
 from fastapi import APIRouter, Depends, HTTPException, Query, Request, Response
@@ -20,6 +21,7 @@ from trackbench.api.schemas import (
     UserOut,
     UserPatch,
 )
+from trackbench.service.logins import LoginThrottle, TooManyAttemptsError
 from trackbench.store.db import Store
 from trackbench.store.models import ApiToken, AuditEntry, User
 
@@ -30,21 +32,36 @@ Admin = Annotated[Principal, auth.require("admin")]
 
 
 @router.post(
-    "/auth/login", response_model=LoginOut, responses={401: {"description": "wrong credentials"}}
+    "/auth/login",
+    response_model=LoginOut,
+    responses={
+        401: {"description": "wrong credentials"},
+        429: {"description": "too many failed logins, or logins at once: see Retry-After"},
+    },
 )
 def login(body: LoginIn, request: Request, response: Response, db: StoreDep) -> LoginOut:
-    """A session: the token for `Authorization: Bearer …`, and the same as an HttpOnly cookie."""
-    with db.session() as s:
-        user = s.scalar(select(User).where(User.username == body.username))
-    if (
-        user is None
-        or not user.active
-        or not auth.verify_password(user.password_hash, body.password)
-    ):
-        audit(db, body.username, "login_failed")
+    """A session: the token for `Authorization: Bearer …`, and the same as an HttpOnly cookie.
+    Throttled per user name and per client (service/logins.py)."""
+    throttle: LoginThrottle = request.app.state.logins
+    client = request.client.host if request.client else "unknown"
+    try:
+        throttle.check(body.username, client)
+        with throttle.hash_slot():
+            with db.session() as s:
+                user = s.scalar(select(User).where(User.username == body.username))
+            stored = auth.unknown_user_hash() if user is None else user.password_hash
+            matches = auth.verify_password(stored, body.password)
+    except TooManyAttemptsError as exc:
+        raise HTTPException(
+            429, str(exc), headers={"Retry-After": str(math.ceil(exc.retry_after_s))}
+        ) from None
+    if user is None or not user.active or not matches:
+        for key, failures in throttle.failed(body.username, client):
+            audit(db, body.username, "login_failed", key, failures=failures)
         raise HTTPException(
             401, "Wrong user name or password.", headers={"WWW-Authenticate": "Bearer"}
         )
+    throttle.succeeded(body.username, client)
     secret, expires = auth.open_session(db, user, request.app.state.settings.session_hours)
     response.set_cookie(
         COOKIE,

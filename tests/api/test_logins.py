@@ -1,0 +1,79 @@
+"""Logins under attack, against the real server (issue 15): back-off with 429 and Retry-After,
+the same argon2 work for unknown users, bounded audit rows, 200 parallel logins beside a run."""
+
+from __future__ import annotations
+
+import concurrent.futures
+import statistics
+import time
+
+import httpx
+
+from tests.api.helpers import launch, wait_end
+from tests.server import PASSWORDS, rss_mb
+from trackbench.service.logins import FREE_FAILURES_USER
+
+API = "/api/v1"
+
+
+def attempt(service, user: str, password: str) -> httpx.Response:
+    return httpx.post(
+        f"{service.url}{API}/auth/login",
+        json={"username": user, "password": password},
+        timeout=60.0,
+    )
+
+
+def wait_out(response: httpx.Response) -> None:
+    time.sleep(float(response.headers["Retry-After"]))
+
+
+def test_wrong_passwords_back_off_and_even_the_right_one_waits(service):
+    for _ in range(FREE_FAILURES_USER + 1):
+        assert attempt(service, "boss", "wrong").status_code == 401
+    refused = attempt(service, "boss", PASSWORDS["boss"])
+    assert refused.status_code == 429
+    assert refused.headers["Retry-After"] == "1" and "failed logins" in refused.json()["detail"]
+    wait_out(refused)
+    assert attempt(service, "boss", PASSWORDS["boss"]).status_code == 200  # and clears it
+    assert attempt(service, "boss", "wrong").status_code == 401
+    with service.client("admin") as admin:
+        rows = [
+            e
+            for e in admin.get(f"{API}/audit").json()
+            if e["action"] == "login_failed" and e["target"] == "user:boss"
+        ]
+    # 5 failures: audited at the 1st, 2nd and 4th of the first series, the 1st after the success
+    assert [r["detail"]["failures"] for r in reversed(rows)] == [1, 2, 4, 1]
+
+
+def test_an_unknown_user_costs_the_same_argon2_work_as_a_known_one(service):
+    def seconds(user: str) -> float:
+        started = time.perf_counter()
+        assert attempt(service, user, "wrong").status_code == 401
+        return time.perf_counter() - started
+
+    known = statistics.median(seconds("tech") for _ in range(3))
+    attempt(service, "tech", PASSWORDS["tech"])  # clear its count
+    unknown = statistics.median(seconds(f"nobody{i}") for i in range(3))
+    # argon2id is ≈ 50 ms against a lookup's ≈ 1 ms: without the dummy hash the ratio is ≈ 0.05
+    assert 0.3 < unknown / known < 3.0, (known, unknown)
+    assert attempt(service, "tech", PASSWORDS["tech"]).status_code == 200
+
+
+def test_200_parallel_logins_beside_a_run_get_429s_and_the_run_completes(service):
+    assert service.proc is not None
+    before = rss_mb(service.proc.pid)
+    with service.client("tech") as tech:
+        run_id = launch(tech)
+        with concurrent.futures.ThreadPoolExecutor(max_workers=50) as pool:
+            answers = list(pool.map(lambda _: attempt(service, "admin", "wrong"), range(200)))
+        grown_mb = rss_mb(service.proc.pid) - before
+        codes = [a.status_code for a in answers]
+        run = wait_end(tech, run_id)
+    assert set(codes) <= {401, 429} and codes.count(429) > 150, codes
+    assert all("Retry-After" in a.headers for a in answers if a.status_code == 429)
+    assert run["status"] == "completed" and run["verdict"] != "fail", run
+    assert grown_mb < 300, grown_mb  # 40 argon2 hashes at once held ≈ 2.5 GiB
+    wait_out(max(answers, key=lambda a: float(a.headers.get("Retry-After", 0))))
+    assert attempt(service, "admin", PASSWORDS["admin"]).status_code == 200
