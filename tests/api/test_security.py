@@ -9,6 +9,7 @@ import json
 import socket
 import time
 from collections.abc import Iterator
+from datetime import datetime, timedelta
 
 import httpx
 import pytest
@@ -165,3 +166,69 @@ def test_an_open_socket_closes_within_seconds_of_its_session_ending(service):
         assert gone_s < 5.0  # RECHECK_S = 2 s, and a loaded machine's slack
         tech.post(f"/api/v1/runs/{run_id}/abort")
         wait_end(tech, run_id)
+
+
+def _user_id(admin: httpx.Client, name: str) -> int:
+    return next(u["id"] for u in admin.get("/api/v1/users").json() if u["username"] == name)
+
+
+def _bearer(service, user: str, password: str) -> httpx.Client:
+    r = httpx.post(
+        f"{service.url}/api/v1/auth/login", json={"username": user, "password": password}
+    )
+    assert r.status_code == 200, r.text
+    token = r.json()["access_token"]
+    return httpx.Client(base_url=service.url, headers={"Authorization": f"Bearer {token}"})
+
+
+def test_a_demoted_owners_token_loses_what_the_owner_lost_and_tokens_expire(service):
+    password = "second-admin-password"
+    with service.client("admin") as admin:
+        r = admin.post(
+            "/api/v1/users", json={"username": "second", "password": password, "role": "admin"}
+        )
+        assert r.status_code == 201
+        with _bearer(service, "second", password) as second:
+            made = second.post("/api/v1/tokens", json={"name": "robot", "role": "admin"}).json()
+            short = second.post(
+                "/api/v1/tokens", json={"name": "brief", "role": "manager", "days": 1}
+            ).json()
+        created = datetime.fromisoformat(made["created_at"])
+        assert datetime.fromisoformat(made["expires_at"]) - created == timedelta(days=90)
+        assert datetime.fromisoformat(short["expires_at"]) - created < timedelta(days=1, seconds=1)
+        headers = {"Authorization": f"Bearer {made['token']}"}
+        with httpx.Client(base_url=service.url, headers=headers) as robot:
+            assert robot.get("/api/v1/users").status_code == 200
+            r = admin.patch(f"/api/v1/users/{_user_id(admin, 'second')}", json={"role": "manager"})
+            assert r.status_code == 200
+            refused = robot.get("/api/v1/users")
+            assert refused.status_code == 403 and "owner" in refused.json()["detail"]
+            assert robot.get("/api/v1/runs").status_code == 200  # the manager still reads
+            assert robot.get("/api/v1/auth/me").json()["rights"] == ["read", "report"]
+
+
+def test_a_new_password_ends_the_users_other_sessions(service):
+    with service.client("admin") as admin:
+        tech_id = _user_id(admin, "tech")
+        first = _bearer(service, "tech", PASSWORDS["tech"])
+        second = _bearer(service, "tech", PASSWORDS["tech"])
+        with first, second:
+            assert first.get("/api/v1/auth/me").status_code == 200
+            r = admin.patch(f"/api/v1/users/{tech_id}", json={"password": "a new password 123"})
+            assert r.status_code == 200
+            assert first.get("/api/v1/auth/me").status_code == 401
+            assert second.get("/api/v1/auth/me").status_code == 401
+        assert admin.get("/api/v1/auth/me").status_code == 200  # the admin's own session stays
+        admin.patch(f"/api/v1/users/{tech_id}", json={"password": PASSWORDS["tech"]})
+
+
+def test_the_last_active_admin_can_be_neither_demoted_nor_deactivated(service):
+    with service.client("admin") as admin:
+        for user in admin.get("/api/v1/users").json():
+            if user["role"] == "admin" and user["username"] != "admin":
+                admin.patch(f"/api/v1/users/{user['id']}", json={"role": "manager"})
+        admin_id = _user_id(admin, "admin")
+        for change in ({"role": "manager"}, {"active": False}):
+            r = admin.patch(f"/api/v1/users/{admin_id}", json=change)
+            assert r.status_code == 409 and "last active admin" in r.json()["detail"]
+        assert admin.get("/api/v1/users").status_code == 200  # still an admin

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from datetime import UTC, datetime, timedelta
+
 import pytest
 
 from trackbench.api import auth
@@ -34,7 +36,9 @@ def _user(store: Store) -> User:
 def test_a_session_stands_for_its_user_until_it_expires(store):
     live, _ = auth.open_session(store, _user(store), hours=1.0)
     expired, _ = auth.open_session(store, _user(store), hours=-0.001)
-    assert auth.resolve(store, live) == auth.Principal("ana", "technician", 1, "session")
+    assert auth.resolve(store, live) == auth.Principal(
+        "ana", "technician", 1, "session", auth.rights_of("technician")
+    )
     assert auth.resolve(store, expired) is None
     auth.close_session(store, live)
     assert auth.resolve(store, live) is None
@@ -59,3 +63,67 @@ def test_passwords_verify_only_themselves():
     assert auth.verify_password(stored, "correct horse battery")
     assert not auth.verify_password(stored, "correct horse battery!")
     assert not auth.verify_password("not a hash", "x")
+
+
+def test_a_token_acts_with_at_most_its_owners_current_rights(store):
+    """An admin's admin token; the owner demoted to manager: the token keeps 'read' and
+    'report' (the manager's), loses 'configure', 'launch', 'admin' (issue 15)."""
+    with store.session() as s:
+        s.query(User).one().role = "admin"
+        s.add(ApiToken(name="ci", token_hash=auth.digest("robot"), role="admin", user_id=1))
+    assert auth.resolve(store, "robot").may("admin")
+    with store.session() as s:
+        s.query(User).one().role = "manager"
+    robot = auth.resolve(store, "robot")
+    assert robot.role == "admin" and robot.rights == {"read", "report"}
+    assert not robot.may("admin") and not robot.may("launch")
+
+
+def test_a_token_stops_at_its_expiry(store):
+    now = datetime.now(UTC)
+    with store.session() as s:
+        s.add(
+            ApiToken(
+                name="old",
+                token_hash=auth.digest("old"),
+                role="manager",
+                user_id=1,
+                expires_at=now - timedelta(seconds=1),
+            )
+        )
+        s.add(
+            ApiToken(
+                name="new",
+                token_hash=auth.digest("new"),
+                role="manager",
+                user_id=1,
+                expires_at=now + timedelta(days=1),
+            )
+        )
+    assert auth.resolve(store, "old") is None and auth.resolve(store, "new") is not None
+    auth.purge_expired(store)
+    with store.session() as s:
+        assert [t.name for t in s.query(ApiToken)] == ["new"]
+
+
+def test_an_idle_session_ends_and_a_used_one_is_kept_alive(store):
+    secret, _ = auth.open_session(store, _user(store), hours=12.0)
+    assert auth.resolve(store, secret, idle_s=600.0) is not None
+    with store.session() as s:
+        s.query(Session).one().last_seen_at = datetime.now(UTC) - timedelta(seconds=300)
+    assert auth.resolve(store, secret, idle_s=600.0) is not None  # and notes the use
+    with store.session() as s:
+        seen = s.query(Session).one().last_seen_at
+    assert datetime.now(UTC) - seen < timedelta(seconds=5)
+    with store.session() as s:
+        s.query(Session).one().last_seen_at = datetime.now(UTC) - timedelta(seconds=601)
+    assert auth.resolve(store, secret, idle_s=600.0) is None
+
+
+def test_ending_a_users_sessions_keeps_only_the_one_asked(store):
+    user = _user(store)
+    kept, _ = auth.open_session(store, user, hours=1.0)
+    others = [auth.open_session(store, user, hours=1.0)[0] for _ in range(2)]
+    assert auth.end_sessions(store, user.id, keep=kept) == 2
+    assert auth.resolve(store, kept) is not None
+    assert all(auth.resolve(store, o) is None for o in others)

@@ -38,7 +38,7 @@ def test_an_empty_file_is_migrated_to_head_and_again_changes_nothing(tmp_path):
     tables = {name for kind, name, _ in _schema(path) if kind == "table"}
     assert tables == {*Base.metadata.tables, "alembic_version"}
     head = ScriptDirectory.from_config(alembic_config(url)).get_current_head()
-    assert head == "0002"
+    assert head == "0003"
     with sqlite3.connect(path) as db:
         assert db.execute("SELECT version_num FROM alembic_version").fetchall() == [(head,)]
         db.execute(
@@ -50,6 +50,30 @@ def test_an_empty_file_is_migrated_to_head_and_again_changes_nothing(tmp_path):
     assert _schema(path) == before
     with sqlite3.connect(path) as db:
         assert db.execute("SELECT name FROM benches").fetchall() == [("b",)]
+
+
+def test_tokens_made_before_expiry_expire_90_days_after_their_creation(tmp_path):
+    """0003 (issue 15): an existing token gets its expiry, an open session its last use."""
+    url = sqlite_url(tmp_path)
+    command.upgrade(alembic_config(url), "0002")
+    with sqlite3.connect(tmp_path / "trackbench.db") as db:
+        db.execute(
+            "INSERT INTO users (username, password_hash, role, active, created_at) VALUES "
+            "('ana', 'x', 'admin', 1, '2026-01-01 00:00:00.000000')"
+        )
+        db.execute(
+            "INSERT INTO api_tokens (name, token_hash, role, user_id, created_at, revoked) VALUES "
+            "('ci', 'h', 'admin', 1, '2026-01-01 10:00:00.000000', 0)"
+        )
+        db.execute(
+            "INSERT INTO sessions (token_hash, user_id, created_at, expires_at) VALUES "
+            "('s', 1, '2026-02-01 10:00:00.000000', '2026-02-01 22:00:00.000000')"
+        )
+    upgrade(url)
+    with sqlite3.connect(tmp_path / "trackbench.db") as db:
+        (expires,) = db.execute("SELECT expires_at FROM api_tokens").fetchone()
+        (seen,) = db.execute("SELECT last_seen_at FROM sessions").fetchone()
+    assert expires.startswith("2026-04-01 10:00:00") and seen.startswith("2026-02-01 10:00:00")
 
 
 def test_the_migrated_schema_is_models_py(url):

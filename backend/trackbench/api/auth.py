@@ -19,12 +19,14 @@ from typing import Annotated, Any
 from argon2 import PasswordHasher
 from argon2.exceptions import InvalidHashError, VerificationError
 from fastapi import Depends, HTTPException, Request, WebSocket
-from sqlalchemy import select
+from sqlalchemy import delete, select
+from sqlalchemy.orm import Session as OrmSession
 
 from trackbench.store.db import Store
 from trackbench.store.models import ApiToken, Session, User
 
 COOKIE = "trackbench_session"
+SEEN_EVERY_S = 60.0  # a session's last use is written at most this often
 _hasher = PasswordHasher()
 
 # what each role may do beyond reading bench status; e-stop needs only a login (issue 5)
@@ -63,15 +65,25 @@ def digest(secret: str) -> str:
 
 @dataclass(frozen=True)
 class Principal:
-    """The caller: a user through a session, or an API token acting with its own role."""
+    """The caller: a user through a session, or an API token acting with its own role and at
+    most its owner's current rights (a demoted owner's token loses what the owner lost)."""
 
     username: str
     role: str
     user_id: int
     via: str  # session, token
+    rights: frozenset[str] = frozenset()
 
     def may(self, permission: str) -> bool:
-        return permission in PERMISSIONS.get(self.role, set())
+        return permission in self.rights
+
+
+def rights_of(role: str, owner_role: str | None = None) -> frozenset[str]:
+    """What `role` may do, within what its owner's role may (for a token)."""
+    rights = frozenset(PERMISSIONS.get(role, set()))
+    if owner_role is not None:
+        rights &= frozenset(PERMISSIONS.get(owner_role, set()))
+    return rights
 
 
 def open_session(store: Store, user: User, hours: float) -> tuple[str, datetime]:
@@ -98,8 +110,9 @@ def _secret(headers: Mapping[str, str], cookies: Mapping[str, str]) -> str | Non
     return cookies.get(COOKIE)
 
 
-def resolve(store: Store, secret: str | None) -> Principal | None:
-    """The principal a secret stands for, None if it stands for nobody (any more)."""
+def resolve(store: Store, secret: str | None, idle_s: float | None = None) -> Principal | None:
+    """The principal a secret stands for, None if it stands for nobody (any more): a session
+    expired, or unused for `idle_s`; a token revoked or expired; an owner deactivated."""
     if not secret:
         return None
     key = digest(secret)
@@ -107,18 +120,51 @@ def resolve(store: Store, secret: str | None) -> Principal | None:
     with store.session() as s:
         session = s.scalar(select(Session).where(Session.token_hash == key))
         if session is not None:
-            user = s.get(User, session.user_id)
-            if user is None or not user.active or session.expires_at < now:
-                return None
-            return Principal(user.username, user.role, user.id, "session")
+            return _session_principal(s, session, now, idle_s)
         token = s.scalar(select(ApiToken).where(ApiToken.token_hash == key))
-        if token is None or token.revoked:
-            return None
-        owner = s.get(User, token.user_id)
-        if owner is None or not owner.active:
-            return None
-        token.last_used_at = now
-        return Principal(f"{owner.username}:{token.name}", token.role, owner.id, "token")
+        return None if token is None else _token_principal(s, token, now)
+
+
+def _session_principal(
+    s: OrmSession, session: Session, now: datetime, idle_s: float | None
+) -> Principal | None:
+    user = s.get(User, session.user_id)
+    seen = session.last_seen_at or session.created_at
+    idle = idle_s is not None and (now - seen).total_seconds() > idle_s
+    if user is None or not user.active or session.expires_at < now or idle:
+        return None
+    if (now - seen).total_seconds() > SEEN_EVERY_S:  # one write a minute, not one a request
+        session.last_seen_at = now
+    return Principal(user.username, user.role, user.id, "session", rights_of(user.role))
+
+
+def _token_principal(s: OrmSession, token: ApiToken, now: datetime) -> Principal | None:
+    expired = token.expires_at is not None and token.expires_at < now
+    owner = s.get(User, token.user_id)
+    if token.revoked or expired or owner is None or not owner.active:
+        return None
+    token.last_used_at = now
+    name = f"{owner.username}:{token.name}"
+    return Principal(name, token.role, owner.id, "token", rights_of(token.role, owner.role))
+
+
+def end_sessions(store: Store, user_id: int, keep: str | None = None) -> int:
+    """End every session of a user but the one of secret `keep` (a password changed)."""
+    kept = digest(keep) if keep else None
+    with store.session() as s:
+        rows = s.scalars(select(Session).where(Session.user_id == user_id)).all()
+        ended = [row for row in rows if row.token_hash != kept]
+        for row in ended:
+            s.delete(row)
+        return len(ended)
+
+
+def purge_expired(store: Store) -> None:
+    """Delete the sessions and tokens past their expiry: nothing opens with them any more."""
+    now = datetime.now(UTC)
+    with store.session() as s:
+        s.execute(delete(Session).where(Session.expires_at < now))
+        s.execute(delete(ApiToken).where(ApiToken.expires_at < now))
 
 
 def _unauthorized() -> HTTPException:
@@ -133,16 +179,21 @@ def presented_secret(request: Request) -> str | None:
     return _secret(request.headers, request.cookies)
 
 
+def _idle_s(app: Any) -> float:
+    return float(app.state.settings.session_idle_minutes) * 60.0
+
+
 def principal(request: Request) -> Principal:
     """FastAPI dependency: the authenticated caller, or 401."""
-    found = resolve(request.app.state.store, presented_secret(request))
+    found = resolve(request.app.state.store, presented_secret(request), _idle_s(request.app))
     if found is None:
         raise _unauthorized()
     return found
 
 
 def websocket_principal(websocket: WebSocket) -> Principal | None:
-    return resolve(websocket.app.state.store, _secret(websocket.headers, websocket.cookies))
+    secret = _secret(websocket.headers, websocket.cookies)
+    return resolve(websocket.app.state.store, secret, _idle_s(websocket.app))
 
 
 def require(permission: str) -> Any:
@@ -150,9 +201,10 @@ def require(permission: str) -> Any:
 
     def check(who: Annotated[Principal, Depends(principal)]) -> Principal:
         if not who.may(permission):
-            raise HTTPException(
-                403, f"The {who.role} role may not do this (needs the '{permission}' right)."
-            )
+            detail = f"The {who.role} role may not do this (needs the '{permission}' right)."
+            if permission in PERMISSIONS.get(who.role, set()):  # a token above its owner
+                detail = f"This token's owner may no longer do this (needs '{permission}')."
+            raise HTTPException(403, detail)
         return who
 
     return Depends(check)

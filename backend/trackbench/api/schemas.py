@@ -62,9 +62,13 @@ class UserOut(BaseModel):
     created_at: datetime
 
 
+TOKEN_DAYS = 90  # issue 15: an API token's default lifetime
+
+
 class TokenIn(Strict):
     name: str = Field(pattern=NAME)
     role: Role
+    days: int = Field(TOKEN_DAYS, ge=1, le=3650, description="lifetime; it stops after it")
 
 
 class TokenOut(BaseModel):
@@ -74,6 +78,7 @@ class TokenOut(BaseModel):
     created_at: datetime
     last_used_at: datetime | None = None
     revoked: bool = False
+    expires_at: datetime | None = None
     token: str | None = Field(None, description="the secret, shown once at creation")
 
 

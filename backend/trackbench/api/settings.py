@@ -39,6 +39,8 @@ class Settings(BaseSettings):
         "http://host:port, and its localhost / 127.0.0.1 forms on loopback (issue 15: CSRF)",
     )
     session_hours: float = Field(12.0, gt=0, le=24 * 30)  # one lab shift, assumption
+    # assumption: a shift's break; a console left open longer asks for the password again
+    session_idle_minutes: float = Field(60.0, gt=0, le=24 * 60)
     cookie_secure: bool = False
     # issue 12: what one request may make the service do (service.admission.Caps)
     max_plan_s: float = Field(Caps.plan_s, gt=0, le=7 * 86400, description="a plan's time")

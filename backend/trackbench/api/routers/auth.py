@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import math
+from datetime import UTC, datetime, timedelta
 from typing import Annotated
 
 from fastapi import APIRouter, Depends, HTTPException, Query, Request, Response
-from sqlalchemy import select
+from sqlalchemy import func, select
 
 from trackbench.api import auth
-from trackbench.api.auth import COOKIE, PERMISSIONS, Principal
+from trackbench.api.auth import COOKIE, Principal
 from trackbench.api.deps import Id, audit, not_found, store
 from trackbench.api.schemas import (
     LoginIn,
@@ -62,6 +63,7 @@ def login(body: LoginIn, request: Request, response: Response, db: StoreDep) -> 
             401, "Wrong user name or password.", headers={"WWW-Authenticate": "Bearer"}
         )
     throttle.succeeded(body.username, client)
+    auth.purge_expired(db)
     secret, expires = auth.open_session(db, user, request.app.state.settings.session_hours)
     response.set_cookie(
         COOKIE,
@@ -88,9 +90,7 @@ def logout(request: Request, response: Response, who: Anyone, db: StoreDep) -> R
 
 @router.get("/auth/me", response_model=Me)
 def me(who: Anyone) -> Me:
-    return Me(
-        username=who.username, role=who.role, via=who.via, rights=sorted(PERMISSIONS[who.role])
-    )
+    return Me(username=who.username, role=who.role, via=who.via, rights=sorted(who.rights))
 
 
 def _user_out(u: User) -> UserOut:
@@ -122,12 +122,29 @@ def create_user(body: UserIn, who: Admin, db: StoreDep) -> UserOut:
     return out
 
 
-@router.patch("/users/{user_id}", response_model=UserOut)
-def update_user(user_id: Id, body: UserPatch, who: Admin, db: StoreDep) -> UserOut:
+@router.patch(
+    "/users/{user_id}",
+    response_model=UserOut,
+    responses={409: {"description": "it would leave no active admin"}},
+)
+def update_user(
+    user_id: Id, body: UserPatch, request: Request, who: Admin, db: StoreDep
+) -> UserOut:
+    """Role, active, password. A new password ends the user's other sessions; the last active
+    admin can be neither demoted nor deactivated."""
     with db.session() as s:
         user = s.get(User, user_id)
         if user is None:
             raise not_found("user", user_id)
+        leaves_admins = (body.role not in (None, "admin")) or body.active is False
+        if user.role == "admin" and user.active and leaves_admins:
+            others = s.scalar(
+                select(func.count())
+                .select_from(User)
+                .where(User.role == "admin", User.active, User.id != user.id)
+            )
+            if not others:
+                raise HTTPException(409, f"{user.username} is the last active admin.")
         if body.role is not None:
             user.role = body.role
         if body.active is not None:
@@ -135,6 +152,8 @@ def update_user(user_id: Id, body: UserPatch, who: Admin, db: StoreDep) -> UserO
         if body.password is not None:
             user.password_hash = auth.hash_password(body.password)
         out = _user_out(user)
+    if body.password is not None:
+        auth.end_sessions(db, user_id, keep=auth.presented_secret(request))
     changed = sorted(body.model_dump(exclude_none=True, exclude={"password"}))
     audit(
         db,
@@ -154,6 +173,7 @@ def _token_out(t: ApiToken, secret: str | None = None) -> TokenOut:
         created_at=t.created_at,
         last_used_at=t.last_used_at,
         revoked=t.revoked,
+        expires_at=t.expires_at,
         token=secret,
     )
 
@@ -166,11 +186,17 @@ def tokens(_: Admin, db: StoreDep) -> list[TokenOut]:
 
 @router.post("/tokens", response_model=TokenOut, status_code=201)
 def create_token(body: TokenIn, who: Admin, db: StoreDep) -> TokenOut:
-    """An API token for automation, with its own role; the secret is in this answer only."""
-    secret = auth.new_secret()
+    """An API token for automation, with its own role (within its owner's) and an expiry; the
+    secret is in this answer only."""
+    secret, now = auth.new_secret(), datetime.now(UTC)
     with db.session() as s:
         token = ApiToken(
-            name=body.name, token_hash=auth.digest(secret), role=body.role, user_id=who.user_id
+            name=body.name,
+            token_hash=auth.digest(secret),
+            role=body.role,
+            user_id=who.user_id,
+            created_at=now,
+            expires_at=now + timedelta(days=body.days),
         )
         s.add(token)
         s.flush()
