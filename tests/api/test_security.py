@@ -7,6 +7,7 @@ from __future__ import annotations
 import contextlib
 import json
 import socket
+import stat
 import time
 from collections.abc import Iterator
 from datetime import datetime, timedelta
@@ -17,9 +18,10 @@ from websockets.exceptions import ConnectionClosed, InvalidStatus
 from websockets.sync.client import connect
 
 from tests.api.helpers import create, launch, wait_end
-from tests.server import PASSWORDS
+from tests.server import PASSWORDS, Service
 from trackbench.api.auth import COOKIE
 from trackbench.api.security import MAX_BODY_BYTES
+from trackbench.service.bootstrap import PASSWORD_FILE
 
 EVIL = "http://127.0.0.1:1"  # another port of the same host: same-site, another origin
 
@@ -232,3 +234,18 @@ def test_the_last_active_admin_can_be_neither_demoted_nor_deactivated(service):
             r = admin.patch(f"/api/v1/users/{admin_id}", json=change)
             assert r.status_code == 409 and "last active admin" in r.json()["detail"]
         assert admin.get("/api/v1/users").status_code == 200  # still an admin
+
+
+def test_a_generated_admin_password_goes_to_a_file_only_its_owner_reads(tmp_path):
+    fresh = Service(tmp_path / "fresh", admin_password=None).start()
+    try:
+        path = tmp_path / "fresh" / PASSWORD_FILE
+        password = path.read_text().strip()
+        assert stat.S_IMODE(path.stat().st_mode) == 0o600
+        assert password not in fresh.output() and str(path) in fresh.output()
+        r = httpx.post(
+            f"{fresh.url}/api/v1/auth/login", json={"username": "admin", "password": password}
+        )
+        assert r.status_code == 200
+    finally:
+        fresh.close()

@@ -54,7 +54,7 @@ def create_app(
         with store.session() as s:
             app.state.interrupted = mark_interrupted(s, "the service stopped while the run went on")
         password = settings.admin_password.get_secret_value() if settings.admin_password else None
-        app.state.first_admin_password = ensure_admin(store, password)
+        app.state.first_admin_password_file = ensure_admin(store, password, settings.data_dir)
         await asyncio.to_thread(unknown_user_hash)  # not in the first unknown login's time
         with contextlib.ExitStack() as stack:
             if settings.bus:

@@ -55,9 +55,12 @@ def _announce(settings: Settings) -> Callable[[FastAPI], None]:
     def announce(app: FastAPI) -> None:
         url = f"http://{settings.host}:{settings.port}"
         print(f"TrackBench on {url}  (API: {url}/docs; data: {settings.data_dir.resolve()})")
-        password = app.state.first_admin_password
-        if password:
-            print(f"first start: user admin, password {password}  (shown once, stored hashed)")
+        written = app.state.first_admin_password_file
+        if written:
+            print(
+                f"first start: user admin, its password in {written} (readable by this account "
+                "only; stored hashed; delete the file once you have logged in)"
+            )
         if app.state.interrupted:
             print(f"runs marked interrupted: {app.state.interrupted}")
         sys.stdout.flush()

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import os
 import secrets
+from pathlib import Path
 
 from sqlalchemy import select
 
@@ -15,9 +17,13 @@ DEFAULT_VEHICLE = "paper-30t"  # physics.parameters.Vehicle's defaults: the pape
 DEFAULT_BENCH = "bench-1"
 
 
-def ensure_admin(store: Store, password: str | None) -> str | None:
-    """Create user `admin` if there is no user at all; returns the password when it was
-    generated here (to print once), None otherwise. Only its argon2 hash is stored."""
+PASSWORD_FILE = "first-admin-password"  # in the data directory, mode 0600
+
+
+def ensure_admin(store: Store, password: str | None, data_dir: Path) -> Path | None:
+    """Create user `admin` if there is no user at all. A password generated here goes to a file
+    only this account may read (not to stdout, and so not to logs: issue 15); its path is
+    returned, None otherwise. Only the argon2 hash is stored."""
     with store.session() as s:
         if s.scalar(select(User.id).limit(1)) is not None:
             return None
@@ -25,7 +31,14 @@ def ensure_admin(store: Store, password: str | None) -> str | None:
         password = password or secrets.token_urlsafe(12)
         s.add(User(username="admin", password_hash=hash_password(password), role="admin"))
         s.add(AuditEntry(actor="service", action="user_created", target="admin"))
-    return password if generated else None
+    if not generated:
+        return None
+    path = data_dir / PASSWORD_FILE
+    path.unlink(missing_ok=True)  # a left-over of a deleted database
+    descriptor = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    with os.fdopen(descriptor, "w") as file:
+        file.write(password + "\n")
+    return path
 
 
 def ensure_catalog(store: Store, bus: str, axle: str, twin: bool) -> int:
