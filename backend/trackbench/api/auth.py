@@ -77,6 +77,16 @@ class Principal:
     def may(self, permission: str) -> bool:
         return permission in self.rights
 
+    @property
+    def person(self) -> str:
+        """The user behind the caller (a token's owner)."""
+        return self.username.partition(":")[0]
+
+    def owns(self, creator: str) -> bool:
+        """Whether what `creator` made (a run's operator, a plan's author) is the caller's to
+        change: the same person (through any session or token), or an admin."""
+        return self.may("admin") or creator.partition(":")[0] == self.person
+
 
 def rights_of(role: str, owner_role: str | None = None) -> frozenset[str]:
     """What `role` may do, within what its owner's role may (for a token)."""

@@ -13,7 +13,7 @@ from trackbench.analysis.export import unit_of
 from trackbench.analysis.stops import ACCEPTANCE_LIMIT, CHANNELS, TABLE3, VERDICT_CHANNELS
 from trackbench.api import auth
 from trackbench.api.auth import Principal
-from trackbench.api.deps import Id, not_found, store
+from trackbench.api.deps import Id, audit, not_found, store
 from trackbench.api.errors import unprocessable
 from trackbench.api.schemas import BlendingIn, PlanIn, PlanOut, VehicleIn, VehicleOut
 from trackbench.contracts.channels import CHANNELS as RECORDED
@@ -148,7 +148,9 @@ def plan(name: str, _: Reader, db: StoreDep) -> PlanOut:
 
 @router.put("/plans/{name}", response_model=PlanOut, responses={409: {"description": "built in"}})
 def save_plan(name: str, body: PlanIn, who: Configurer, db: StoreDep) -> PlanOut:
-    """Create or replace a plan (runs keep their own copy); built-in plans cannot change."""
+    """Create or replace a plan (runs keep their own copy); built-in plans cannot change, and
+    another's plan only an admin may replace. Every save is audited with the version it
+    replaced."""
     if body.name != name:
         raise unprocessable("name", f"must equal the plan in the path ({name!r})")
     try:
@@ -159,12 +161,20 @@ def save_plan(name: str, body: PlanIn, who: Configurer, db: StoreDep) -> PlanOut
         row = s.scalar(select(PlanRow).where(PlanRow.name == name))
         if row is not None and row.builtin:
             raise HTTPException(409, f"The plan {name} is built in; save it under another name.")
+        if row is not None and not who.owns(row.created_by):
+            raise HTTPException(
+                403, f"The plan {name} is {row.created_by}'s: save yours under another name."
+            )
+        previous = None if row is None else row.body
         if row is None:
             row = PlanRow(name=name, body={}, created_by=who.username)
             s.add(row)
         row.body = plan_body(parsed)
         s.flush()
-        return _plan_out(row)
+        out = _plan_out(row)
+    # the previous version is kept in the audit log: a replaced plan can be restored
+    audit(db, who.username, "plan_saved", name, previous=previous)
+    return out
 
 
 # -- the model and health ---------------------------------------------------------------------

@@ -294,6 +294,7 @@ def delete_run(run_id: Id, who: Launcher, db: StoreDep) -> Response:
     """A run that was never launched (its launch refused as busy, or made by mistake) is deleted.
     A run that has started keeps its record: its samples and events are the test's evidence."""
     with db.session() as s:
+        _owned(_get(s, run_id), who, "delete")
         deleted = s.execute(delete(Run).where(Run.id == run_id, Run.status == "created"))
         if not deleted.rowcount:
             status = _get(s, run_id).status
@@ -311,7 +312,10 @@ def delete_run(run_id: Id, who: Launcher, db: StoreDep) -> Response:
     responses={409: {"description": "busy"}},
 )
 def launch(run_id: Id, who: Launcher, db: StoreDep, runs: ManagerDep) -> RunOut:
-    """Start a created run: its worker opens the bench (or, for a dry run, the twin's model)."""
+    """Start a created run: its worker opens the bench (or, for a dry run, the twin's model).
+    Only its operator or an admin may."""
+    with db.session() as s:
+        _owned(_get(s, run_id), who, "launch")
     try:
         runs.launch(run_id)
     except KeyError:
@@ -347,6 +351,14 @@ def dry_run(run_id: Id, who: Launcher, db: StoreDep, runs: ManagerDep) -> RunOut
     audit(db, who.username, "dry_run", f"run {new_id}", source=run_id)
     with db.session() as s:
         return _run_out(_get(s, new_id), runs)
+
+
+def _owned(run: Run, who: Principal, action: str) -> None:
+    """Launching and deleting a run are its operator's (or an admin's); stopping is anyone's."""
+    if not who.owns(run.operator):
+        raise HTTPException(
+            403, f"Run {run.id} is {run.operator}'s: only they or an admin may {action} it."
+        )
 
 
 def _stop(run_id: Id, order: str, who: Principal, db: Store, runs: RunManager) -> StopOrder:
