@@ -37,10 +37,17 @@ def free_port() -> int:
 class Service:
     """`start()` runs the service until `stop()` (SIGTERM, clean) or `kill()` (SIGKILL)."""
 
-    def __init__(self, data_dir: Path, admin_password: str | None = ADMIN_PASSWORD) -> None:
-        """`admin_password` None: the service generates the first admin's (its file)."""
+    def __init__(
+        self,
+        data_dir: Path,
+        admin_password: str | None = ADMIN_PASSWORD,
+        env: dict[str, str] | None = None,
+    ) -> None:
+        """`admin_password` None: the service generates the first admin's (its file); `env`:
+        more TRACKBENCH_* settings."""
         self.data_dir = data_dir
         self.admin_password = admin_password
+        self.env = env or {}
         self.port = free_port()
         self.url = f"http://127.0.0.1:{self.port}"
         self.proc: subprocess.Popen[str] | None = None
@@ -50,6 +57,7 @@ class Service:
         env = {k: v for k, v in os.environ.items() if k != "TRACKBENCH_ADMIN_PASSWORD"}
         if self.admin_password is not None:
             env["TRACKBENCH_ADMIN_PASSWORD"] = self.admin_password
+        env.update(self.env)
         self.proc = subprocess.Popen(
             [str(TRACKBENCH), "serve", "--port", str(self.port), "--data-dir", str(self.data_dir)],
             stdout=self._log,

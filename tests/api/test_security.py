@@ -291,3 +291,25 @@ def test_anothers_plan_is_not_replaced_and_every_save_keeps_the_previous_version
     assert saves[0]["actor"] == "tech" and saves[0]["target"] == "mine"
     assert saves[0]["detail"]["previous"]["steps"][0]["speed_rpm"] == 600  # newest first
     assert saves[1]["detail"]["previous"] is None
+
+
+def test_full_resolution_data_is_capped_and_the_422_names_points(tmp_path):
+    capped = Service(tmp_path / "capped", env={"TRACKBENCH_MAX_FULL_VALUES": "100000"}).start()
+    try:
+        capped.add_users()
+        with capped.client("tech") as tech:
+            source = create(tech)
+            run_id = tech.post(f"/api/v1/runs/{source}/dry-run").json()["id"]
+            assert wait_end(tech, run_id)["status"] == "completed"
+            data = f"/api/v1/runs/{run_id}/data"
+            refused = tech.get(data)  # every channel of a ≈ 15 s stop: ≈ 0.4 M values
+            assert refused.status_code == 422
+            problem = refused.json()
+            assert problem["detail"][0]["loc"] == ["query", "points"]
+            assert problem["message"].startswith("query.points: required")
+            one = tech.get(data, params={"channels": "speed_rpm_left"})
+            assert one.status_code == 200 and not one.json()["decimated"]
+            reduced = tech.get(data, params={"points": 1000})
+            assert reduced.status_code == 200 and reduced.json()["decimated"]
+    finally:
+        capped.close()

@@ -46,6 +46,11 @@ class Settings(BaseSettings):
     max_plan_s: float = Field(Caps.plan_s, gt=0, le=7 * 86400, description="a plan's time")
     max_plan_steps: int = Field(Caps.plan_steps, ge=1, le=10_000)
     max_dry_runs: int = Field(Caps.dry_runs, ge=1, le=16, description="at a time, in all")
+    # issue 15: ≈ 60 MB of the service's memory while such an answer is built (Python floats,
+    # then JSON); a 14 s stop of every channel is 0.38 M values, a minute of them 1.6 M
+    max_full_values: int = Field(
+        2_000_000, ge=10_000, le=50_000_000, description="/data at full resolution, at most"
+    )
 
     @property
     def caps(self) -> Caps:

@@ -9,7 +9,7 @@ a plot query may take (`make bench`); raw, the run reads in ≈ 10 ms.
 from __future__ import annotations
 
 import numpy as np
-from sqlalchemy import select
+from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from trackbench.contracts.channels import CHANNELS
@@ -37,6 +37,19 @@ def chunk_row(run_id: int, seq: int, rows: np.ndarray) -> ChunkRow:
         channels=rows.shape[1],
         data=encode(rows),
     )
+
+
+def count_samples(
+    session: Session, run_id: int, t0_s: float | None = None, t1_s: float | None = None
+) -> int:
+    """The samples of the chunks `read_samples` would read (an upper bound of the window's),
+    from the chunks' own counts: nothing decoded."""
+    query = select(func.coalesce(func.sum(ChunkRow.samples), 0)).where(ChunkRow.run_id == run_id)
+    if t0_s is not None:
+        query = query.where(ChunkRow.t1_s >= t0_s)
+    if t1_s is not None:
+        query = query.where(ChunkRow.t0_s <= t1_s)
+    return int(session.scalar(query) or 0)
 
 
 def read_samples(

@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import numpy as np
-from fastapi import APIRouter, Depends, HTTPException, Query, Response
+from fastapi import APIRouter, Depends, HTTPException, Query, Request, Response
 from fastapi.responses import HTMLResponse, JSONResponse
 from pydantic import Field
 from sqlalchemy import delete, select
@@ -47,7 +47,7 @@ from trackbench.service.records import events_of, load_record
 from trackbench.store.db import Store
 from trackbench.store.models import RUN_KINDS, RUN_STATUSES, BenchRow, PlanRow, Run, VehicleVersion
 from trackbench.store.queries import list_runs
-from trackbench.store.samples import read_samples
+from trackbench.store.samples import count_samples, read_samples
 from trackbench.worker.plan import parse_plan, plan_body, select_stops
 
 router = APIRouter(prefix="/runs", tags=["runs"])
@@ -419,6 +419,7 @@ def run_data(
     run_id: Id,
     _: Reader,
     db: StoreDep,
+    request: Request,
     channels: Annotated[
         str | None, Query(max_length=2000, description="comma-separated; default all")
     ] = None,
@@ -429,10 +430,23 @@ def run_data(
     t1_s: Annotated[float | None, Query(ge=0, le=1e7)] = None,
 ) -> JSONResponse:
     """Stored samples at full resolution, or reduced for plotting: per bucket the min and the
-    max of each channel in the order they happened, so no peak is lost."""
+    max of each channel in the order they happened, so no peak is lost. Full resolution only up
+    to the setting max_full_values (samples × channels): beyond, `points`, a shorter window or
+    the exports (issue 15: a run-hour at full resolution was ≈ 8 GB in the service's memory)."""
     names = _channel_names(channels)
     with db.session() as s:
         _get(s, run_id)
+        cap = request.app.state.settings.max_full_values
+        if points is None:
+            values = count_samples(s, run_id, t0_s, t1_s) * (1 + len(names))
+            if values > cap:
+                raise unprocessable(
+                    "points",
+                    f"required: this window holds {values} values at full resolution, over "
+                    f"{cap}; ask for points (≤ {MAX_POINTS}), a shorter t0_s–t1_s, fewer "
+                    "channels, or export.csv / export.mf4",
+                    "query",
+                )
         data = read_samples(s, run_id, t0_s, t1_s)
     # straight to JSON: FastAPI's encoder would walk every one of the values again
     return JSONResponse({"run_id": run_id, **_reduced(data, names, points)})
