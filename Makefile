@@ -5,9 +5,10 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
 CHROMIUM := /usr/bin/chromium
+OPENSSL := /usr/bin/openssl
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: install test lint bench run clean chromium
+.PHONY: install test lint bench run clean debian
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -22,14 +23,16 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check backend tests benchmarks
 	$(BIN)/mypy
 
-# the browser tests drive Debian's Chromium (Playwright never downloads a browser here)
-chromium:
-	@test -x $(CHROMIUM) || ($(SUDO) apt-get update -qq && $(SUDO) apt-get install -y -qq chromium)
+# Debian's packages the tests use: Chromium for the browser tests (Playwright never downloads a
+# browser here), openssl for the TLS test's certificate
+debian:
+	@test -x $(CHROMIUM) -a -x $(OPENSSL) || ($(SUDO) apt-get update -qq && \
+		$(SUDO) apt-get install -y -qq chromium openssl)
 
-test: lint chromium
+test: lint debian
 	$(BIN)/python -m pytest
 
-bench: $(STAMP) chromium
+bench: $(STAMP) debian
 	$(BIN)/python -m benchmarks
 
 clean:

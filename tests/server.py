@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 import signal
 import socket
+import ssl
 import subprocess
 import sys
 import tempfile
@@ -49,7 +50,12 @@ class Service:
         self.admin_password = admin_password
         self.env = env or {}
         self.port = free_port()
-        self.url = f"http://127.0.0.1:{self.port}"
+        certificate = self.env.get("TRACKBENCH_TLS_CERTFILE")
+        self.url = f"{'https' if certificate else 'http'}://127.0.0.1:{self.port}"
+        # a self-signed certificate is its own CA
+        self.verify: ssl.SSLContext | bool = (
+            ssl.create_default_context(cafile=certificate) if certificate else True
+        )
         self.proc: subprocess.Popen[str] | None = None
         self._log = tempfile.TemporaryFile("w+")  # noqa: SIM115 (lives as long as the service)
 
@@ -70,7 +76,8 @@ class Service:
             if self.proc.poll() is not None:
                 raise RuntimeError(f"the service exited: {self.output()}")
             try:
-                if httpx.get(f"{self.url}/api/v1/health", timeout=1.0).status_code == 200:
+                health = httpx.get(f"{self.url}/api/v1/health", timeout=1.0, verify=self.verify)
+                if health.status_code == 200:
                     return self
             except httpx.HTTPError:
                 pass
@@ -83,7 +90,7 @@ class Service:
 
     def client(self, user: str | None = "admin") -> httpx.Client:
         """A client logged in as `user` (bearer token); None: no credentials."""
-        client = httpx.Client(base_url=self.url, timeout=30.0)
+        client = httpx.Client(base_url=self.url, timeout=30.0, verify=self.verify)
         if user is not None:
             token = self.login(user)
             client.headers["Authorization"] = f"Bearer {token}"
@@ -94,6 +101,7 @@ class Service:
             f"{self.url}/api/v1/auth/login",
             json={"username": user, "password": PASSWORDS[user]},
             timeout=30.0,
+            verify=self.verify,
         )
         r.raise_for_status()
         return str(r.json()["access_token"])

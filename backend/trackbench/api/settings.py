@@ -42,6 +42,12 @@ class Settings(BaseSettings):
     # assumption: a shift's break; a console left open longer asks for the password again
     session_idle_minutes: float = Field(60.0, gt=0, le=24 * 60)
     cookie_secure: bool = False
+    # issue 15: HTTPS by uvicorn itself, or behind a TLS proxy whose forwarded headers are
+    # trusted from its address only
+    tls_certfile: Path | None = Field(None, description="PEM certificate: serve HTTPS")
+    tls_keyfile: Path | None = Field(None, description="its PEM private key")
+    behind_proxy: bool = Field(False, description="a TLS proxy in front terminates HTTPS")
+    proxy_address: str | None = Field(None, description="the proxy's address (its headers only)")
     # issue 12: what one request may make the service do (service.admission.Caps)
     max_plan_s: float = Field(Caps.plan_s, gt=0, le=7 * 86400, description="a plan's time")
     max_plan_steps: int = Field(Caps.plan_steps, ge=1, le=10_000)
@@ -61,9 +67,18 @@ class Settings(BaseSettings):
         password = self.admin_password.get_secret_value() if self.admin_password else None
         if password is not None and len(password) < MIN_PASSWORD_LENGTH:
             raise ValueError(f"admin_password: at least {MIN_PASSWORD_LENGTH} characters")
+        if (self.tls_certfile is None) != (self.tls_keyfile is None):
+            raise ValueError("tls_certfile, tls_keyfile: give both or neither")
+        if self.behind_proxy and not self.proxy_address:
+            raise ValueError("proxy_address: behind_proxy needs the proxy's address")
         if self.environment != "development":
             if not self.cookie_secure:
                 raise ValueError("cookie_secure: must be true outside development (HTTPS only)")
+            if not _loopback(self.host) and not (self.tls or self.behind_proxy):
+                raise ValueError(
+                    f"host: {self.host!r} is a network address: give tls_certfile and "
+                    "tls_keyfile, or set behind_proxy with proxy_address (a TLS proxy)"
+                )
         elif not _loopback(self.host):
             raise ValueError(
                 f"host: development binds loopback only, got {self.host!r}; "
@@ -72,11 +87,15 @@ class Settings(BaseSettings):
         return self
 
     @property
+    def tls(self) -> bool:
+        return self.tls_certfile is not None
+
+    @property
     def origins(self) -> list[str]:
         """Where browser requests that change something may come from (api.security)."""
         if self.public_origins:
             return [o.rstrip("/").lower() for o in self.public_origins]
-        scheme = "https" if self.cookie_secure else "http"
+        scheme = "https" if self.tls or self.cookie_secure else "http"
         hosts = [self.host]
         if _loopback(self.host):
             hosts += ["127.0.0.1", "localhost", "[::1]"]

@@ -1,7 +1,9 @@
-"""`trackbench serve [--host H] [--port P] [--data-dir D]`: the service, twin included.
+"""`trackbench serve [--host H] [--port P] [--data-dir D] [--certfile C --keyfile K]`: the service,
+twin included (HTTPS with a certificate).
 
 Settings come from TRACKBENCH_* environment variables (api/settings.py); the options here
-override them. Prints where to go and, on the very first start, the admin's generated password.
+override them. Prints where to go and, on the very first start, where the admin's generated
+password is.
 """
 
 from __future__ import annotations
@@ -29,6 +31,8 @@ def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
     serve.add_argument("--port", type=int, help="port (default 8000)")
     serve.add_argument("--data-dir", type=Path, help="database and files (default ./data)")
     serve.add_argument("--bus", help="the bench's bus instead of the embedded twin")
+    serve.add_argument("--certfile", type=Path, help="PEM certificate: serve HTTPS")
+    serve.add_argument("--keyfile", type=Path, help="the certificate's PEM private key")
     serve.set_defaults(func=run_serve, prog=serve.prog)
 
 
@@ -40,6 +44,8 @@ def settings_from(args: argparse.Namespace) -> Settings:
             ("port", args.port),
             ("data_dir", args.data_dir),
             ("bus", args.bus),
+            ("tls_certfile", args.certfile),
+            ("tls_keyfile", args.keyfile),
         )
         if value is not None
     }
@@ -53,7 +59,7 @@ def settings_from(args: argparse.Namespace) -> Settings:
 
 def _announce(settings: Settings) -> Callable[[FastAPI], None]:
     def announce(app: FastAPI) -> None:
-        url = f"http://{settings.host}:{settings.port}"
+        url = f"{'https' if settings.tls else 'http'}://{settings.host}:{settings.port}"
         print(f"TrackBench on {url}  (API: {url}/docs; data: {settings.data_dir.resolve()})")
         written = app.state.first_admin_password_file
         if written:
@@ -78,7 +84,17 @@ def run_serve(args: argparse.Namespace) -> int:
         raise UsageError(str(exc)) from None
     try:
         app = create_app(settings, _announce(settings))
-        uvicorn.run(app, host=settings.host, port=settings.port, log_level="warning")
+        uvicorn.run(
+            app,
+            host=settings.host,
+            port=settings.port,
+            log_level="warning",
+            ssl_certfile=settings.tls_certfile,
+            ssl_keyfile=settings.tls_keyfile,
+            # X-Forwarded-* from the configured proxy only (uvicorn's default trusts 127.0.0.1)
+            proxy_headers=settings.behind_proxy,
+            forwarded_allow_ips=settings.proxy_address or "",
+        )
     finally:
         lock.release()
     return 0
