@@ -15,6 +15,7 @@ SUITES = (
     "benchmarks.verdict",
     "benchmarks.shaft",
     "benchmarks.store",
+    "benchmarks.exports",
     "benchmarks.service",
     "benchmarks.safety",
     "benchmarks.dashboard",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 
 import numpy as np
@@ -9,7 +10,14 @@ import pytest
 from asammdf import MDF
 from numpy.testing import assert_array_equal
 
-from trackbench.analysis.export import read_mdf4_metadata, to_csv, to_mdf4, unit_of
+from trackbench.analysis.export import (
+    csv_parts,
+    metadata,
+    read_mdf4_metadata,
+    to_csv,
+    to_mdf4,
+    unit_of,
+)
 from trackbench.analysis.record import RunRecord, raw_sha256
 from trackbench.contracts.channels import CHANNELS, COLUMN
 
@@ -113,6 +121,15 @@ def test_csv_comment_lines_carry_the_run():
     assert meta["samples"] == "3000"
     assert meta["channels"].split(",") == list(CHANNELS)
     assert meta["units"].split(",")[COLUMN["disc_temp_c_left"]] == "°C"
+
+
+def test_the_streamed_csv_is_the_whole_one_byte_for_byte():
+    """The export in parts (one chunk at a time, identity given) is `to_csv` exactly."""
+    whole = record()
+    n = len(whole.data)
+    identity = metadata(dataclasses.replace(whole, data=whole.data[:0]), n, raw_sha256(whole.data))
+    blocks = [whole.data[:7], whole.data[7:7], whole.data[7:]]
+    assert b"".join(csv_parts(identity, blocks)) == to_csv(whole)
 
 
 def test_csv_of_a_run_without_samples():

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import re
 import xml.etree.ElementTree as ET
+from collections.abc import Iterable, Iterator
 from datetime import datetime
 from pathlib import Path
 from typing import Any
@@ -41,8 +42,11 @@ def unit_of(channel: str) -> str:
     return UNITS.get(tokens[-1], "") if len(tokens) > 1 else ""
 
 
-def metadata(record: RunRecord) -> dict[str, str]:
-    """The run's identity as text, one entry each; what both exports carry beside the samples."""
+def metadata(
+    record: RunRecord, samples: int | None = None, sha256: str | None = None
+) -> dict[str, str]:
+    """The run's identity as text, one entry each; what both exports carry beside the samples.
+    `samples` and `sha256` of a record read without its data (a streamed export) are given."""
     fields: dict[str, Any] = {
         "run_id": record.run_id,
         "plan_name": record.plan_name,
@@ -55,8 +59,8 @@ def metadata(record: RunRecord) -> dict[str, str]:
         "created_at": record.created_at,
         "started_at": record.started_at,
         "ended_at": record.ended_at,
-        "samples": record.data.shape[0],
-        "raw_sha256": raw_sha256(record.data),
+        "samples": record.data.shape[0] if samples is None else samples,
+        "raw_sha256": raw_sha256(record.data) if sha256 is None else sha256,
     }
     return {key: "" if value is None else str(value) for key, value in fields.items()}
 
@@ -68,15 +72,24 @@ def to_csv(record: RunRecord) -> bytes:
     (float(), numpy.loadtxt, pandas). A missing value is written `nan` (infinities `inf`,
     `-inf`), which those readers also parse; line breaks in a metadata value become spaces.
     """
+    return b"".join(csv_parts(metadata(record), [record.data]))
+
+
+def csv_parts(identity: dict[str, str], blocks: Iterable[np.ndarray]) -> Iterator[bytes]:
+    """`to_csv` in parts: the header, then each block of samples' rows (a streamed export holds
+    one block at a time)."""
     comments = {
-        **metadata(record),
+        **identity,
         "channels": ",".join(CHANNELS),
         "units": ",".join(unit_of(name) for name in CHANNELS),
     }
     lines = [f"# {key}: {' '.join(value.splitlines())}" for key, value in comments.items()]
     lines.append(",".join(CHANNELS))
-    lines.extend(",".join(map(repr, row)) for row in record.data.tolist())
-    return ("\n".join(lines) + "\n").encode("utf-8")
+    yield ("\n".join(lines) + "\n").encode("utf-8")
+    for block in blocks:
+        if len(block):
+            rows = "\n".join(",".join(map(repr, row)) for row in block.tolist())
+            yield (rows + "\n").encode("utf-8")
 
 
 def to_mdf4(record: RunRecord, path: str | Path) -> None:

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 from datetime import datetime
 
+import numpy as np
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from trackbench.analysis.record import RunRecord
+from trackbench.contracts.channels import CHANNELS
 from trackbench.store.models import BenchRow, EventRow, Run, VehicleVersion
 from trackbench.store.samples import read_samples
 
@@ -26,7 +28,8 @@ def events_of(session: Session, run_id: int) -> list[dict[str, object]]:
     ]
 
 
-def load_record(session: Session, run: Run) -> RunRecord:
+def load_record(session: Session, run: Run, samples: bool = True) -> RunRecord:
+    """The run as a RunRecord; without its samples (none read) if not `samples`."""
     bench = session.get(BenchRow, run.bench_id)
     vehicle = session.get(VehicleVersion, run.vehicle_id)
     return RunRecord(
@@ -48,5 +51,5 @@ def load_record(session: Session, run: Run) -> RunRecord:
         results=run.results or [],
         events=events_of(session, run.id),
         summary=run.summary or {},
-        data=read_samples(session, run.id),
+        data=read_samples(session, run.id) if samples else np.empty((0, len(CHANNELS))),
     )

@@ -8,12 +8,16 @@ a plot query may take (`make bench`); raw, the run reads in ≈ 10 ms.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import numpy as np
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from trackbench.contracts.channels import CHANNELS
 from trackbench.store.models import ChunkRow
+
+CHUNKS_PER_FETCH = 64  # rows the driver fetches at a time when a run is streamed
 
 
 def encode(rows: np.ndarray) -> bytes:
@@ -50,6 +54,15 @@ def count_samples(
     if t1_s is not None:
         query = query.where(ChunkRow.t0_s <= t1_s)
     return int(session.scalar(query) or 0)
+
+
+def iter_samples(session: Session, run_id: int) -> Iterator[np.ndarray]:
+    """A run's stored samples one chunk at a time, in time order: `read_samples` in bounded
+    memory (a streamed export holds one chunk and the database driver's buffer)."""
+    query = select(ChunkRow).where(ChunkRow.run_id == run_id).order_by(ChunkRow.seq)
+    for chunk in session.scalars(query.execution_options(yield_per=CHUNKS_PER_FETCH)):
+        yield decode(chunk.data, chunk.samples, chunk.channels)
+        session.expunge(chunk)  # not kept in the session's identity map
 
 
 def read_samples(

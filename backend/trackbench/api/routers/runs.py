@@ -3,20 +3,22 @@ exports (CSV, MDF4) and comparison."""
 
 from __future__ import annotations
 
+import hashlib
 import math
 import tempfile
+from collections.abc import Iterator
 from datetime import datetime
 from pathlib import Path
 from typing import Annotated, Any
 
 import numpy as np
 from fastapi import APIRouter, Depends, HTTPException, Query, Request, Response
-from fastapi.responses import HTMLResponse, JSONResponse
+from fastapi.responses import HTMLResponse, JSONResponse, StreamingResponse
 from pydantic import Field
 from sqlalchemy import delete, select
 
 from trackbench.analysis.decimate import minmax
-from trackbench.analysis.export import to_csv, to_mdf4
+from trackbench.analysis.export import csv_parts, metadata, to_mdf4
 from trackbench.analysis.report import (
     PAPER_FIGURES_NOTE,
     paper_figures,
@@ -47,7 +49,7 @@ from trackbench.service.records import events_of, load_record
 from trackbench.store.db import Store
 from trackbench.store.models import RUN_KINDS, RUN_STATUSES, BenchRow, PlanRow, Run, VehicleVersion
 from trackbench.store.queries import list_runs
-from trackbench.store.samples import count_samples, read_samples
+from trackbench.store.samples import count_samples, iter_samples, read_samples
 from trackbench.worker.plan import parse_plan, plan_body, select_stops
 
 router = APIRouter(prefix="/runs", tags=["runs"])
@@ -463,14 +465,15 @@ def run_events(
 
 
 # -- reports and exports ------------------------------------------------------------------
-def _record(db: Store, run_id: int) -> Any:
+def _record(db: Store, run_id: int, samples: bool = True) -> Any:
+    """The ended run's record (without its samples if not `samples`); 409 while it goes on."""
     with db.session() as s:
         run = _get(s, run_id)
         if run.status in ("created", "running"):
             raise HTTPException(
                 409, f"Run {run_id} is {run.status}; its report comes when it ends."
             )
-        return load_record(s, run)
+        return load_record(s, run, samples)
 
 
 @router.get("/{run_id}/report")
@@ -500,10 +503,24 @@ def report_page(run_id: Id, _: Reader, db: StoreDep, download: bool = False) -> 
 
 
 @router.get("/{run_id}/export.csv")
-def export_csv(run_id: Id, _: Reader, db: StoreDep) -> Response:
-    record = _record(db, run_id)
-    return Response(
-        to_csv(record),
+def export_csv(run_id: Id, _: Reader, db: StoreDep) -> StreamingResponse:
+    """Every sample as CSV (analysis/export.py), streamed: the chunks are read twice, one at a
+    time, once for the SHA-256 the header carries and once for the rows, so a run of any length
+    exports in bounded memory (issue 15: the whole run as Python lists was ≈ 8 GB a run-hour)."""
+    record = _record(db, run_id, samples=False)
+    digest, samples = hashlib.sha256(), 0
+    with db.session() as s:
+        for block in iter_samples(s, run_id):
+            digest.update(np.ascontiguousarray(block, dtype="<f8").tobytes())
+            samples += len(block)
+    identity = metadata(record, samples, digest.hexdigest())
+
+    def body() -> Iterator[bytes]:
+        with db.session() as s:
+            yield from csv_parts(identity, iter_samples(s, run_id))
+
+    return StreamingResponse(
+        body(),
         media_type="text/csv",
         headers={"Content-Disposition": f'attachment; filename="run-{run_id}.csv"'},
     )
