@@ -26,10 +26,10 @@ from typing import Any
 import httpx
 import numpy as np
 from tests.api.test_lifecycle import _worker_pid
-from tests.server import Service, rss_mb
+from tests.server import Service, open_service_bus, rss_mb
 
 from benchmarks.report import Figure
-from trackbench.bench.bus import BusConfig, open_bus
+from trackbench.bench.bus import BusConfig
 from trackbench.bench.protocol import Protocol
 
 PRESSES = 20
@@ -43,7 +43,7 @@ class Observer:
     """A client of the bench's bus in a thread: when FaultEStop last went to 1 and to 0."""
 
     def __init__(self, config: BusConfig) -> None:
-        self.bus = open_bus(config)
+        self.bus = open_service_bus(config)
         self.protocol = Protocol()
         self.rose: float | None = None
         self.fell: float | None = None

@@ -13,12 +13,16 @@ import tempfile
 import time
 from pathlib import Path
 
+import can
 import httpx
+
+from trackbench.bench.bus import HUB_SECRET_ENV, BusConfig, open_bus
 
 TRACKBENCH = Path(sys.executable).with_name("trackbench")
 ADMIN_PASSWORD = "admin-password-for-tests"
 PASSWORDS = {"admin": ADMIN_PASSWORD, "tech": "technician-password", "boss": "manager-password1"}
 START_TIMEOUT_S = 60.0  # a loaded 2-core machine starts the twin slowly
+HUB_SECRET = "the-tests-hub-secret"  # given to every test service: a test may join its bus
 
 
 def rss_mb(pid: int) -> float:
@@ -27,6 +31,19 @@ def rss_mb(pid: int) -> float:
         if line.startswith("VmRSS:"):
             return int(line.split()[1]) / 1024
     raise ValueError("no VmRSS")
+
+
+def open_service_bus(config: BusConfig) -> can.BusABC:
+    """A client of a test service's bench bus, knowing the hub secret the service was given."""
+    previous = os.environ.get(HUB_SECRET_ENV)
+    os.environ[HUB_SECRET_ENV] = HUB_SECRET
+    try:
+        return open_bus(config)
+    finally:
+        if previous is None:
+            del os.environ[HUB_SECRET_ENV]
+        else:
+            os.environ[HUB_SECRET_ENV] = previous
 
 
 def free_port() -> int:
@@ -63,6 +80,7 @@ class Service:
         env = {k: v for k, v in os.environ.items() if k != "TRACKBENCH_ADMIN_PASSWORD"}
         if self.admin_password is not None:
             env["TRACKBENCH_ADMIN_PASSWORD"] = self.admin_password
+        env[HUB_SECRET_ENV] = HUB_SECRET
         env.update(self.env)
         self.proc = subprocess.Popen(
             [str(TRACKBENCH), "serve", "--port", str(self.port), "--data-dir", str(self.data_dir)],

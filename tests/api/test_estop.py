@@ -9,7 +9,8 @@ import time
 import pytest
 
 from tests.api.helpers import create, launch, wait_end, wait_until
-from trackbench.bench.bus import BusConfig, open_bus
+from tests.server import open_service_bus
+from trackbench.bench.bus import BusConfig
 from trackbench.bench.protocol import Protocol
 
 P = Protocol()
@@ -20,7 +21,7 @@ def fault_estop(service) -> int:
     """BENCH_STATUS.FaultEStop as the bench sends it now (a client of its bus)."""
     with service.client("tech") as tech:
         config = BusConfig.parse(tech.get("/api/v1/benches/1").json()["bus"])
-    bus = open_bus(config)
+    bus = open_service_bus(config)
     try:
         end = time.monotonic() + 5.0
         while time.monotonic() < end:

@@ -22,6 +22,7 @@ from tests.api.helpers import create, launch, wait_end
 from tests.server import PASSWORDS, Service
 from trackbench.api.auth import COOKIE
 from trackbench.api.security import MAX_BODY_BYTES
+from trackbench.bench.bus import BusConfig
 from trackbench.service.bootstrap import PASSWORD_FILE
 
 EVIL = "http://127.0.0.1:1"  # another port of the same host: same-site, another origin
@@ -382,3 +383,20 @@ def test_a_network_bind_without_tls_is_refused_with_a_sentence(trackbench, env, 
         monkeypatch.setenv(name, value)
     result = trackbench("serve", "--host", "0.0.0.0", "--port", "1")
     assert result.returncode == 2 and says in result.stderr, result.stderr
+
+
+def test_another_local_process_cannot_drive_the_embedded_bench_through_its_hub(service):
+    """The service's twin hub admits only the service's own processes (issue 15): a client
+    that opens the bench's channel by its published name is refused, and can send nothing."""
+    with service.client("boss") as boss:
+        (bench,) = boss.get("/api/v1/benches").json()
+    config = BusConfig.parse(bench["bus"])
+    assert config.interface == "socketcand"
+    with socket.create_connection(("127.0.0.1", config.options["port"]), timeout=5) as raw:
+        raw.recv(64)  # < hi >
+        raw.sendall(f"< open {config.channel} >".encode())
+        assert raw.recv(256) == b"< error unknown channel >"
+        raw.sendall(b"< send 0a0 1 01 >")  # ESTOP_RESET's id or any other: refused
+        assert raw.recv(256) == b"< error open a channel first >"
+    with service.client("boss") as boss:  # and the service's own link is still up
+        assert boss.get("/api/v1/benches").json()[0]["status"]["connected"] is True

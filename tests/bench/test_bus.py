@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import json
+import socket
 import time
 
 import pytest
 
-from trackbench.bench.bus import BusConfig, open_bus
+from trackbench.bench.bus import HUB_SECRET_ENV, BusConfig, open_bus
 from trackbench.bench.errors import BusConfigError
 from trackbench.bench.hub import HubThread
 from trackbench.bench.protocol import Protocol
@@ -65,3 +66,49 @@ def test_opening_a_bus_that_is_not_there_fails_at_once():
     # our probe's sentence, not python-can's TimeoutError after its 10 s of retries
     with pytest.raises(BusConfigError, match=f"no socketcand server at 127.0.0.1:{port}"):
         open_bus(BusConfig.hub(port))
+
+
+def _raw(port: int, *commands: str) -> list[str]:
+    """A local process speaking socketcand by hand: each command's answer (or "" if none)."""
+    answers = []
+    with socket.create_connection(("127.0.0.1", port), timeout=2.0) as raw:
+        raw.recv(64)  # < hi >
+        for command in commands:
+            raw.sendall(command.encode())
+            try:
+                answers.append(raw.recv(256).decode())
+            except TimeoutError:
+                answers.append("")
+            raw.settimeout(0.3)
+    return answers
+
+
+def test_a_hub_with_a_secret_admits_only_clients_that_know_it(monkeypatch):
+    """Issue 15: another local process cannot drive the bench through the hub."""
+    protocol = Protocol()
+    with HubThread(secret="s3cret") as hub:
+        monkeypatch.setenv(HUB_SECRET_ENV, "s3cret")  # this process is one of the service's
+        listener = open_bus(BusConfig.hub(hub.port))
+        try:
+            time.sleep(0.05)
+            answers = _raw(
+                hub.port,
+                "< send 010 1 01 >",  # nothing before a channel is open
+                "< rawmode >",
+                "< open trackbench0 >",  # the channel without the secret
+                "< send 010 1 01 >",
+            )
+            assert answers[0] == "< error open a channel first >"
+            assert answers[1] == "< error open a channel first >"
+            assert answers[2] == "< error unknown channel >"
+            assert answers[3] == "< error open a channel first >"
+            assert listener.recv(0.2) is None and hub.hub.stats.frames == 0
+            sender = open_bus(BusConfig.hub(hub.port))
+            try:
+                sender.send(protocol.encode("HEARTBEAT_WORKER", {"WorkerAlive": 3}))
+                got = listener.recv(2.0)
+                assert got is not None and protocol.decode(got).signals == {"WorkerAlive": 3}
+            finally:
+                sender.shutdown()
+        finally:
+            listener.shutdown()

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import os
+import secrets
 from collections.abc import AsyncIterator, Callable
 from pathlib import Path
 
@@ -24,7 +26,7 @@ from trackbench.api.auth import unknown_user_hash
 from trackbench.api.routers import auth, benches, catalog, live, runs
 from trackbench.api.security import BodyLimit, OriginCheck, SecurityHeaders
 from trackbench.api.settings import Settings
-from trackbench.bench.bus import BusConfig
+from trackbench.bench.bus import HUB_SECRET_ENV, BusConfig
 from trackbench.bench.embedded import embedded_twin
 from trackbench.service.bootstrap import ensure_admin, ensure_catalog
 from trackbench.service.compute import ComputePool
@@ -59,7 +61,8 @@ def create_app(
         with contextlib.ExitStack() as stack:
             if settings.bus:
                 config = BusConfig.parse(settings.bus)
-            else:
+            else:  # the twin's hub admits only the processes that inherit this secret
+                os.environ.setdefault(HUB_SECRET_ENV, secrets.token_hex(16))
                 config = stack.enter_context(embedded_twin(settings.axle))
             bench_id = ensure_catalog(store, config.describe(), settings.axle, not settings.bus)
             monitor = BenchMonitor(bench_id, config).start()

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import logging
 import math
+import os
 import socket
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,6 +24,20 @@ from trackbench.bench.protocol import CLASSIC_CAN_BITRATE
 
 DEFAULT_HUB_PORT = 29536  # assumption: an unassigned port; socketcand's own default is 29536 too
 DEFAULT_CHANNEL = "trackbench0"
+# issue 15: the hub's shared secret, in the environment of the service and of the processes it
+# starts (the twin, its hub, the workers); python-can's socketcand client can only name a
+# channel, so a client proves it knows the secret by opening "<channel>.<secret>"
+HUB_SECRET_ENV = "TRACKBENCH_HUB_SECRET"
+
+
+def hub_secret() -> str | None:
+    """This process's hub secret, None when the hub is open to every local client."""
+    return os.environ.get(HUB_SECRET_ENV) or None
+
+
+def hub_channel(channel: str, secret: str | None) -> str:
+    """The channel name a client opens on a hub with `secret`."""
+    return f"{channel}.{secret}" if secret else channel
 
 
 @dataclass(frozen=True)
@@ -44,6 +59,13 @@ class BusConfig:
             raise BusConfigError(
                 f"bitrate: expected a classic CAN bitrate in bit/s, got {self.bitrate!r}"
             )
+
+    def opened_channel(self) -> str:
+        """The channel name to open: on socketcand with our hub's secret, when this process
+        has one (HUB_SECRET_ENV)."""
+        if self.interface == "socketcand":
+            return hub_channel(self.channel, hub_secret())
+        return self.channel
 
     @classmethod
     def hub(cls, port: int, host: str = "127.0.0.1") -> BusConfig:
@@ -126,7 +148,7 @@ def open_bus(config: BusConfig) -> can.BusABC:
     else:
         kwargs["bitrate"] = config.bitrate
     try:
-        return can.Bus(interface=config.interface, channel=config.channel, **kwargs)
+        return can.Bus(interface=config.interface, channel=config.opened_channel(), **kwargs)
     except (can.CanError, OSError, ValueError, TypeError, ImportError) as exc:
         message = f"cannot open the {config.interface} bus ({config.describe()}): {exc}"
         raise BusConfigError(message) from exc

@@ -9,13 +9,17 @@ because a real bench reached over the network through socketcand is then the sam
 Like a bus, every frame one client sends reaches every other client in raw mode. A client that
 stays in socketcand's BCM mode (no `rawmode`) may send but receives nothing: the service's
 e-stop line, kept open so that pressing never waits for a connection. The hub listens on a
-loopback address only; it refuses any other.
+loopback address only; it refuses any other. With a secret (bus.HUB_SECRET_ENV, issue 15) a
+client must first open "<channel>.<secret>": any other local process gets "< error unknown
+channel >" and can neither send nor listen, so only the service's own processes drive the bench.
+As in socketcand, nothing is sent or heard before a channel is open.
 """
 
 from __future__ import annotations
 
 import asyncio
 import contextlib
+import hmac
 import ipaddress
 import os
 import signal
@@ -24,6 +28,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from trackbench.bench.bus import hub_channel
 from trackbench.bench.errors import BusConfigError
 from trackbench.pacing import prefer_realtime
 
@@ -70,11 +75,11 @@ def _parse_send(line: str) -> tuple[str, bytes] | None:
 
 
 class _Client:
-    __slots__ = ("raw", "task", "writer")
+    __slots__ = ("opened", "raw", "task", "writer")
 
     def __init__(self, writer: asyncio.StreamWriter) -> None:
         self.writer = writer
-        self.raw = False
+        self.opened = self.raw = False
         self.task = asyncio.current_task()
 
 
@@ -82,10 +87,15 @@ class Hub:
     """The socketcand-protocol hub of one channel. Start with `serve()` in an event loop."""
 
     def __init__(
-        self, host: str = "127.0.0.1", port: int = 0, channel: str = "trackbench0"
+        self,
+        host: str = "127.0.0.1",
+        port: int = 0,
+        channel: str = "trackbench0",
+        secret: str | None = None,
     ) -> None:
         _check_loopback(host)
         self.host, self.port, self.channel = host, port, channel
+        self._expected = hub_channel(channel, secret).encode()
         self.stats = HubStats()
         self._clients: list[_Client] = []
         self._server: asyncio.Server | None = None
@@ -133,6 +143,9 @@ class Hub:
         words = line[1:-1].split()
         if not words:
             return None
+        if words[0] != "open" and not client.opened:
+            client.writer.write(b"< error open a channel first >")
+            return None
         if words[0] == "send":  # raw mode, or socketcand's BCM mode: one frame out
             parsed = _parse_send(line)
             if parsed is not None:
@@ -140,8 +153,9 @@ class Hub:
                 self.stats.data_bytes += len(data)
                 return f"< frame {can_id} {time.time():.6f} {data.hex().upper()} >".encode("ascii")
         elif words[0] == "open":
-            ok = len(words) == 2 and words[1] == self.channel
-            client.writer.write(b"< ok >" if ok else b"< error unknown channel >")
+            named = words[1].encode() if len(words) == 2 else b""
+            client.opened = hmac.compare_digest(named, self._expected)  # no timing hint
+            client.writer.write(b"< ok >" if client.opened else b"< error unknown channel >")
         elif words[0] == "rawmode":
             client.writer.write(b"< ok >")
             await client.writer.drain()
@@ -178,9 +192,13 @@ class HubThread:
     """The hub on its own event loop in a daemon thread: `with HubThread() as hub: hub.port`."""
 
     def __init__(
-        self, host: str = "127.0.0.1", port: int = 0, channel: str = "trackbench0"
+        self,
+        host: str = "127.0.0.1",
+        port: int = 0,
+        channel: str = "trackbench0",
+        secret: str | None = None,
     ) -> None:
-        self.hub = Hub(host, port, channel)
+        self.hub = Hub(host, port, channel, secret)
         self._loop = asyncio.new_event_loop()
         self._ready = threading.Event()
         self._thread = threading.Thread(target=self._run, name="can-hub", daemon=True)
@@ -218,7 +236,9 @@ class HubThread:
         self._loop.close()
 
 
-def serve(host: str, port: int, channel: str, ready: Callable[[int], None]) -> None:
+def serve(
+    host: str, port: int, channel: str, ready: Callable[[int], None], secret: str | None = None
+) -> None:
     """Run the hub in this process's main thread until SIGTERM or SIGINT; `ready(port)` once bound.
 
     The twin starts the hub as its own process this way: in a thread of the twin's interpreter
@@ -227,7 +247,7 @@ def serve(host: str, port: int, channel: str, ready: Callable[[int], None]) -> N
     prefer_realtime(HUB_PRIORITY)
 
     async def main() -> None:
-        hub = Hub(host, port, channel)
+        hub = Hub(host, port, channel, secret)
         await hub.serve()
         stop = asyncio.Event()
         loop = asyncio.get_running_loop()

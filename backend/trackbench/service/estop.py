@@ -71,7 +71,8 @@ class EStopLine:
             return
         if self._client is None:
             options = self.config.options
-            port = SendPort(str(options["host"]), int(options["port"]), self.config.channel)
+            channel = self.config.opened_channel()
+            port = SendPort(str(options["host"]), int(options["port"]), channel)
             self._client = BenchClient(port)
         yield self._client
 
