@@ -374,6 +374,10 @@ def test_the_service_serves_https_with_a_certificate_and_its_cookie_is_secure(tm
         ({}, "give tls_certfile and tls_keyfile, or set behind_proxy"),
         ({"TRACKBENCH_BEHIND_PROXY": "true"}, "behind_proxy needs the proxy's address"),
         ({"TRACKBENCH_TLS_CERTFILE": "/x.pem"}, "give both or neither"),
+        (
+            {"TRACKBENCH_BEHIND_PROXY": "true", "TRACKBENCH_PROXY_ADDRESS": "10.0.0.2"},
+            "public_origins: name the address browsers use",
+        ),
     ],
 )
 def test_a_network_bind_without_tls_is_refused_with_a_sentence(trackbench, env, says, monkeypatch):

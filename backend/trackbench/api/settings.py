@@ -79,6 +79,11 @@ class Settings(BaseSettings):
                     f"host: {self.host!r} is a network address: give tls_certfile and "
                     "tls_keyfile, or set behind_proxy with proxy_address (a TLS proxy)"
                 )
+            if not _loopback(self.host) and not self.public_origins:
+                raise ValueError(
+                    "public_origins: name the address browsers use (a JSON list such as "
+                    '["https://bench.lab.example"]), or every change from a browser is refused'
+                )
         elif not _loopback(self.host):
             raise ValueError(
                 f"host: development binds loopback only, got {self.host!r}; "
