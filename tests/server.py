@@ -89,6 +89,15 @@ class Service:
             text=True,
             env=env,
         )
+        try:
+            self._wait_healthy()
+        except BaseException:  # a service that did not come up must not outlive the test
+            self.kill()
+            raise
+        return self
+
+    def _wait_healthy(self) -> None:
+        assert self.proc is not None
         deadline = time.monotonic() + START_TIMEOUT_S
         while time.monotonic() < deadline:
             if self.proc.poll() is not None:
@@ -96,7 +105,7 @@ class Service:
             try:
                 health = httpx.get(f"{self.url}/api/v1/health", timeout=1.0, verify=self.verify)
                 if health.status_code == 200:
-                    return self
+                    return
             except httpx.HTTPError:
                 pass
             time.sleep(0.2)
