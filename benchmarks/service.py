@@ -21,44 +21,13 @@ from tests.server import Service
 from websockets.asyncio.client import connect
 
 from benchmarks.report import Figure, cpu_hog
-from benchmarks.store import _recorded_second
-from trackbench.store.db import Store, sqlite_url, upgrade
-from trackbench.store.models import BenchRow, Run, VehicleVersion
-from trackbench.store.queries import append_chunk
+from benchmarks.store import stored_run
 
 RUN_S = 60  # issue 5: "a 60 s run reduced to 2 000 points per channel"
 POINTS = 2000
 REPEATS = 30
 CLIENTS = 20
 LIVE_PLAN = {"plan": "paper", "stops": [1, 2]}  # ≈ 27 s at 1 kHz, lockstep paced
-
-
-def _stored_run(data_dir: Path) -> int:
-    """A finished 60 s run of recorder-like samples in a fresh data directory."""
-    url = sqlite_url(data_dir)
-    upgrade(url)
-    store = Store(url)
-    rng = np.random.default_rng(5)
-    with store.session() as s:
-        bench = BenchRow(name="bench-1", bus="interface=virtual")
-        vehicle = VehicleVersion(name="paper-30t", version=1, parameters={})
-        s.add_all([bench, vehicle])
-        s.flush()
-        run = Run(
-            bench_id=bench.id,
-            vehicle_id=vehicle.id,
-            plan_name="synthetic",
-            plan={},
-            status="completed",
-        )
-        s.add(run)
-        s.flush()
-        run_id = run.id
-    for k in range(RUN_S):
-        with store.session() as s:
-            append_chunk(s, run_id, k, _recorded_second(k, rng))
-    store.close()
-    return run_id
 
 
 def reduced_query(service: Service, run_id: int) -> Figure:
@@ -156,7 +125,7 @@ def live(service: Service, hogged: bool) -> Iterator[Figure]:
 def figures() -> Iterator[Figure]:
     with tempfile.TemporaryDirectory() as folder:
         data_dir = Path(folder)
-        run_id = _stored_run(data_dir)
+        run_id = stored_run(data_dir, RUN_S, seed=5)
         service = Service(data_dir).start()
         try:
             yield reduced_query(service, run_id)

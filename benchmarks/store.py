@@ -50,6 +50,35 @@ def _recorded_second(k: int, rng: np.random.Generator) -> np.ndarray:
     return rows
 
 
+def stored_run(data_dir: Path, seconds: int, seed: int) -> int:
+    """A finished run of `seconds` of recorder-like samples in a fresh data directory (its bench
+    and vehicle as the service names its defaults, so a service started on it uses them)."""
+    url = sqlite_url(data_dir)
+    upgrade(url)
+    store = Store(url)
+    rng = np.random.default_rng(seed)
+    with store.session() as s:
+        bench = BenchRow(name="bench-1", bus="interface=virtual")
+        vehicle = VehicleVersion(name="paper-30t", version=1, parameters={})
+        s.add_all([bench, vehicle])
+        s.flush()
+        run = Run(
+            bench_id=bench.id,
+            vehicle_id=vehicle.id,
+            plan_name="synthetic",
+            plan={},
+            status="completed",
+        )
+        s.add(run)
+        s.flush()
+        run_id = run.id
+    for k in range(seconds):
+        with store.session() as s:
+            append_chunk(s, run_id, k, _recorded_second(k, rng))
+    store.close()
+    return run_id
+
+
 def _seeded(directory: Path) -> Store:
     """A migrated database file in `directory` with four benches and one vehicle."""
     url = sqlite_url(directory)

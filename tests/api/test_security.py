@@ -253,42 +253,38 @@ def test_a_generated_admin_password_goes_to_a_file_only_its_owner_reads(tmp_path
         fresh.close()
 
 
-def test_only_a_runs_operator_or_an_admin_launches_or_deletes_it_and_anyone_stops_it(service):
+def _tech2(service) -> httpx.Client:
+    """A second technician's client (the user made on first use)."""
+    password = "second-technician"
     with service.client("admin") as admin:
-        admin.post(
+        r = admin.post(
             "/api/v1/users",
-            json={"username": "tech2", "password": "second-technician", "role": "technician"},
+            json={"username": "tech2", "password": password, "role": "technician"},
         )
-        with (
-            service.client("tech") as tech,
-            _bearer(service, "tech2", "second-technician") as other,
+        assert r.status_code in (201, 409), r.text
+    return _bearer(service, "tech2", password)
+
+
+def test_only_a_runs_operator_or_an_admin_launches_or_deletes_it_and_anyone_stops_it(service):
+    with service.client("admin") as admin, service.client("tech") as tech, _tech2(service) as other:
+        run_id = create(tech)
+        for call in (
+            other.post(f"/api/v1/runs/{run_id}/launch"),
+            other.delete(f"/api/v1/runs/{run_id}"),
         ):
-            run_id = create(tech)
-            for call in (
-                other.post(f"/api/v1/runs/{run_id}/launch"),
-                other.delete(f"/api/v1/runs/{run_id}"),
-            ):
-                assert call.status_code == 403 and "tech's" in call.json()["detail"]
-            assert other.post(f"/api/v1/runs/{run_id}/abort").status_code == 200
-            assert admin.delete(f"/api/v1/runs/{run_id}").status_code == 204
+            assert call.status_code == 403 and "tech's" in call.json()["detail"]
+        assert other.post(f"/api/v1/runs/{run_id}/abort").status_code == 200
+        assert admin.delete(f"/api/v1/runs/{run_id}").status_code == 204
 
 
 def test_anothers_plan_is_not_replaced_and_every_save_keeps_the_previous_version(service):
     body = {"name": "mine", "steps": [{"kind": "spin_up", "speed_rpm": 600}, {"kind": "brake"}]}
     changed = {**body, "steps": [{"kind": "spin_up", "speed_rpm": 700}, {"kind": "brake"}]}
-    with service.client("admin") as admin:
-        admin.post(
-            "/api/v1/users",
-            json={"username": "tech2", "password": "second-technician", "role": "technician"},
-        )
-        with (
-            service.client("tech") as tech,
-            _bearer(service, "tech2", "second-technician") as other,
-        ):
-            assert tech.put("/api/v1/plans/mine", json=body).status_code == 200
-            refused = other.put("/api/v1/plans/mine", json=changed)
-            assert refused.status_code == 403 and "tech's" in refused.json()["detail"]
-            assert tech.put("/api/v1/plans/mine", json=changed).status_code == 200
+    with service.client("admin") as admin, service.client("tech") as tech, _tech2(service) as other:
+        assert tech.put("/api/v1/plans/mine", json=body).status_code == 200
+        refused = other.put("/api/v1/plans/mine", json=changed)
+        assert refused.status_code == 403 and "tech's" in refused.json()["detail"]
+        assert tech.put("/api/v1/plans/mine", json=changed).status_code == 200
         saves = [e for e in admin.get("/api/v1/audit").json() if e["action"] == "plan_saved"]
     assert saves[0]["actor"] == "tech" and saves[0]["target"] == "mine"
     assert saves[0]["detail"]["previous"]["steps"][0]["speed_rpm"] == 600  # newest first
