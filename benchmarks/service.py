@@ -1,4 +1,5 @@
-"""The service (issues 5, 11): reduced run data over HTTP; live latency, 20 clients, a 1 kHz run.
+"""The service (issues 5, 11, 15): reduced run data over HTTP; live latency, 20 clients, a 1 kHz
+run; the loop beside 200 parallel logins.
 
 The live run is on the twin's lockstep clock paced to real time (the service's default), once on
 a quiet machine and once beside a CPU hog: how far behind the bench the clients are, and what
@@ -8,6 +9,7 @@ the loop's own figures were meanwhile.
 from __future__ import annotations
 
 import asyncio
+import concurrent.futures
 import contextlib
 import json
 import statistics
@@ -15,7 +17,9 @@ import tempfile
 import time
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
+import httpx
 import numpy as np
 from tests.server import Service
 from websockets.asyncio.client import connect
@@ -27,6 +31,7 @@ RUN_S = 60  # issue 5: "a 60 s run reduced to 2 000 points per channel"
 POINTS = 2000
 REPEATS = 30
 CLIENTS = 20
+LOGINS = 200  # issue 15: "200 parallel logins during a 1 kHz run"
 LIVE_PLAN = {"plan": "paper", "stops": [1, 2]}  # ≈ 27 s at 1 kHz, lockstep paced
 
 
@@ -80,7 +85,6 @@ def live(service: Service, hogged: bool) -> Iterator[Figure]:
         latencies, rates = asyncio.run(_watch(service, run_id, token))
         while (run := client.get(f"/api/v1/runs/{run_id}").json())["status"] == "running":
             time.sleep(0.2)
-    loop = run["summary"].get("loop", {})
     ms = np.array(latencies) * 1e3
     yield Figure(
         f"live: behind the bench p95, {CLIENTS} clients{beside}",
@@ -105,6 +109,42 @@ def live(service: Service, hogged: bool) -> Iterator[Figure]:
             better="higher",
             note=f"slowest of {len(rates)} clients; {len(latencies)} frames; run {run['status']}",
         )
+    yield from _loop_figures(run)
+
+
+def logins(service: Service) -> Iterator[Figure]:
+    """The loop while LOGINS wrong passwords arrive at once (issue 15's attack): the throttle
+    answers most with 429 before any hashing, the rest share two argon2 slots."""
+    with service.client("admin") as client:
+        run_id = client.post("/api/v1/runs", json=LIVE_PLAN).json()["id"]
+        client.post(f"/api/v1/runs/{run_id}/launch").raise_for_status()
+        time.sleep(2.0)  # the run under way
+        with concurrent.futures.ThreadPoolExecutor(max_workers=50) as pool:
+            codes = list(pool.map(lambda _: _wrong_login(service), range(LOGINS)))
+        while (run := client.get(f"/api/v1/runs/{run_id}").json())["status"] == "running":
+            time.sleep(0.2)
+    yield Figure(
+        f"{LOGINS} parallel wrong logins beside a 1 kHz run: answered 429",
+        100.0 * codes.count(429) / LOGINS,
+        "%",
+        75.0,
+        better="higher",
+        note=f"the rest 401 ({codes.count(401)}); run {run['status']}",
+    )
+    yield from _loop_figures(run)
+
+
+def _wrong_login(service: Service) -> int:
+    return httpx.post(
+        f"{service.url}/api/v1/auth/login",
+        json={"username": "admin", "password": "wrong"},
+        timeout=60.0,
+    ).status_code
+
+
+def _loop_figures(run: dict[str, Any]) -> Iterator[Figure]:
+    """The loop's own figures from a run's summary, beside what the service did meanwhile."""
+    loop = run["summary"].get("loop", {})
     periods = loop.get("periods") or 1
     yield Figure(
         f"… meanwhile the loop ({loop.get('clock')}): period error p99",
@@ -131,5 +171,6 @@ def figures() -> Iterator[Figure]:
             yield reduced_query(service, run_id)
             yield from live(service, hogged=False)
             yield from live(service, hogged=True)
+            yield from logins(service)
         finally:
             service.close()

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 from numpy.testing import assert_array_equal
 
-from trackbench.analysis.decimate import minmax
+from trackbench.analysis.decimate import minmax, minmax_blocks
 
 
 def samples(n: int, channels: int, seed: int = 0) -> np.ndarray:
@@ -173,3 +173,23 @@ def test_extremes_of_every_channel_survive(case):
         if values.size:
             assert kept.max() == values.max() and kept.min() == values.min()
             assert np.isin(kept, values).all()  # no value is made up
+
+
+@settings(max_examples=150, deadline=None)
+@given(recordings(), st.lists(st.integers(0, 300), max_size=6))
+def test_block_by_block_gives_the_same_rows(case, cuts):
+    """A stored run is reduced chunk by chunk: any split of the samples, empty blocks too, gives
+    minmax's rows of the whole."""
+    data, columns, points = case
+    blocks = np.split(data, sorted(c % (len(data) + 1) for c in cuts))
+    assert_array_equal(
+        minmax_blocks(iter(blocks), len(data), columns, points), minmax(data, columns, points)
+    )
+
+
+def test_blocks_that_do_not_add_up_to_the_total_are_refused():
+    data = samples(100, 2)
+    with pytest.raises(ValueError, match="expected 101 samples"):
+        minmax_blocks([data[:50], data[50:]], 101, [1], 10)
+    with pytest.raises(ValueError, match="expected 20 samples"):
+        minmax_blocks([data[:10]], 20, [1], 40)

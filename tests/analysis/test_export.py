@@ -17,8 +17,9 @@ from trackbench.analysis.export import (
     to_csv,
     to_mdf4,
     unit_of,
+    write_mdf4,
 )
-from trackbench.analysis.record import RunRecord, raw_sha256
+from trackbench.analysis.record import RunRecord, SampleDigest, bench_sha256, raw_sha256
 from trackbench.contracts.channels import CHANNELS, COLUMN
 
 
@@ -127,9 +128,25 @@ def test_the_streamed_csv_is_the_whole_one_byte_for_byte():
     """The export in parts (one chunk at a time, identity given) is `to_csv` exactly."""
     whole = record()
     n = len(whole.data)
-    identity = metadata(dataclasses.replace(whole, data=whole.data[:0]), n, raw_sha256(whole.data))
+    identity = metadata(dataclasses.replace(whole, data=whole.data[:0]), digest(whole.data, 3))
+    assert identity["samples"] == str(n)
     blocks = [whole.data[:7], whole.data[7:7], whole.data[7:]]
     assert b"".join(csv_parts(identity, blocks)) == to_csv(whole)
+
+
+def digest(data: np.ndarray, parts: int) -> SampleDigest:
+    """A stored run's digest, chunk by chunk."""
+    found = SampleDigest()
+    for block in np.array_split(data, parts):
+        found.update(block)
+    return found
+
+
+def test_the_digest_chunk_by_chunk_is_the_whole_runs():
+    data = awkward_samples(1000)
+    found = digest(data, 7)
+    assert found.samples == 1000 and found.raw == raw_sha256(data)
+    assert found.bench == bench_sha256(data) != found.raw
 
 
 def test_csv_of_a_run_without_samples():
@@ -151,6 +168,22 @@ def test_mdf4_reads_back_every_channel_bit_exactly(tmp_path):
             assert_array_equal(bits(signal.timestamps), bits(run.data[:, 0]))
             assert signal.unit == unit_of(name)
         assert mdf.header.start_time.isoformat() == "2024-05-01T10:00:02+00:00"
+
+
+def test_mdf4_written_chunk_by_chunk_is_the_whole_runs(tmp_path):
+    """A stored run goes to MDF4 one chunk at a time (empty chunks too): the same channels, bit
+    for bit, and the same header."""
+    run = record()
+    whole, parts = tmp_path / "whole.mf4", tmp_path / "parts.mf4"
+    to_mdf4(run, whole)
+    blocks = [run.data[:5], run.data[5:5], *np.array_split(run.data[5:], 4)]
+    write_mdf4(dataclasses.replace(run, data=run.data[:0]), iter(blocks), parts)
+    assert read_mdf4_metadata(parts) == read_mdf4_metadata(whole)
+    with MDF(whole) as a, MDF(parts) as b:
+        assert len(b.groups) == 1
+        for name in CHANNELS[1:]:
+            assert_array_equal(bits(b.get(name).samples), bits(a.get(name).samples))
+            assert_array_equal(bits(b.get(name).timestamps), bits(a.get(name).timestamps))
 
 
 def test_mdf4_header_carries_the_run(tmp_path):

@@ -61,7 +61,10 @@ def test_an_unknown_user_costs_the_same_argon2_work_as_a_known_one(service):
     assert attempt(service, "tech", PASSWORDS["tech"]).status_code == 200
 
 
-def test_200_parallel_logins_beside_a_run_get_429s_and_the_run_completes(service):
+def test_200_parallel_logins_beside_a_run_get_429s_and_change_nothing_of_the_run(service):
+    """The attacked run completes with the very samples of a quiet run of the same plan and seed
+    (lockstep: the bench's numbers cannot depend on the load). Its wall-clock figures under the
+    attack are `make bench`'s (benchmarks/service.py), not a timed test."""
     assert service.proc is not None
     before = rss_mb(service.proc.pid)
     with service.client("tech") as tech:
@@ -71,9 +74,13 @@ def test_200_parallel_logins_beside_a_run_get_429s_and_the_run_completes(service
         grown_mb = rss_mb(service.proc.pid) - before
         codes = [a.status_code for a in answers]
         run = wait_end(tech, run_id)
+        quiet = wait_end(tech, launch(tech))
+        attacked, alone = (tech.get(f"{API}/runs/{r['id']}/report").json() for r in (run, quiet))
     assert set(codes) <= {401, 429} and codes.count(429) > 150, codes
     assert all("Retry-After" in a.headers for a in answers if a.status_code == 429)
-    assert run["status"] == "completed" and run["verdict"] != "fail", run
+    assert run["status"] == quiet["status"] == "completed" and run["verdict"] != "fail", run
+    assert attacked["run"]["bench_sha256"] == alone["run"]["bench_sha256"]
+    assert attacked["summary"]["loop"]["periods"] == alone["summary"]["loop"]["periods"]
     assert grown_mb < 300, grown_mb  # 40 argon2 hashes at once held ≈ 2.5 GiB
     wait_out(max(answers, key=lambda a: float(a.headers.get("Retry-After", 0))))
     assert attempt(service, "admin", PASSWORDS["admin"]).status_code == 200

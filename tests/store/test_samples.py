@@ -11,7 +11,14 @@ from tests.store.conftest import chunk, new_run
 from trackbench.contracts.channels import CHANNELS
 from trackbench.store.models import Run
 from trackbench.store.queries import append_chunk
-from trackbench.store.samples import decode, encode, read_rows, read_samples
+from trackbench.store.samples import (
+    count_samples,
+    decode,
+    encode,
+    iter_samples,
+    read_rows,
+    read_samples,
+)
 
 SPECIAL = np.array([np.nan, -np.nan, np.inf, -np.inf, 0.0, -0.0, 5e-324, np.finfo(float).max])
 
@@ -69,6 +76,9 @@ def test_read_samples_cuts_time_windows_at_samples(store, bench_ids):
                 keep &= t <= t1
             window = read_samples(session, run_id, t0, t1)
             assert np.array_equal(window, everything[keep]), (t0, t1)
+            assert count_samples(session, run_id, t0, t1) == keep.sum(), (t0, t1)
+            blocks = list(iter_samples(session, run_id, t0, t1))
+            assert np.array_equal(np.concatenate([everything[:0], *blocks]), window), (t0, t1)
         assert len(read_samples(session, run_id, 0.5, 1.5)) == 101
         assert read_samples(session, run_id, 5.0, 6.0).shape == (0, len(CHANNELS))
         assert read_samples(session, run_id + 1).shape == (0, len(CHANNELS))

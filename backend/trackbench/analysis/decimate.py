@@ -6,6 +6,8 @@ minimum and maximum keeps every extreme, with its sign and its order in the buck
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import numpy as np
 
 
@@ -18,8 +20,7 @@ def minmax(data: np.ndarray, columns: list[int], points: int) -> np.ndarray:
     ignored; a channel that is NaN throughout a bucket gives NaN there. With no more samples than
     `points`, the samples themselves are returned (a copy of those columns).
     """
-    if points < 2 or points % 2:
-        raise ValueError(f"points: expected an even number ≥ 2, got {points}")
+    _check(points)
     data = np.asarray(data, dtype=np.float64)
     wanted = [0, *columns]
     n = data.shape[0]
@@ -39,6 +40,63 @@ def minmax(data: np.ndarray, columns: list[int], points: int) -> np.ndarray:
         source[split:].reshape(buckets - longer, size, width),
     ]
     return np.concatenate([_bucket_rows(half, picks) for half in halves if half.shape[0]])
+
+
+def minmax_blocks(
+    blocks: Iterable[np.ndarray], total: int, columns: list[int], points: int | None
+) -> np.ndarray:
+    """`minmax` of the samples given block by block (a stored run, chunk by chunk), `total`
+    of them in all: the same rows, holding one block and one unfinished bucket at a time, so a
+    run of any length reduces in bounded memory (issue 15: a run-hour is ≈ 750 MB of float64).
+    `points` None: every sample, those columns."""
+    if points is not None:
+        _check(points)
+    wanted = [0, *columns]
+    picked = (np.asarray(block, dtype=np.float64)[:, wanted] for block in blocks)
+    if points is None or total <= points:
+        rows = np.concatenate([np.empty((0, len(wanted))), *picked])
+        _check_total(len(rows), total)
+        return rows
+    edges = _bucket_edges(total, points // 2)
+    out, carry, start, bucket = [], np.empty((0, len(wanted))), 0, 0
+    for block in picked:
+        buffer = np.concatenate([carry, block])
+        done = int(np.searchsorted(edges, start + len(buffer), side="right")) - 1
+        cut = int(edges[done]) - start
+        out.extend(_complete_buckets(buffer[:cut], np.diff(edges[bucket : done + 1])))
+        carry, start, bucket = buffer[cut:], int(edges[done]), done
+    _check_total(start + len(carry), total)
+    return np.concatenate(out)
+
+
+def _check(points: int) -> None:
+    if points < 2 or points % 2:
+        raise ValueError(f"points: expected an even number ≥ 2, got {points}")
+
+
+def _check_total(given: int, total: int) -> None:
+    if given != total:
+        raise ValueError(f"blocks: expected {total} samples in all, got {given}")
+
+
+def _bucket_edges(n: int, buckets: int) -> np.ndarray:
+    """Where each of `buckets` buckets of n samples begins, and n: np.array_split's sizes."""
+    size, longer = divmod(n, buckets)
+    sizes = np.full(buckets, size)
+    sizes[:longer] += 1
+    return np.concatenate([[0], np.cumsum(sizes)])
+
+
+def _complete_buckets(source: np.ndarray, sizes: np.ndarray) -> list[np.ndarray]:
+    """Two rows per bucket of `source`, cut into buckets of `sizes` (at most two sizes, the
+    longer first, as _bucket_edges makes them)."""
+    out, first = [], 0
+    for size in np.unique(sizes)[::-1]:
+        count = int(np.count_nonzero(sizes == size))
+        part = source[first : first + count * size]
+        out.append(_bucket_rows(part.reshape(count, size, -1), list(range(source.shape[1]))))
+        first += count * size
+    return out
 
 
 def _bucket_rows(blocks: np.ndarray, picks: list[int]) -> np.ndarray:

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from asammdf import MDF, Signal
 
-from trackbench.analysis.record import RunRecord, raw_sha256
+from trackbench.analysis.record import RunRecord, SampleDigest
 from trackbench.contracts.channels import CHANNELS
 
 #: The unit token in a channel name (recorder.CHANNELS) and the unit it stands for.
@@ -42,11 +42,10 @@ def unit_of(channel: str) -> str:
     return UNITS.get(tokens[-1], "") if len(tokens) > 1 else ""
 
 
-def metadata(
-    record: RunRecord, samples: int | None = None, sha256: str | None = None
-) -> dict[str, str]:
+def metadata(record: RunRecord, digest: SampleDigest | None = None) -> dict[str, str]:
     """The run's identity as text, one entry each; what both exports carry beside the samples.
-    `samples` and `sha256` of a record read without its data (a streamed export) are given."""
+    The `digest` of a record read without its data (a streamed export) is given."""
+    digest = digest or SampleDigest().update(record.data)
     fields: dict[str, Any] = {
         "run_id": record.run_id,
         "plan_name": record.plan_name,
@@ -59,8 +58,8 @@ def metadata(
         "created_at": record.created_at,
         "started_at": record.started_at,
         "ended_at": record.ended_at,
-        "samples": record.data.shape[0] if samples is None else samples,
-        "raw_sha256": raw_sha256(record.data) if sha256 is None else sha256,
+        "samples": digest.samples,
+        "raw_sha256": digest.raw,
     }
     return {key: "" if value is None else str(value) for key, value in fields.items()}
 
@@ -93,17 +92,46 @@ def csv_parts(identity: dict[str, str], blocks: Iterable[np.ndarray]) -> Iterato
 
 
 def to_mdf4(record: RunRecord, path: str | Path) -> None:
+    """An MDF 4.10 file of the record's samples: `write_mdf4` with them as one block."""
+    write_mdf4(record, [record.data], path)
+
+
+def write_mdf4(record: RunRecord, blocks: Iterable[np.ndarray], path: str | Path) -> None:
     """An MDF 4.10 file: one channel group, master t_s, every other channel with its unit.
 
+    The samples come block by block (a stored run chunk by chunk): asammdf keeps what is
+    appended in its temporary file, so a run of any length is written in bounded memory.
     The run is in the header comment (HDcomment): <TX> a one-line description, and in
     <common_properties> author (operator), project (TrackBench), subject (vehicle name version)
     and a <tree name="trackbench"> with one <e> per metadata() entry (empty for none).
     """
-    data = np.asarray(record.data, dtype=np.float64)
-    times = np.ascontiguousarray(data[:, 0])
+    digest, mdf = SampleDigest(), MDF(version="4.10")
+    try:
+        for block in blocks:
+            if len(block):
+                _append(mdf, record.run_id, block, first=not digest.samples)
+                digest.update(block)
+        if not digest.samples:
+            _append(mdf, record.run_id, np.empty((0, len(CHANNELS))), first=True)
+        mdf.header.comment = _header_comment(metadata(record, digest))
+        start = _parse_time(record.started_at or record.created_at)
+        if start is not None:
+            mdf.header.start_time = start
+        mdf.save(path, overwrite=True)
+    finally:
+        mdf.close()
+
+
+def _append(mdf: MDF, run_id: int, block: np.ndarray, first: bool) -> None:
+    """The block's samples into the file's one channel group: the first block makes it."""
+    block = np.asarray(block, dtype=np.float64)
+    if not first:
+        mdf.extend(0, [(np.ascontiguousarray(block[:, k]), None) for k in range(len(CHANNELS))])
+        return
+    times = np.ascontiguousarray(block[:, 0])
     signals = [
         Signal(
-            samples=np.ascontiguousarray(data[:, k]),
+            samples=np.ascontiguousarray(block[:, k]),
             timestamps=times,
             name=name,
             unit=unit_of(name),
@@ -112,16 +140,7 @@ def to_mdf4(record: RunRecord, path: str | Path) -> None:
         for k, name in enumerate(CHANNELS)
         if k
     ]
-    mdf = MDF(version="4.10")
-    try:
-        mdf.append(signals, acq_name=f"TrackBench run {record.run_id}", common_timebase=True)
-        mdf.header.comment = _header_comment(record)
-        start = _parse_time(record.started_at or record.created_at)
-        if start is not None:
-            mdf.header.start_time = start
-        mdf.save(path, overwrite=True)
-    finally:
-        mdf.close()
+    mdf.append(signals, acq_name=f"TrackBench run {run_id}", common_timebase=True)
 
 
 def read_mdf4_metadata(path: str | Path) -> dict[str, Any]:
@@ -148,9 +167,8 @@ def read_mdf4_metadata(path: str | Path) -> dict[str, Any]:
     return info
 
 
-def _header_comment(record: RunRecord) -> str:
-    """The HDcomment XML (see to_mdf4)."""
-    fields = metadata(record)
+def _header_comment(fields: dict[str, str]) -> str:
+    """The HDcomment XML of metadata() `fields` (see write_mdf4)."""
     root = ET.Element("HDcomment")
     ET.SubElement(root, "TX").text = _xml_text(
         f"TrackBench run {fields['run_id']}: plan {fields['plan_name']}, vehicle "

@@ -7,6 +7,7 @@ report are pure functions of it and can be tested without a database or a bench.
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -50,10 +51,44 @@ def raw_sha256(data: np.ndarray) -> str:
     In numpy: `hashlib.sha256(np.ascontiguousarray(data, dtype="<f8").tobytes()).hexdigest()`.
     The CSV and MDF4 exports carry it, so a copy can be checked against the run it came from.
     """
-    return hashlib.sha256(np.ascontiguousarray(data, dtype="<f8").tobytes()).hexdigest()
+    return hashlib.sha256(_bytes(data)).hexdigest()
 
 
 def bench_sha256(data: np.ndarray) -> str:
     """raw_sha256 of the bench's channels alone (all but HOST_CHANNELS, which time the host):
     the fingerprint two lockstep runs of the same plan, settings and seed share on any host."""
     return raw_sha256(data[:, list(BENCH_COLUMNS)])
+
+
+class SampleDigest:
+    """The sample count, raw_sha256 and bench_sha256 of samples given block by block (rows in
+    order): a stored run's identity read one chunk at a time, in bounded memory."""
+
+    def __init__(self) -> None:
+        self.samples = 0
+        self._raw = hashlib.sha256()
+        self._bench = hashlib.sha256()
+
+    def update(self, block: np.ndarray) -> SampleDigest:
+        self.samples += len(block)
+        self._raw.update(_bytes(block))
+        self._bench.update(_bytes(block[:, list(BENCH_COLUMNS)]))
+        return self
+
+    def through(self, blocks: Iterable[np.ndarray]) -> Iterator[np.ndarray]:
+        """Each block, counted and hashed on its way (one read serves the digest and a use)."""
+        for block in blocks:
+            self.update(block)
+            yield block
+
+    @property
+    def raw(self) -> str:
+        return self._raw.hexdigest()
+
+    @property
+    def bench(self) -> str:
+        return self._bench.hexdigest()
+
+
+def _bytes(data: np.ndarray) -> bytes:
+    return np.ascontiguousarray(data, dtype="<f8").tobytes()

@@ -19,7 +19,7 @@ from plotly.offline import get_plotlyjs  # type: ignore[import-untyped]
 from trackbench.analysis import paper_views as views
 from trackbench.analysis.decimate import minmax
 from trackbench.analysis.export import unit_of
-from trackbench.analysis.record import RunRecord, bench_sha256, raw_sha256
+from trackbench.analysis.record import RunRecord, SampleDigest, bench_sha256, raw_sha256
 from trackbench.analysis.stops import ACCEPTANCE_LIMIT, CHANNELS, TABLE3, VERDICT_CHANNELS
 from trackbench.contracts.channels import COLUMN
 from trackbench.contracts.verdict import run_verdict
@@ -76,8 +76,10 @@ def verdict(record: RunRecord) -> str:
     return run_verdict(record.status, [result.get("verdict") for result in record.results])
 
 
-def report_json(record: RunRecord) -> dict[str, Any]:
-    """The report's content without the samples; JSON-safe (non-finite numbers become null)."""
+def report_json(record: RunRecord, digest: SampleDigest | None = None) -> dict[str, Any]:
+    """The report's content without the samples; JSON-safe (non-finite numbers become null).
+    The `digest` of a record read without its data (the compare, chunk by chunk) is given."""
+    digest = digest or SampleDigest().update(record.data)
     content = {
         "run": {
             "run_id": record.run_id,
@@ -87,9 +89,9 @@ def report_json(record: RunRecord) -> dict[str, Any]:
             "created_at": record.created_at,
             "started_at": record.started_at,
             "ended_at": record.ended_at,
-            "samples": int(record.data.shape[0]),
-            "raw_sha256": raw_sha256(record.data),
-            "bench_sha256": bench_sha256(record.data),
+            "samples": digest.samples,
+            "raw_sha256": digest.raw,
+            "bench_sha256": digest.bench,
         },
         "verdict": verdict(record),
         "configuration": {

@@ -9,9 +9,10 @@ a plot query may take (`make bench`); raw, the run reads in ≈ 10 ms.
 from __future__ import annotations
 
 from collections.abc import Iterator
+from typing import Any
 
 import numpy as np
-from sqlalchemy import func, select
+from sqlalchemy import Select, select
 from sqlalchemy.orm import Session
 
 from trackbench.contracts.channels import CHANNELS
@@ -46,47 +47,62 @@ def chunk_row(run_id: int, seq: int, rows: np.ndarray) -> ChunkRow:
 def count_samples(
     session: Session, run_id: int, t0_s: float | None = None, t1_s: float | None = None
 ) -> int:
-    """The samples of the chunks `read_samples` would read (an upper bound of the window's),
-    from the chunks' own counts: nothing decoded."""
-    query = select(func.coalesce(func.sum(ChunkRow.samples), 0)).where(ChunkRow.run_id == run_id)
-    if t0_s is not None:
-        query = query.where(ChunkRow.t1_s >= t0_s)
-    if t1_s is not None:
-        query = query.where(ChunkRow.t0_s <= t1_s)
-    return int(session.scalar(query) or 0)
+    """The samples `read_samples` would give: the chunks' own counts, decoding only the chunks
+    the window's ends cut."""
+    query = _chunks(run_id, t0_s, t1_s).with_only_columns(
+        ChunkRow.seq, ChunkRow.t0_s, ChunkRow.t1_s, ChunkRow.samples
+    )
+    total, cut = 0, []
+    for seq, first_s, last_s, samples in session.execute(query):
+        inside = (t0_s is None or first_s >= t0_s) and (t1_s is None or last_s <= t1_s)
+        if inside:
+            total += samples
+        else:
+            cut.append(seq)
+    for seq in cut:
+        chunk = session.scalars(_chunks(run_id).where(ChunkRow.seq == seq)).one()
+        total += len(_window(decode(chunk.data, chunk.samples, chunk.channels), t0_s, t1_s))
+    return total
 
 
-def iter_samples(session: Session, run_id: int) -> Iterator[np.ndarray]:
-    """A run's stored samples one chunk at a time, in time order: `read_samples` in bounded
-    memory (a streamed export holds one chunk and the database driver's buffer)."""
-    query = select(ChunkRow).where(ChunkRow.run_id == run_id).order_by(ChunkRow.seq)
-    for chunk in session.scalars(query.execution_options(yield_per=CHUNKS_PER_FETCH)):
-        yield decode(chunk.data, chunk.samples, chunk.channels)
+def iter_samples(
+    session: Session, run_id: int, t0_s: float | None = None, t1_s: float | None = None
+) -> Iterator[np.ndarray]:
+    """`read_samples` one chunk at a time, in time order, in bounded memory (a streamed export
+    or reduction holds one chunk and the database driver's buffer)."""
+    query = _chunks(run_id, t0_s, t1_s).execution_options(yield_per=CHUNKS_PER_FETCH)
+    for chunk in session.scalars(query):
+        yield _window(decode(chunk.data, chunk.samples, chunk.channels), t0_s, t1_s)
         session.expunge(chunk)  # not kept in the session's identity map
 
 
 def read_samples(
     session: Session, run_id: int, t0_s: float | None = None, t1_s: float | None = None
 ) -> np.ndarray:
-    """Every stored sample of a run in time order (optionally only chunks overlapping [t0, t1])."""
+    """Every stored sample of a run in time order (optionally only those in [t0, t1])."""
+    return np.concatenate(
+        [np.empty((0, len(CHANNELS))), *iter_samples(session, run_id, t0_s, t1_s)]
+    )
+
+
+def _chunks(run_id: int, t0_s: float | None = None, t1_s: float | None = None) -> Select[Any]:
+    """The run's chunks overlapping [t0, t1] (every one without a window), in order."""
     query = select(ChunkRow).where(ChunkRow.run_id == run_id).order_by(ChunkRow.seq)
     if t0_s is not None:
         query = query.where(ChunkRow.t1_s >= t0_s)
     if t1_s is not None:
         query = query.where(ChunkRow.t0_s <= t1_s)
-    blocks = [decode(c.data, c.samples, c.channels) for c in session.scalars(query)]
-    if not blocks:
-        return np.empty((0, len(CHANNELS)))
-    data = np.concatenate(blocks)
-    if t0_s is not None or t1_s is not None:
-        t = data[:, 0]
-        keep = np.ones(len(t), dtype=bool)
-        if t0_s is not None:
-            keep &= t >= t0_s
-        if t1_s is not None:
-            keep &= t <= t1_s
-        data = data[keep]
-    return data
+    return query
+
+
+def _window(rows: np.ndarray, t0_s: float | None, t1_s: float | None) -> np.ndarray:
+    """The rows whose time is within [t0, t1] (every row without a window)."""
+    keep = np.ones(len(rows), dtype=bool)
+    if t0_s is not None:
+        keep &= rows[:, 0] >= t0_s
+    if t1_s is not None:
+        keep &= rows[:, 0] <= t1_s
+    return rows if keep.all() else rows[keep]
 
 
 def read_rows(session: Session, run_id: int, first: int, last: int) -> np.ndarray:

@@ -3,22 +3,24 @@ exports (CSV, MDF4) and comparison."""
 
 from __future__ import annotations
 
-import hashlib
 import math
+import shutil
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from datetime import datetime
 from pathlib import Path
 from typing import Annotated, Any
 
 import numpy as np
 from fastapi import APIRouter, Depends, HTTPException, Query, Request, Response
-from fastapi.responses import HTMLResponse, JSONResponse, StreamingResponse
+from fastapi.responses import FileResponse, HTMLResponse, JSONResponse, StreamingResponse
 from pydantic import Field
 from sqlalchemy import delete, select
+from starlette.background import BackgroundTask
 
-from trackbench.analysis.decimate import minmax
-from trackbench.analysis.export import csv_parts, metadata, to_mdf4
+from trackbench.analysis.decimate import minmax_blocks
+from trackbench.analysis.export import csv_parts, metadata, write_mdf4
+from trackbench.analysis.record import SampleDigest
 from trackbench.analysis.report import (
     PAPER_FIGURES_NOTE,
     paper_figures,
@@ -49,7 +51,7 @@ from trackbench.service.records import events_of, load_record
 from trackbench.store.db import Store
 from trackbench.store.models import RUN_KINDS, RUN_STATUSES, BenchRow, PlanRow, Run, VehicleVersion
 from trackbench.store.queries import list_runs
-from trackbench.store.samples import count_samples, iter_samples, read_samples
+from trackbench.store.samples import count_samples, iter_samples
 from trackbench.worker.plan import parse_plan, plan_body, select_stops
 
 router = APIRouter(prefix="/runs", tags=["runs"])
@@ -265,15 +267,17 @@ def compare(
     points: Annotated[int, Query(ge=2, le=20_000)] = 1000,
 ) -> dict[str, Any]:
     """Two or more runs side by side: each one's report content and its channels reduced for an
-    overlay on a common time axis (seconds since each run began)."""
+    overlay on a common time axis (seconds since each run began). Each run is read once, chunk
+    by chunk, for its digest and its reduction together: memory bounded whatever the runs'
+    lengths (issue 15: eight whole run-hours were ≈ 6 GB)."""
     names = _channel_names(channels)
     out = []
     with db.session() as s:
         for run_id in ids:
-            record = load_record(s, _get(s, run_id))
-            out.append(
-                {"report": report_json(record), "data": _reduced(record.data, names, points)}
-            )
+            record, digest = load_record(s, _get(s, run_id), samples=False), SampleDigest()
+            blocks = digest.through(iter_samples(s, run_id))
+            data = _reduced(blocks, count_samples(s, run_id), names, points)
+            out.append({"report": report_json(record, digest), "data": data})
     return {"runs": out}
 
 
@@ -404,13 +408,16 @@ def _json_values(values: np.ndarray) -> list[float | None]:
     return [float(v) if math.isfinite(v) else None for v in values.tolist()]
 
 
-def _reduced(data: np.ndarray, names: list[str], points: int | None) -> dict[str, Any]:
+def _reduced(
+    blocks: Iterable[np.ndarray], samples: int, names: list[str], points: int | None
+) -> dict[str, Any]:
+    """`samples` samples, given block by block, at full resolution or reduced to `points`."""
     columns = [COLUMN[n] for n in names]
     # min and max come in pairs: an odd count is rounded down
-    rows = data[:, [0, *columns]] if points is None else minmax(data, columns, points - points % 2)
+    rows = minmax_blocks(blocks, samples, columns, None if points is None else points - points % 2)
     return {
-        "samples": len(data),
-        "decimated": len(rows) < len(data),
+        "samples": samples,
+        "decimated": len(rows) < samples,
         "t_s": _json_values(rows[:, 0]),
         "channels": {n: _json_values(rows[:, k + 1]) for k, n in enumerate(names)},
     }
@@ -439,8 +446,9 @@ def run_data(
     with db.session() as s:
         _get(s, run_id)
         cap = request.app.state.settings.max_full_values
+        samples = count_samples(s, run_id, t0_s, t1_s)
         if points is None:
-            values = count_samples(s, run_id, t0_s, t1_s) * (1 + len(names))
+            values = samples * (1 + len(names))
             if values > cap:
                 raise unprocessable(
                     "points",
@@ -449,9 +457,9 @@ def run_data(
                     "channels, or export.csv / export.mf4",
                     "query",
                 )
-        data = read_samples(s, run_id, t0_s, t1_s)
+        reduced = _reduced(iter_samples(s, run_id, t0_s, t1_s), samples, names, points)
     # straight to JSON: FastAPI's encoder would walk every one of the values again
-    return JSONResponse({"run_id": run_id, **_reduced(data, names, points)})
+    return JSONResponse({"run_id": run_id, **reduced})
 
 
 @router.get("/{run_id}/events", response_model=list[EventOut])
@@ -507,13 +515,11 @@ def export_csv(run_id: Id, _: Reader, db: StoreDep) -> StreamingResponse:
     """Every sample as CSV (analysis/export.py), streamed: the chunks are read twice, one at a
     time, once for the SHA-256 the header carries and once for the rows, so a run of any length
     exports in bounded memory (issue 15: the whole run as Python lists was ≈ 8 GB a run-hour)."""
-    record = _record(db, run_id, samples=False)
-    digest, samples = hashlib.sha256(), 0
+    record, digest = _record(db, run_id, samples=False), SampleDigest()
     with db.session() as s:
-        for block in iter_samples(s, run_id):
-            digest.update(np.ascontiguousarray(block, dtype="<f8").tobytes())
-            samples += len(block)
-    identity = metadata(record, samples, digest.hexdigest())
+        for _ in digest.through(iter_samples(s, run_id)):
+            pass
+    identity = metadata(record, digest)
 
     def body() -> Iterator[bytes]:
         with db.session() as s:
@@ -527,15 +533,21 @@ def export_csv(run_id: Id, _: Reader, db: StoreDep) -> StreamingResponse:
 
 
 @router.get("/{run_id}/export.mf4")
-def export_mf4(run_id: Id, _: Reader, db: StoreDep) -> Response:
-    """ASAM MDF 4 (asammdf): every channel with its unit; run, plan, vehicle, SHA-256 inside."""
-    record = _record(db, run_id)
-    with tempfile.TemporaryDirectory() as folder:
-        path = Path(folder) / f"run-{run_id}.mf4"
-        to_mdf4(record, path)
-        content = path.read_bytes()
-    return Response(
-        content,
+def export_mf4(run_id: Id, _: Reader, db: StoreDep) -> FileResponse:
+    """ASAM MDF 4 (asammdf): every channel with its unit; run, plan, vehicle, SHA-256 inside.
+    Written chunk by chunk into a temporary file that is sent, then deleted: bounded memory."""
+    record = _record(db, run_id, samples=False)
+    folder = tempfile.mkdtemp(prefix="trackbench-mf4-")
+    path = Path(folder) / f"run-{run_id}.mf4"
+    try:
+        with db.session() as s:
+            write_mdf4(record, iter_samples(s, run_id), path)
+    except BaseException:
+        shutil.rmtree(folder, ignore_errors=True)
+        raise
+    return FileResponse(
+        path,
         media_type="application/octet-stream",
-        headers={"Content-Disposition": f'attachment; filename="run-{run_id}.mf4"'},
+        filename=path.name,
+        background=BackgroundTask(shutil.rmtree, folder, ignore_errors=True),
     )
