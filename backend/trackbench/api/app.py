@@ -22,12 +22,12 @@ from fastapi.staticfiles import StaticFiles
 
 from trackbench import __version__
 from trackbench.api import errors
-from trackbench.api.auth import unknown_user_hash
 from trackbench.api.routers import auth, benches, catalog, live, runs
 from trackbench.api.security import BodyLimit, OriginCheck, SecurityHeaders
 from trackbench.api.settings import Settings
 from trackbench.bench.bus import HUB_SECRET_ENV, BusConfig
 from trackbench.bench.embedded import embedded_twin
+from trackbench.service import accounts
 from trackbench.service.bootstrap import ensure_admin, ensure_catalog
 from trackbench.service.compute import ComputePool
 from trackbench.service.live import LiveHub
@@ -57,7 +57,7 @@ def create_app(
             app.state.interrupted = mark_interrupted(s, "the service stopped while the run went on")
         password = settings.admin_password.get_secret_value() if settings.admin_password else None
         app.state.first_admin_password_file = ensure_admin(store, password, settings.data_dir)
-        await asyncio.to_thread(unknown_user_hash)  # not in the first unknown login's time
+        await asyncio.to_thread(accounts.unknown_user_hash)  # not in the first unknown login's time
         with contextlib.ExitStack() as stack:
             if settings.bus:
                 config = BusConfig.parse(settings.bus)

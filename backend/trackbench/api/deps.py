@@ -1,12 +1,15 @@
-"""Shared pieces of the routers: the store and run manager of the app, the audit log."""
+"""Shared pieces of the routers: the store and run manager of the app, the callers each route
+admits (dependency aliases, defined here once), the audit log."""
 
 from __future__ import annotations
 
 from typing import Annotated, Any
 
-from fastapi import HTTPException, Path, Query, Request
+from fastapi import Depends, HTTPException, Path, Query, Request
 
+from trackbench.api import auth
 from trackbench.api.schemas import ID_MAX
+from trackbench.service.accounts import Principal
 from trackbench.service.manager import RunManager
 from trackbench.store.db import Store
 from trackbench.store.models import AuditEntry
@@ -24,6 +27,15 @@ def store(request: Request) -> Store:
 def manager(request: Request) -> RunManager:
     m: RunManager = request.app.state.manager
     return m
+
+
+StoreDep = Annotated[Store, Depends(store)]
+ManagerDep = Annotated[RunManager, Depends(manager)]
+Anyone = Annotated[Principal, Depends(auth.principal)]  # logged in, whatever the role
+Reader = Annotated[Principal, auth.require("read")]
+Configurer = Annotated[Principal, auth.require("configure")]
+Launcher = Annotated[Principal, auth.require("launch")]
+Admin = Annotated[Principal, auth.require("admin")]
 
 
 def audit(store_: Store, actor: str, action: str, target: str = "", **detail: Any) -> None:

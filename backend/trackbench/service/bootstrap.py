@@ -8,7 +8,7 @@ from pathlib import Path
 
 from sqlalchemy import select
 
-from trackbench.api.auth import hash_password
+from trackbench.service.accounts import hash_password
 from trackbench.store.db import Store
 from trackbench.store.models import AuditEntry, BenchRow, PlanRow, User, VehicleVersion
 from trackbench.worker.plan import BUILT_IN, plan_body

@@ -6,12 +6,12 @@ import math
 from datetime import UTC, datetime, timedelta
 from typing import Annotated
 
-from fastapi import APIRouter, Depends, HTTPException, Query, Request, Response
+from fastapi import APIRouter, HTTPException, Query, Request, Response
 from sqlalchemy import func, select
 
 from trackbench.api import auth
-from trackbench.api.auth import COOKIE, Principal
-from trackbench.api.deps import Id, audit, not_found, store
+from trackbench.api.auth import COOKIE
+from trackbench.api.deps import Admin, Anyone, Id, StoreDep, audit, not_found
 from trackbench.api.schemas import (
     LoginIn,
     LoginOut,
@@ -22,14 +22,11 @@ from trackbench.api.schemas import (
     UserOut,
     UserPatch,
 )
+from trackbench.service import accounts
 from trackbench.service.logins import LoginThrottle, TooManyAttemptsError
-from trackbench.store.db import Store
 from trackbench.store.models import ApiToken, AuditEntry, User
 
 router = APIRouter(tags=["auth"])
-StoreDep = Annotated[Store, Depends(store)]
-Anyone = Annotated[Principal, Depends(auth.principal)]
-Admin = Annotated[Principal, auth.require("admin")]
 
 
 @router.post(
@@ -50,8 +47,8 @@ def login(body: LoginIn, request: Request, response: Response, db: StoreDep) -> 
         with throttle.hash_slot():
             with db.session() as s:
                 user = s.scalar(select(User).where(User.username == body.username))
-            stored = auth.unknown_user_hash() if user is None else user.password_hash
-            matches = auth.verify_password(stored, body.password)
+            stored = accounts.unknown_user_hash() if user is None else user.password_hash
+            matches = accounts.verify_password(stored, body.password)
     except TooManyAttemptsError as exc:
         raise HTTPException(
             429, str(exc), headers={"Retry-After": str(math.ceil(exc.retry_after_s))}
@@ -63,8 +60,8 @@ def login(body: LoginIn, request: Request, response: Response, db: StoreDep) -> 
             401, "Wrong user name or password.", headers={"WWW-Authenticate": "Bearer"}
         )
     throttle.succeeded(body.username, client)
-    auth.purge_expired(db)
-    secret, expires = auth.open_session(db, user, request.app.state.settings.session_hours)
+    accounts.purge_expired(db)
+    secret, expires = accounts.open_session(db, user, request.app.state.settings.session_hours)
     response.set_cookie(
         COOKIE,
         secret,
@@ -82,7 +79,7 @@ def login(body: LoginIn, request: Request, response: Response, db: StoreDep) -> 
 def logout(request: Request, response: Response, who: Anyone, db: StoreDep) -> Response:
     secret = auth.presented_secret(request)
     if secret and who.via == "session":
-        auth.close_session(db, secret)
+        accounts.close_session(db, secret)
     response.delete_cookie(COOKIE, path="/")
     response.status_code = 204
     return response
@@ -113,7 +110,9 @@ def create_user(body: UserIn, who: Admin, db: StoreDep) -> UserOut:
         if s.scalar(select(User.id).where(User.username == body.username)) is not None:
             raise HTTPException(409, f"A user {body.username} exists already.")
         user = User(
-            username=body.username, password_hash=auth.hash_password(body.password), role=body.role
+            username=body.username,
+            password_hash=accounts.hash_password(body.password),
+            role=body.role,
         )
         s.add(user)
         s.flush()
@@ -150,10 +149,10 @@ def update_user(
         if body.active is not None:
             user.active = body.active
         if body.password is not None:
-            user.password_hash = auth.hash_password(body.password)
+            user.password_hash = accounts.hash_password(body.password)
         out = _user_out(user)
     if body.password is not None:
-        auth.end_sessions(db, user_id, keep=auth.presented_secret(request))
+        accounts.end_sessions(db, user_id, keep=auth.presented_secret(request))
     changed = sorted(body.model_dump(exclude_none=True, exclude={"password"}))
     audit(
         db,
@@ -188,11 +187,11 @@ def tokens(_: Admin, db: StoreDep) -> list[TokenOut]:
 def create_token(body: TokenIn, who: Admin, db: StoreDep) -> TokenOut:
     """An API token for automation, with its own role (within its owner's) and an expiry; the
     secret is in this answer only."""
-    secret, now = auth.new_secret(), datetime.now(UTC)
+    secret, now = accounts.new_secret(), datetime.now(UTC)
     with db.session() as s:
         token = ApiToken(
             name=body.name,
-            token_hash=auth.digest(secret),
+            token_hash=accounts.digest(secret),
             role=body.role,
             user_id=who.user_id,
             created_at=now,

@@ -3,30 +3,31 @@ bench e-stop and its reset."""
 
 from __future__ import annotations
 
-from typing import Annotated, Any
+from typing import Any
 
-from fastapi import APIRouter, Depends, HTTPException, Request
+from fastapi import APIRouter, HTTPException, Request
 from sqlalchemy import select
 
-from trackbench.api import auth
-from trackbench.api.auth import Principal
-from trackbench.api.deps import Id, audit, manager, not_found, store
+from trackbench.api.deps import (
+    Admin,
+    Anyone,
+    Id,
+    Launcher,
+    ManagerDep,
+    Reader,
+    StoreDep,
+    audit,
+    not_found,
+)
 from trackbench.api.errors import unprocessable
 from trackbench.api.schemas import EStopResetIn, LimitsIn, StopOrder
 from trackbench.loadsim.plant import Bench
 from trackbench.physics.parameters import ParameterError
 from trackbench.service.manager import RunManager
-from trackbench.store.db import Store
 from trackbench.store.models import BenchRow
 from trackbench.worker.safety import default_limits, with_overrides
 
 router = APIRouter(prefix="/benches", tags=["benches"])
-StoreDep = Annotated[Store, Depends(store)]
-ManagerDep = Annotated[RunManager, Depends(manager)]
-Reader = Annotated[Principal, auth.require("read")]
-Anyone = Annotated[Principal, Depends(auth.principal)]
-Admin = Annotated[Principal, auth.require("admin")]
-Launcher = Annotated[Principal, auth.require("launch")]
 
 
 def _limits(bench: BenchRow) -> list[dict[str, Any]]:

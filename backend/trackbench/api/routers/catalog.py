@@ -6,28 +6,22 @@ from __future__ import annotations
 import dataclasses
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Body, Depends, HTTPException, Request
+from fastapi import APIRouter, Body, HTTPException, Request
 from sqlalchemy import func, select, text
 
 from trackbench.analysis.export import unit_of
 from trackbench.analysis.stops import ACCEPTANCE_LIMIT, CHANNELS, TABLE3, VERDICT_CHANNELS
-from trackbench.api import auth
-from trackbench.api.auth import Principal
-from trackbench.api.deps import Id, audit, not_found, store
+from trackbench.api.deps import Configurer, Id, Reader, StoreDep, audit, not_found
 from trackbench.api.errors import unprocessable
 from trackbench.api.schemas import BlendingIn, PlanIn, PlanOut, VehicleIn, VehicleOut
 from trackbench.contracts.channels import CHANNELS as RECORDED
 from trackbench.contracts.plans import PlanError
 from trackbench.physics.contract import ContractError, evaluate_request, parse_vehicle
 from trackbench.physics.parameters import TABLE2_ROADS, Vehicle
-from trackbench.store.db import Store
 from trackbench.store.models import PlanRow, VehicleVersion
 from trackbench.worker.plan import STEP_RANGES, parse_plan, plan_body, road_body
 
 router = APIRouter(tags=["catalog"])
-StoreDep = Annotated[Store, Depends(store)]
-Reader = Annotated[Principal, auth.require("read")]
-Configurer = Annotated[Principal, auth.require("configure")]
 
 
 def contract_error(exc: ContractError) -> Exception:

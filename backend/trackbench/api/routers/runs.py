@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import numpy as np
-from fastapi import APIRouter, Depends, HTTPException, Query, Request, Response
+from fastapi import APIRouter, HTTPException, Query, Request, Response
 from fastapi.responses import FileResponse, HTMLResponse, JSONResponse, StreamingResponse
 from pydantic import Field
 from sqlalchemy import delete, select
@@ -27,9 +27,18 @@ from trackbench.analysis.report import (
     report_html,
     report_json,
 )
-from trackbench.api import auth
-from trackbench.api.auth import Principal
-from trackbench.api.deps import ID_MAX, Id, IdQuery, audit, manager, not_found, store
+from trackbench.api.deps import (
+    ID_MAX,
+    Anyone,
+    Id,
+    IdQuery,
+    Launcher,
+    ManagerDep,
+    Reader,
+    StoreDep,
+    audit,
+    not_found,
+)
 from trackbench.api.errors import unprocessable
 from trackbench.api.routers.catalog import plan_error
 from trackbench.api.schemas import EventOut, RunDetail, RunIn, RunList, RunOut, StopOrder
@@ -40,6 +49,7 @@ from trackbench.contracts.plans import Plan, PlanError
 from trackbench.contracts.verdict import Verdict
 from trackbench.physics.brakes import with_blending
 from trackbench.physics.parameters import ParameterError
+from trackbench.service.accounts import Principal
 from trackbench.service.admission import (
     BusyError,
     CapError,
@@ -55,11 +65,6 @@ from trackbench.store.samples import count_samples, iter_samples
 from trackbench.worker.plan import parse_plan, plan_body, select_stops
 
 router = APIRouter(prefix="/runs", tags=["runs"])
-StoreDep = Annotated[Store, Depends(store)]
-ManagerDep = Annotated[RunManager, Depends(manager)]
-Reader = Annotated[Principal, auth.require("read")]
-Launcher = Annotated[Principal, auth.require("launch")]
-Anyone = Annotated[Principal, Depends(auth.principal)]
 MAX_POINTS = 100_000
 
 
