@@ -19,7 +19,7 @@ from trackbench.bench.truth import (
 from trackbench.bench.twin_model import Axle, TwinModel, TwinParameters
 from trackbench.loadsim.plant import Bench, Friction, Sensors
 from trackbench.physics.brakes import BrakeSystem, fade
-from trackbench.physics.parameters import ParameterError
+from trackbench.physics.validation import ParameterError
 from trackbench.worker.link import in_process_bench
 
 QUIET = Bench(friction=Friction(0.0, 0.0, 0.0), sensors=Sensors.ideal())

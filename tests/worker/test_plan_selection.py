@@ -9,7 +9,8 @@ import pytest
 from trackbench.contracts.plans import PlanError
 from trackbench.loadsim.plant import Bench
 from trackbench.physics.brakes import BrakeSystem
-from trackbench.physics.parameters import ParameterError, Vehicle
+from trackbench.physics.parameters import Vehicle
+from trackbench.physics.validation import ParameterError
 from trackbench.service.progress import remaining_s, step_estimates_s
 from trackbench.worker.plan import paper_plan, parse_plan, plan_body, select_stops
 from trackbench.worker.run import dry_run

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import pytest
 
-from trackbench.physics.parameters import ParameterError
+from trackbench.physics.validation import ParameterError
 from trackbench.worker.safety import CRITICAL, OK, WARNING, AlarmMonitor, Limit
 
 LIMIT = Limit("overspeed", "speed_rpm", 1700.0, 1900.0, 0.05, "rpm")

@@ -30,7 +30,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy import signal
 
-from trackbench.physics.parameters import ParameterError
+from trackbench.physics.validation import ParameterError
 
 Array = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]

@@ -13,7 +13,7 @@ import numpy as np
 from scipy.integrate import cumulative_trapezoid
 
 from trackbench.analysis.error import Array
-from trackbench.physics.parameters import ParameterError
+from trackbench.physics.validation import ParameterError
 
 
 def equivalent_inertia(t_s: Array, speed_rad_s: Array, net_torque_nm: Array) -> float:

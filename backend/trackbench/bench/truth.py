@@ -19,7 +19,7 @@ from typing import Any
 
 from trackbench.loadsim.plant import Motor
 from trackbench.physics.brakes import BrakeSystem, fade
-from trackbench.physics.parameters import ParameterError
+from trackbench.physics.validation import ParameterError
 
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
 

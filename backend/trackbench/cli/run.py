@@ -23,7 +23,7 @@ from trackbench.cli.errors import UsageError
 from trackbench.cli.truth_args import add_truth_arguments, truth_flags, truth_from_args
 from trackbench.contracts.plans import Plan, PlanError
 from trackbench.pacing import pacing_json
-from trackbench.physics.parameters import ParameterError
+from trackbench.physics.validation import ParameterError
 from trackbench.worker.loop import CLOCKS, PACES, LoopSettings
 from trackbench.worker.plan import load_plan, select_stops
 from trackbench.worker.run import BenchRun, RunResult, dry_run

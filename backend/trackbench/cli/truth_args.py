@@ -15,7 +15,7 @@ from trackbench.bench.truth import (
     truth_of,
 )
 from trackbench.cli.errors import UsageError
-from trackbench.physics.parameters import ParameterError
+from trackbench.physics.validation import ParameterError
 
 
 def add_truth_arguments(parser: argparse.ArgumentParser) -> None:

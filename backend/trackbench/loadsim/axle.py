@@ -20,7 +20,7 @@ from dataclasses import dataclass, replace
 from typing import Literal
 
 from trackbench.loadsim.plant import Bench, BenchPlant
-from trackbench.physics.parameters import ParameterError, _non_negative, _positive
+from trackbench.physics.validation import ParameterError, non_negative, positive
 
 AxleMode = Literal["rigid", "independent"]
 
@@ -37,9 +37,9 @@ class Axle:
     def __post_init__(self) -> None:
         if self.mode not in ("rigid", "independent"):
             raise ParameterError("axle.mode", "'rigid' or 'independent'", self.mode)
-        _positive("stiffness_nm_rad", self.stiffness_nm_rad)
-        _non_negative("damping_ratio", self.damping_ratio)
-        _non_negative("meter_noise_nm", self.meter_noise_nm)
+        positive("stiffness_nm_rad", self.stiffness_nm_rad)
+        non_negative("damping_ratio", self.damping_ratio)
+        non_negative("meter_noise_nm", self.meter_noise_nm)
 
 
 class Shaft:
@@ -69,8 +69,8 @@ class Shaft:
 
     def retune(self, inertia_left_kgm2: float, inertia_right_kgm2: float) -> None:
         """c = 2·ζ·sqrt(k·J_red) for the engaged inertias (the couplings' damping ratio holds)."""
-        _positive("inertia_left_kgm2", inertia_left_kgm2)
-        _positive("inertia_right_kgm2", inertia_right_kgm2)
+        positive("inertia_left_kgm2", inertia_left_kgm2)
+        positive("inertia_right_kgm2", inertia_right_kgm2)
         reduced = inertia_left_kgm2 * inertia_right_kgm2 / (inertia_left_kgm2 + inertia_right_kgm2)
         self._damping = 2.0 * self._ratio * math.sqrt(self._stiffness * reduced)
 
@@ -96,7 +96,7 @@ class AxleBench:
     __slots__ = ("_period", "left", "right", "shaft")
 
     def __init__(self, left: BenchPlant, right: BenchPlant, shaft: Shaft, period_s: float) -> None:
-        _positive("period_s", period_s)
+        positive("period_s", period_s)
         self.left, self.right, self.shaft = left, right, shaft
         self._period = period_s
 

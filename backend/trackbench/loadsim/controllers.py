@@ -26,7 +26,7 @@ from typing import Literal, Protocol
 from trackbench.loadsim.inertia import balance_torque
 from trackbench.loadsim.plant import BenchPlant, Sensors
 from trackbench.loadsim.tuning import Design
-from trackbench.physics.parameters import ParameterError
+from trackbench.physics.validation import ParameterError
 
 Variant = Literal["a", "b", "c", "d"]
 VARIANTS: tuple[Variant, ...] = ("a", "b", "c", "d")

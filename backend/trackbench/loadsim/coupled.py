@@ -87,8 +87,9 @@ from trackbench.loadsim.shaft_observer import ObserverModel, ShaftObserver, stea
 from trackbench.loadsim.target import VehicleWheel, WheelTarget
 from trackbench.loadsim.tuning import design
 from trackbench.physics import longitudinal, turning
-from trackbench.physics.parameters import ParameterError, Road, Vehicle, _positive
+from trackbench.physics.parameters import Road, Vehicle
 from trackbench.physics.quasistatic import road_loads, steering_resistance
+from trackbench.physics.validation import ParameterError, positive
 
 AxleLayout = Literal["rigid", "independent"]
 AXLE_LAYOUTS: tuple[AxleLayout, ...] = ("rigid", "independent")
@@ -331,12 +332,12 @@ def pair_bench(bench: Bench) -> Bench:
 
 
 def _engaged(bench: Bench, period_s: float, inertia_kgm2: float | None) -> tuple[Bench, float]:
-    _positive("period_s", period_s)
+    positive("period_s", period_s)
     if period_s != bench.period_s:
         bench = replace(bench, period_s=period_s)
     if inertia_kgm2 is None:  # the twin's default: every flywheel engaged (Commands.flywheels)
         inertia_kgm2 = bench.inertia((True,) * len(bench.flywheels_kgm2))
-    _positive("inertia_kgm2", inertia_kgm2)
+    positive("inertia_kgm2", inertia_kgm2)
     return bench, inertia_kgm2
 
 

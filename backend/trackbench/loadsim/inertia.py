@@ -20,7 +20,7 @@ import numpy.typing as npt
 
 from trackbench.loadsim.plant import Bench
 from trackbench.physics.ground import F
-from trackbench.physics.parameters import ParameterError, _positive
+from trackbench.physics.validation import ParameterError, positive
 
 Array = npt.NDArray[np.float64]
 
@@ -69,7 +69,7 @@ def select_flywheels(
     The series are the vehicle's stop (the bench follows it, so its friction is M0 at the
     vehicle's speed). Ties go to the set with fewer flywheels (less to spin up).
     """
-    _positive("vehicle_inertia_kgm2", vehicle_inertia_kgm2)
+    positive("vehicle_inertia_kgm2", vehicle_inertia_kgm2)
     t, r, m0 = (
         np.asarray(x, dtype=np.float64) for x in (test_torque_nm, resistance_nm, friction_nm)
     )

@@ -18,7 +18,7 @@ import random
 from dataclasses import dataclass, field
 
 from trackbench.physics.brakes import RPM_PER_RAD_S
-from trackbench.physics.parameters import ParameterError, _finite, _non_negative, _positive
+from trackbench.physics.validation import ParameterError, finite, non_negative, positive
 
 RAD_S_PER_RPM = 1.0 / RPM_PER_RAD_S
 TWO_PI = 2.0 * math.pi
@@ -34,7 +34,7 @@ class Friction:
 
     def __post_init__(self) -> None:
         for name in ("coulomb_nm", "viscous_nm_s", "quadratic_nm_s2"):
-            _non_negative(name, getattr(self, name))
+            non_negative(name, getattr(self, name))
 
     def torque(self, speed_rad_s: float) -> float:
         """M0(ω), signed: negative while ω > 0, zero at rest (static friction is the clamp)."""
@@ -46,7 +46,7 @@ class Friction:
 
     def scaled(self, factor: float) -> Friction:
         """The same law with every coefficient times `factor` (an as-built bench's deviation)."""
-        _positive("friction factor", factor)
+        positive("friction factor", factor)
         return Friction(
             self.coulomb_nm * factor, self.viscous_nm_s * factor, self.quadratic_nm_s2 * factor
         )
@@ -65,7 +65,7 @@ class Motor:
 
     def __post_init__(self) -> None:
         for name in ("lag_s", "torque_limit_nm", "power_limit_w", "speed_limit_rad_s"):
-            _positive(name, getattr(self, name))
+            positive(name, getattr(self, name))
 
     def limit(self, torque_nm: float, speed_rad_s: float) -> float:
         """The command the drive accepts: |T| ≤ T_max, |T·ω| ≤ P_max, no drive beyond ω_max."""
@@ -97,8 +97,8 @@ class Sensors:
 
     def __post_init__(self) -> None:
         for name in ("speed_noise_rad_s", "speed_resolution_rad_s", "torque_noise_nm"):
-            _non_negative(name, getattr(self, name))
-        _positive("torque_full_scale_nm", self.torque_full_scale_nm)
+            non_negative(name, getattr(self, name))
+        positive("torque_full_scale_nm", self.torque_full_scale_nm)
         if not (isinstance(self.torque_bits, int) and 2 <= self.torque_bits <= 32):
             raise ParameterError(
                 "torque_bits", "a whole number of bits in [2, 32]", self.torque_bits
@@ -130,10 +130,10 @@ class Bench:
     period_s: float = 0.001  # issue 3: the 1 kHz control loop
 
     def __post_init__(self) -> None:
-        _positive("base_inertia_kgm2", self.base_inertia_kgm2)
-        _positive("period_s", self.period_s)
+        positive("base_inertia_kgm2", self.base_inertia_kgm2)
+        positive("period_s", self.period_s)
         wheels = self.flywheels_kgm2
-        if not (isinstance(wheels, tuple) and all(_finite(j) and j > 0 for j in wheels)):
+        if not (isinstance(wheels, tuple) and all(finite(j) and j > 0 for j in wheels)):
             raise ParameterError("flywheels_kgm2", "a tuple of positive inertias", wheels)
 
     def inertia(self, engaged: tuple[bool, ...]) -> float:
@@ -171,8 +171,8 @@ class BenchPlant:
     )
 
     def __init__(self, bench: Bench, inertia_kgm2: float, speed_rad_s: float) -> None:
-        _positive("inertia_kgm2", inertia_kgm2)
-        _non_negative("speed_rad_s", speed_rad_s)
+        positive("inertia_kgm2", inertia_kgm2)
+        non_negative("speed_rad_s", speed_rad_s)
         s = bench.sensors
         self.inertia_kgm2 = inertia_kgm2
         self._inv_inertia = 1.0 / inertia_kgm2

@@ -28,7 +28,7 @@ from trackbench.loadsim.scenarios import SPECS, InputName, TestTorque, make_inpu
 from trackbench.loadsim.target import VehicleWheel, WheelTarget
 from trackbench.loadsim.tuning import design
 from trackbench.physics import TABLE2_ROADS, BrakeSystem, ParameterError, Road, Vehicle
-from trackbench.physics.parameters import _finite
+from trackbench.physics.validation import finite
 
 FlywheelMode = Literal["auto", "none"]
 BenchLayout = Literal["single", "axle"]
@@ -66,11 +66,11 @@ class RunConfig:
             raise ParameterError("input", "ramp, square or stop", self.input)
         if self.flywheels not in ("auto", "none"):
             raise ParameterError("flywheels", "auto or none", self.flywheels)
-        if not (_finite(self.inertia_deviation) and abs(self.inertia_deviation) < 0.5):
+        if not (finite(self.inertia_deviation) and abs(self.inertia_deviation) < 0.5):
             raise ParameterError(
                 "inertia_deviation", "a fraction in (−0.5, 0.5)", self.inertia_deviation
             )
-        if self.duration_s is not None and not (_finite(self.duration_s) and self.duration_s > 0):
+        if self.duration_s is not None and not (finite(self.duration_s) and self.duration_s > 0):
             raise ParameterError("duration_s", "a positive duration", self.duration_s)
         if self.layout not in LAYOUTS:
             raise ParameterError("layout", "axle or single", self.layout)

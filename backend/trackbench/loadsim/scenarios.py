@@ -13,7 +13,7 @@ from typing import Literal, Protocol
 from trackbench.loadsim.plant import RAD_S_PER_RPM
 from trackbench.physics import brakes as brk
 from trackbench.physics.brakes import PA_PER_MPA
-from trackbench.physics.parameters import ParameterError, _positive
+from trackbench.physics.validation import ParameterError, positive
 
 InputName = Literal["ramp", "square", "stop"]
 INPUTS: tuple[InputName, ...] = ("ramp", "square", "stop")
@@ -67,8 +67,8 @@ class Stop:
         self, brakes: brk.BrakeSystem, pressure_mpa: float, period_s: float, start_s: float = 0.2
     ) -> None:
         # start_s, assumption: a fifth of a second of coasting before the brake is applied
-        _positive("pressure_mpa", pressure_mpa)
-        _positive("period_s", period_s)
+        positive("pressure_mpa", pressure_mpa)
+        positive("period_s", period_s)
         self._brakes = brakes
         self._period = period_s
         self._pressure_pa = pressure_mpa * PA_PER_MPA

@@ -36,7 +36,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from trackbench.loadsim.axle import Axle, AxleBench
-from trackbench.physics.parameters import _positive
+from trackbench.physics.validation import positive
 
 # assumption: 0.25 s periods put lines every 4 Hz; LINES = 7 spans 4–28 Hz, around the shaft
 # mode (10.2 Hz with the nominal k = 200 kN·m/rad and J_red = 48.75 kg·m²; 7.2 Hz at k ×0.5,
@@ -61,7 +61,7 @@ STIFFNESS_RANGE = (0.1, 10.0)
 def periods_in_samples(period_s: float) -> int:
     """Samples in one excitation period: EXCITATION_PERIOD_S to the nearest period, and more
     than 2·LINES so that every line is below the Nyquist frequency."""
-    _positive("period_s", period_s)
+    positive("period_s", period_s)
     return max(round(EXCITATION_PERIOD_S / period_s), 2 * LINES + 1)
 
 
@@ -126,7 +126,7 @@ def fit_shaft(
 ) -> ShaftFit:
     """k and c from the averaged periods (the samples after the dropped one), module docstring."""
     samples = periods_in_samples(period_s)
-    _positive("reduced_inertia_kgm2", reduced_inertia_kgm2)
+    positive("reduced_inertia_kgm2", reduced_inertia_kgm2)
     shape = (AVERAGED_PERIODS, samples)
     torque = np.fft.rfft(np.reshape(chamber_torque_nm, shape), axis=1)[:, 1 : LINES + 1].mean(0)
     rate = np.fft.rfft(np.reshape(speed_difference_rad_s, shape), axis=1)[:, 1 : LINES + 1].mean(0)

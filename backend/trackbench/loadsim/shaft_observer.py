@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg
 
-from trackbench.physics.parameters import _positive
+from trackbench.physics.validation import positive
 
 # assumption: the disturbance's random walk per period (N·m). Larger follows a model error
 # sooner, smaller keeps more of the meters' noise out. Measured with the loop's model (its
@@ -57,7 +57,7 @@ class ObserverModel:
 
     def __post_init__(self) -> None:
         for name in ("reduced_inertia_kgm2", "stiffness_nm_rad", "motor_lag_s", "period_s"):
-            _positive(name, getattr(self, name))
+            positive(name, getattr(self, name))
 
     def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(A, B, G, C) of x[k+1] = A·x + B·Δ + G·w, y = C·x; x = (φ, ω_d, Δ_m, Δ_z, d) as in

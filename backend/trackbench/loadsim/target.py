@@ -20,8 +20,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from trackbench.physics import ground, longitudinal
-from trackbench.physics.parameters import ParameterError, Road, Vehicle, _positive
+from trackbench.physics.parameters import Road, Vehicle
 from trackbench.physics.quasistatic import road_loads
+from trackbench.physics.validation import ParameterError, positive
 
 
 @dataclass(frozen=True, slots=True)
@@ -36,7 +37,7 @@ class WheelTarget:
 
     def __post_init__(self) -> None:
         for name in ("inertia_kgm2", "wheel_inertia_kgm2", "adhesion_torque_nm"):
-            _positive(name, getattr(self, name))
+            positive(name, getattr(self, name))
         if self.wheel_inertia_kgm2 >= self.inertia_kgm2:
             raise ParameterError(
                 "wheel_inertia_kgm2",
@@ -81,7 +82,7 @@ class VehicleWheel:
     __slots__ = ("_period", "locked", "params", "speed", "track_speed")
 
     def __init__(self, params: WheelTarget, speed_rad_s: float, period_s: float) -> None:
-        _positive("period_s", period_s)
+        positive("period_s", period_s)
         self.params = params
         self.speed = speed_rad_s
         self.track_speed = speed_rad_s

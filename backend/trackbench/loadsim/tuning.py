@@ -18,7 +18,7 @@ import math
 from dataclasses import dataclass
 
 from trackbench.loadsim.plant import Bench
-from trackbench.physics.parameters import _positive
+from trackbench.physics.validation import positive
 
 SYMMETRIC_OPTIMUM_SPREAD = 3.0  # the a above; Kessler's classic value is 2 (see the docstring)
 MODEL_LATENCY_PERIODS = 2.5  # variant (d): command → model torque (2 periods) + hold (½)
@@ -37,7 +37,7 @@ class Design:
 
     def __post_init__(self) -> None:
         for name in ("inertia_kgm2", "kp", "ki", "model_gain_per_s", "filter_s"):
-            _positive(name, getattr(self, name))
+            positive(name, getattr(self, name))
 
 
 def small_time_constant(bench: Bench) -> float:
@@ -49,14 +49,14 @@ def symmetric_optimum(
     inertia_kgm2: float, small_time_constant_s: float, spread: float = SYMMETRIC_OPTIMUM_SPREAD
 ) -> tuple[float, float]:
     """(Kp, Ki) = (J/(a·T_Σ), Kp/(a²·T_Σ)) for the plant 1/(J·s·(T_Σ·s + 1))."""
-    _positive("spread", spread)
+    positive("spread", spread)
     kp = inertia_kgm2 / (spread * small_time_constant_s)
     return kp, kp / (spread * spread * small_time_constant_s)
 
 
 def design(bench: Bench, inertia_kgm2: float) -> Design:
     """Gains for a bench with this engaged inertia, by the rules above."""
-    _positive("inertia_kgm2", inertia_kgm2)
+    positive("inertia_kgm2", inertia_kgm2)
     kp, ki = symmetric_optimum(inertia_kgm2, small_time_constant(bench))
     return Design(
         bench=bench,

@@ -7,7 +7,7 @@ the paper's printed formulas.
 
 from trackbench.physics import ground, integrals
 from trackbench.physics.brakes import BrakeSystem, PressureLag
-from trackbench.physics.parameters import TABLE2_ROADS, ParameterError, Road, Vehicle
+from trackbench.physics.parameters import TABLE2_ROADS, Road, Vehicle
 from trackbench.physics.quasistatic import QuasiStatic, evaluate, evaluate_states
 from trackbench.physics.simulation import (
     BrakingRun,
@@ -16,6 +16,7 @@ from trackbench.physics.simulation import (
     simulate_stop,
     speed_from_spindle_rpm,
 )
+from trackbench.physics.validation import ParameterError
 
 __all__ = [
     "TABLE2_ROADS",

@@ -14,7 +14,7 @@ from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
-from trackbench.physics.parameters import ParameterError, _finite, _positive, _require
+from trackbench.physics.validation import ParameterError, finite, positive, require
 
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
 PA_PER_MPA = 1e6  # line pressures are commanded and reported in MPa
@@ -29,9 +29,9 @@ class Disc:
     ambient_c: float = 25.0  # assumption: test chamber air
 
     def __post_init__(self) -> None:
-        _positive("heat_capacity_j_k", self.heat_capacity_j_k)
-        _require(
-            _finite(self.cooling_w_k) and self.cooling_w_k >= 0.0,
+        positive("heat_capacity_j_k", self.heat_capacity_j_k)
+        require(
+            finite(self.cooling_w_k) and self.cooling_w_k >= 0.0,
             "cooling_w_k",
             "a conductance ≥ 0 W/K",
             self.cooling_w_k,
@@ -97,15 +97,15 @@ class BrakeSystem:
             "mechanical_only_below_rpm",
             "fade_onset_c",
         ):
-            _positive(name, getattr(self, name))
+            positive(name, getattr(self, name))
         for name in ("pressure_dead_time_s", "retarder_time_constant_s", "fade_per_100k"):
-            _require(
-                _finite(getattr(self, name)) and getattr(self, name) >= 0.0,
+            require(
+                finite(getattr(self, name)) and getattr(self, name) >= 0.0,
                 name,
                 "a number ≥ 0",
                 getattr(self, name),
             )
-        _require(
+        require(
             isinstance(self.piston_count, int) and self.piston_count >= 1,
             "piston_count",
             "a whole number of pistons ≥ 1",
@@ -203,8 +203,8 @@ class PressureLag:
     _decay: float = field(default=0.0, init=False, repr=False)
 
     def __post_init__(self) -> None:
-        _positive("pressure_time_constant_s", self.time_constant_s)
-        _require(_finite(self.pressure_pa), "pressure_pa", "a finite number", self.pressure_pa)
+        positive("pressure_time_constant_s", self.time_constant_s)
+        require(finite(self.pressure_pa), "pressure_pa", "a finite number", self.pressure_pa)
 
     def step(self, command_pa: float, dt_s: float) -> float:
         """Advance by dt with the command held; returns the new line pressure (Pa)."""
@@ -229,7 +229,7 @@ class BrakeActuators:
         retarder_time_constant_s: float,
         period_s: float,
     ) -> None:
-        _positive("period_s", period_s)
+        positive("period_s", period_s)
         self.period_s = period_s
         self.lag = PressureLag(pressure_time_constant_s)
         periods = round(pressure_dead_time_s / period_s)

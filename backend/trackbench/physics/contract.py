@@ -17,8 +17,9 @@ from typing import Any
 
 import numpy as np
 
-from trackbench.physics.parameters import ParameterError, Road, Vehicle
+from trackbench.physics.parameters import Road, Vehicle
 from trackbench.physics.quasistatic import LOCK_BOTH, LOCK_SIDE1, QuasiStatic, evaluate
+from trackbench.physics.validation import ParameterError
 
 #: Vehicle keys a request may override (all of Vehicle but the gravity constant).
 VEHICLE_KEYS = tuple(f.name for f in fields(Vehicle) if f.name != "gravity_mps2")

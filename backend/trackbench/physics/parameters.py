@@ -10,44 +10,18 @@ import math
 from dataclasses import dataclass, field, fields
 from typing import Literal
 
+from trackbench.physics.validation import (
+    finite,
+    non_negative,
+    pair,
+    positive,
+    require,
+)
+
 GRAVITY_MPS2 = 9.81  # standard value used throughout the paper
 MAX_SLOPE_DEG = 45.0  # slopes at or beyond this are outside any braking test on a bench
 
 RoadKind = Literal["horizontal", "longitudinal", "lateral", "combined"]
-
-
-class ParameterError(ValueError):
-    """A parameter outside its valid range; `field` names it, the message says what was expected."""
-
-    def __init__(self, field_name: str, expected: str, got: object) -> None:
-        self.field = field_name
-        self.expected = expected
-        self.got = got
-        super().__init__(f"{field_name}: expected {expected}, got {got!r}")
-
-
-def _require(condition: bool, field_name: str, expected: str, got: object) -> None:
-    if not condition:
-        raise ParameterError(field_name, expected, got)
-
-
-def _finite(value: float) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-
-
-def _positive(name: str, value: float) -> None:
-    _require(_finite(value) and value > 0, name, "a positive finite number", value)
-
-
-def _non_negative(name: str, value: float) -> None:
-    _require(_finite(value) and value >= 0, name, "a non-negative finite number", value)
-
-
-def _pair(name: str, value: object) -> tuple[float, float]:
-    ok = isinstance(value, tuple | list) and len(value) == 2 and all(_finite(v) for v in value)
-    _require(ok, name, "a pair of two finite numbers [side 1, side 2]", value)
-    assert isinstance(value, tuple | list)
-    return (float(value[0]), float(value[1]))
 
 
 @dataclass(frozen=True, slots=True)
@@ -84,15 +58,15 @@ class Vehicle:
             "wheel_inertia_kgm2",
             "gravity_mps2",
         ):
-            _positive(name, getattr(self, name))
-        _non_negative("rolling_resistance", self.rolling_resistance)
-        _non_negative("drag_coefficient", self.drag_coefficient)
+            positive(name, getattr(self, name))
+        non_negative("rolling_resistance", self.rolling_resistance)
+        non_negative("drag_coefficient", self.drag_coefficient)
         for name in ("cg_offset_m", "cg_lateral_offset_m"):
-            _require(_finite(getattr(self, name)), name, "a finite number", getattr(self, name))
+            require(finite(getattr(self, name)), name, "a finite number", getattr(self, name))
         if self.yaw_inertia_kgm2 is not None:
-            _positive("yaw_inertia_kgm2", self.yaw_inertia_kgm2)
-        mu = _pair("lateral_resistance", self.lateral_resistance)
-        _require(
+            positive("yaw_inertia_kgm2", self.yaw_inertia_kgm2)
+        mu = pair("lateral_resistance", self.lateral_resistance)
+        require(
             all(0 < m <= 1.5 for m in mu),
             "lateral_resistance",
             "two coefficients in (0, 1.5]",
@@ -145,9 +119,9 @@ class Road:
     kind: RoadKind = field(init=False)
 
     def __post_init__(self) -> None:
-        phi = _pair("phi", self.phi)
-        _require(all(0 < p <= 1.5 for p in phi), "phi", "φ1 and φ2 in (0, 1.5]", list(phi))
-        _require(
+        phi = pair("phi", self.phi)
+        require(all(0 < p <= 1.5 for p in phi), "phi", "φ1 and φ2 in (0, 1.5]", list(phi))
+        require(
             phi[0] <= phi[1],
             "phi",
             "φ1 ≤ φ2 (side 1 is the low-adhesion side; swap the sides to relabel)",
@@ -155,8 +129,8 @@ class Road:
         )
         for name in ("alpha_deg", "beta_deg"):
             value = getattr(self, name)
-            _require(
-                _finite(value) and abs(value) < MAX_SLOPE_DEG,
+            require(
+                finite(value) and abs(value) < MAX_SLOPE_DEG,
                 name,
                 f"a slope in degrees with magnitude below {MAX_SLOPE_DEG:g}",
                 value,

@@ -32,8 +32,9 @@ from trackbench.physics import brakes as brk
 from trackbench.physics import longitudinal, turning
 from trackbench.physics.brakes import PA_PER_MPA
 from trackbench.physics.ground import Array, BoolArray
-from trackbench.physics.parameters import ParameterError, Road, Vehicle, _finite, _require
+from trackbench.physics.parameters import Road, Vehicle
 from trackbench.physics.quasistatic import road_loads, steering_resistance
+from trackbench.physics.validation import ParameterError, finite, require
 
 MAX_PRESSURE_MPA = 25.0  # above any brake line of this class; a typo guard, not physics
 
@@ -55,20 +56,20 @@ class PressureProfile:
 
     def __post_init__(self) -> None:
         times, values = tuple(self.times_s), tuple(self.pressures_mpa)
-        _require(
+        require(
             len(times) == len(values) and len(times) >= 1,
             "pressure_profile",
             "as many pressures as times, at least one",
             (len(times), len(values)),
         )
-        _require(
-            all(_finite(t) for t in times) and all(b > a for a, b in itertools.pairwise(times)),
+        require(
+            all(finite(t) for t in times) and all(b > a for a, b in itertools.pairwise(times)),
             "pressure_profile.times_s",
             "finite, strictly increasing times",
             list(times),
         )
-        _require(
-            all(_finite(p) and 0 <= p <= MAX_PRESSURE_MPA for p in values),
+        require(
+            all(finite(p) and 0 <= p <= MAX_PRESSURE_MPA for p in values),
             "pressure_profile.pressures_mpa",
             f"pressures between 0 and {MAX_PRESSURE_MPA:g} MPa",
             list(values),
@@ -238,11 +239,11 @@ def _stop_fraction(speeds_now: tuple[float, float], speeds_next: tuple[float, fl
 def _check_run_inputs(
     vehicle: Vehicle, road: Road, initial_speed_mps: float, dt_s: float, max_time_s: float
 ) -> None:
-    if not (_finite(initial_speed_mps) and initial_speed_mps > 0):
+    if not (finite(initial_speed_mps) and initial_speed_mps > 0):
         raise ParameterError("initial_speed_mps", "a positive finite speed", initial_speed_mps)
-    if not (_finite(dt_s) and 0 < dt_s <= 0.05):
+    if not (finite(dt_s) and 0 < dt_s <= 0.05):
         raise ParameterError("dt_s", "a time step in (0, 0.05] s", dt_s)
-    if not (_finite(max_time_s) and max_time_s > 0):
+    if not (finite(max_time_s) and max_time_s > 0):
         raise ParameterError("max_time_s", "a positive duration", max_time_s)
     reasons = _range_warnings(vehicle, road)
     if reasons:

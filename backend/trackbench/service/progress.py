@@ -18,8 +18,9 @@ from trackbench.loadsim.coupled import AxleLayout
 from trackbench.loadsim.plant import Bench
 from trackbench.loadsim.shaft_identification import duration_s
 from trackbench.physics.brakes import RPM_PER_RAD_S, BrakeSystem
-from trackbench.physics.parameters import ParameterError, Road, Vehicle
+from trackbench.physics.parameters import Road, Vehicle
 from trackbench.physics.simulation import PressureProfile, simulate_stop
+from trackbench.physics.validation import ParameterError
 from trackbench.worker.loop import SPEED_LOOP_BANDWIDTH_RAD_S
 
 

@@ -36,7 +36,8 @@ from trackbench.loadsim.shaft_identification import ShaftIdentification
 from trackbench.pacing import BIN_US, Clock, Histogram, Pace
 from trackbench.physics import brakes as brk
 from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S, BrakeSystem
-from trackbench.physics.parameters import ParameterError, Vehicle
+from trackbench.physics.parameters import Vehicle
+from trackbench.physics.validation import ParameterError
 from trackbench.worker.link import Commands, Link, Measurements
 from trackbench.worker.recorder import Recorder
 from trackbench.worker.safety import CRITICAL, AlarmMonitor, Limit, StuckSensor, default_limits

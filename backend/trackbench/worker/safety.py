@@ -16,7 +16,7 @@ from typing import Any
 
 from trackbench.loadsim.plant import Bench
 from trackbench.physics.brakes import RPM_PER_RAD_S
-from trackbench.physics.parameters import ParameterError
+from trackbench.physics.validation import ParameterError
 
 OK, WARNING, CRITICAL = 0, 1, 2
 # assumption: a limit that waits longer than this protects nothing at 1500 rpm (25 turns)

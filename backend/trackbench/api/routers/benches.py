@@ -22,7 +22,7 @@ from trackbench.api.deps import (
 from trackbench.api.errors import unprocessable
 from trackbench.api.schemas import EStopResetIn, LimitsIn, StopOrder
 from trackbench.loadsim.plant import Bench
-from trackbench.physics.parameters import ParameterError
+from trackbench.physics.validation import ParameterError
 from trackbench.service.manager import RunManager
 from trackbench.store.models import BenchRow
 from trackbench.worker.safety import default_limits, with_overrides

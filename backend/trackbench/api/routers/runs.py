@@ -48,7 +48,7 @@ from trackbench.contracts.channels import CHANNELS, COLUMN
 from trackbench.contracts.plans import Plan, PlanError
 from trackbench.contracts.verdict import Verdict
 from trackbench.physics.brakes import with_blending
-from trackbench.physics.parameters import ParameterError
+from trackbench.physics.validation import ParameterError
 from trackbench.service.accounts import Principal
 from trackbench.service.admission import (
     BusyError,
