@@ -11,15 +11,14 @@ import time
 from collections.abc import Iterator
 
 from benchmarks.report import Figure, median_seconds
+from trackbench.analysis.offline import axle_summary, summary
 from trackbench.loadsim import (
     VARIANTS,
     AxleBench,
     AxleLoop,
     RunConfig,
-    axle_summary,
     simulate,
     simulate_axle,
-    summary,
 )
 from trackbench.loadsim.frequency import bandwidth_hz
 from trackbench.loadsim.runner import build, choose_flywheels

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from trackbench.analysis.offline import summary
 from trackbench.loadsim import (
     VARIANTS,
     Bench,
@@ -22,7 +23,6 @@ from trackbench.loadsim import (
 )
 from trackbench.loadsim.controllers import TustinPI
 from trackbench.loadsim.frequency import closed_loop_poles, speed_loop_margins
-from trackbench.loadsim.runner import summary
 from trackbench.loadsim.tuning import small_time_constant, symmetric_optimum
 from trackbench.physics import TABLE2_ROADS, Vehicle
 

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from trackbench.analysis.offline import axle_summary
 from trackbench.loadsim import (
     Axle,
     AxleBench,
@@ -18,7 +19,6 @@ from trackbench.loadsim import (
     IndependentPair,
     RunConfig,
     Sensors,
-    axle_summary,
     make_pair,
     simulate_axle,
 )

@@ -27,13 +27,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import numpy.typing as npt
 from scipy import signal
 
+from trackbench.arrays import Array, BoolArray
 from trackbench.physics.validation import ParameterError
-
-Array = npt.NDArray[np.float64]
-BoolArray = npt.NDArray[np.bool_]
 
 CUTOFF_HZ = 20.0  # physics.md §5: one documented cut-off
 FLOOR_FRACTION = 0.10  # physics.md §5: mask |x_vehicle| < 10 % of the channel's peak

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import cumulative_trapezoid
 
-from trackbench.analysis.error import Array
+from trackbench.arrays import Array
 from trackbench.physics.validation import ParameterError
 
 

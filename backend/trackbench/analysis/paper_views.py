@@ -19,10 +19,9 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from trackbench.arrays import Array
 from trackbench.contracts.channels import COLUMN
 from trackbench.physics.brakes import BrakeSystem
-
-Array = npt.NDArray[np.float64]
 
 
 def column(data: Array, name: str) -> Array:

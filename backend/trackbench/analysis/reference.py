@@ -20,8 +20,8 @@ import random
 from dataclasses import dataclass
 
 import numpy as np
-import numpy.typing as npt
 
+from trackbench.arrays import Array
 from trackbench.contracts.plans import STANDSTILL_RPM
 from trackbench.loadsim.coupled import CoupledVehicle, Turning
 from trackbench.loadsim.target import VehicleWheel, WheelTarget
@@ -30,7 +30,6 @@ from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S
 from trackbench.physics.parameters import Road
 from trackbench.worker.loop import LoopSettings
 
-Array = npt.NDArray[np.float64]
 MAX_STOP_S = 120.0
 
 

@@ -15,9 +15,10 @@ from pathlib import Path
 from typing import Any
 
 from trackbench.analysis import relative_error
+from trackbench.analysis.offline import axle_summary, summary
 from trackbench.cli.errors import UsageError
-from trackbench.loadsim import INPUTS, VARIANTS, LoadSimRun, RunConfig, simulate, summary
-from trackbench.loadsim.runner import AxleRun, axle_summary, simulate_axle
+from trackbench.loadsim import INPUTS, VARIANTS, LoadSimRun, RunConfig, simulate
+from trackbench.loadsim.runner import AxleRun, simulate_axle
 
 PRESSURES_MPA = (1.0, 2.0, 3.0)  # Section 5.3
 CSV_COLUMNS = (

@@ -23,10 +23,8 @@ from trackbench.loadsim.runner import (
     AxleRun,
     LoadSimRun,
     RunConfig,
-    axle_summary,
     simulate,
     simulate_axle,
-    summary,
 )
 from trackbench.loadsim.scenarios import INPUTS, InputName
 from trackbench.loadsim.target import VehicleWheel, WheelTarget
@@ -58,7 +56,6 @@ __all__ = [
     "Variant",
     "VehicleWheel",
     "WheelTarget",
-    "axle_summary",
     "design",
     "make_controller",
     "make_pair",
@@ -66,5 +63,4 @@ __all__ = [
     "select_flywheels",
     "simulate",
     "simulate_axle",
-    "summary",
 ]

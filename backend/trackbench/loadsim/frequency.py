@@ -27,10 +27,10 @@ import numpy as np
 import numpy.typing as npt
 from scipy import signal
 
+from trackbench.arrays import Array
 from trackbench.loadsim.controllers import Variant
 from trackbench.loadsim.tuning import Design
 
-Array = npt.NDArray[np.float64]
 ComplexArray = npt.NDArray[np.complex128]
 MAGNITUDE_BAND = 0.05  # issue 3: ±5 % magnitude
 PHASE_BAND_DEG = 5.0  # issue 3: ±5° phase

@@ -16,13 +16,11 @@ import itertools
 from dataclasses import dataclass
 
 import numpy as np
-import numpy.typing as npt
 
+from trackbench.arrays import Array
 from trackbench.loadsim.plant import Bench
 from trackbench.physics.ground import F
 from trackbench.physics.validation import ParameterError, positive
-
-Array = npt.NDArray[np.float64]
 
 
 def balance_torque(inertia_kgm2: F, acceleration_rad_s2: F, test_torque_nm: F, friction_nm: F) -> F:

@@ -4,20 +4,21 @@ The loop is the real-time one: per period the input's torque acts on the plant, 
 sample, the loop body commands the motor, the plant advances. The bench as built differs from
 the model the controllers know (`inertia_deviation`, `friction_factor`), as a real one does.
 
-- `layout="single"`: one side, `SideLoop` on one `BenchPlant` (`simulate`, `summary`).
+- `layout="single"`: one side, `SideLoop` on one `BenchPlant` (`simulate`).
 - `layout="axle"`: the stop on the two-spindle hard-axle bench, `AxleLoop` on an `AxleBench`
-  (both sides braked at the same pressure; `simulate_axle`, `axle_summary`).
+  (both sides braked at the same pressure; `simulate_axle`).
+
+Their summaries (E, the inertia fit) are analysis/offline.py's.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Any, Literal, NamedTuple
+from typing import Literal, NamedTuple
 
 import numpy as np
 
-from trackbench.analysis import equivalent_inertia, relative_error
-from trackbench.analysis.error import FLOOR_FRACTION, Array, BoolArray
+from trackbench.arrays import Array, BoolArray
 from trackbench.loadsim.axle import Axle, AxleBench
 from trackbench.loadsim.controllers import Variant, make_controller
 from trackbench.loadsim.coupled import AxleLoop, CoupledVehicle
@@ -192,46 +193,6 @@ def simulate(config: RunConfig) -> LoadSimRun:
     )
 
 
-def inertia_window(run: LoadSimRun) -> slice:
-    """Samples for the inertia fit: from the start until the vehicle first falls below the E
-    floor or its wheel locks (the emulated inertia is J_em only while rolling)."""
-    w = run.omega_vehicle_rad_s
-    out = (np.abs(w) < FLOOR_FRACTION * np.max(np.abs(w))) | run.locked
-    stop = int(np.argmax(out)) if out.any() else w.size
-    return slice(0, stop)
-
-
-def summary(run: LoadSimRun) -> dict[str, Any]:
-    """speed_e_max, speed_rms_error_rad_s, inertia_error and the counts behind them."""
-    fs = 1.0 / run.config.bench.period_s
-    speed = relative_error(run.omega_bench_rad_s, run.omega_vehicle_rad_s, fs)
-    window = inertia_window(run)
-    w = run.omega_bench_rad_s[window]
-    net = run.brake_torque_nm[window] + np.array([run.target.resistance(x) for x in w])
-    j_sim = equivalent_inertia(run.t_s[window], w, net)
-    cfg = run.config
-    return {
-        "speed_e_max": speed.e_max,
-        "speed_rms_error_rad_s": speed.rms_error,
-        "inertia_error": j_sim / run.target.inertia_kgm2 - 1.0,
-        "masked_samples": speed.masked,
-        "removed_samples": speed.removed,
-        "samples": speed.samples,
-        "input": cfg.input,
-        "variant": cfg.variant,
-        "pressure_mpa": cfg.pressure_mpa if cfg.input == "stop" else None,
-        "side": cfg.side,
-        "vehicle_inertia_kgm2": run.target.inertia_kgm2,
-        "simulated_inertia_kgm2": j_sim,
-        "bench_inertia_kgm2": run.choice.inertia_kgm2,
-        "flywheel_inertia_kgm2": run.choice.inertia_kgm2 - cfg.bench.base_inertia_kgm2,
-        "flywheels": run.choice.reason,
-        "locked_samples": int(np.count_nonzero(run.locked)),
-        "peak_motor_torque_nm": float(np.max(np.abs(run.motor_torque_nm))),
-        "duration_s": float(run.t_s[-1]) if run.t_s.size else 0.0,
-    }
-
-
 @dataclass(frozen=True, slots=True)
 class AxleRun:
     """Recorded series of a hard-axle stop (one row per period) and what was chosen."""
@@ -331,73 +292,3 @@ def simulate_axle(config: RunConfig) -> AxleRun:
     series = [np.array(c[:end]) for c in cols]
     masks = [np.array(f[:end], dtype=bool) for f in flags]
     return AxleRun(config, coupled, choice, *series, *masks)
-
-
-def axle_summary(run: AxleRun) -> dict[str, Any]:
-    """As `summary`, plus the chamber-torque error and which side saturated.
-
-    The inertia the bench presents is fitted per side against what drives the model,
-    J·(ω_k − ω_0) = ∫(−(g_L + g_R) + R_L + R_R)/2 dt with g_i = min(b_i, T_φi) of the measured
-    torques, up to the E floor or a pair lock. The chamber error is E of the measured shaft
-    torque against T_d/i_r while the vehicle rolls, up to its standstill (physics.md §5: E is
-    undefined at standstill; a shaft at rest keeps the twist it stopped with while the model's
-    brakes, with nothing to oppose, give T_d = 0 or chatter with the spindles); it is None when
-    no side saturated (T_d is then the torque meters' noise and E has no meaning).
-    """
-    fs = 1.0 / run.config.bench.period_s
-    speed = relative_error(run.omega_bench_rad_s, run.omega_vehicle_rad_s, fs)
-    w_v = run.omega_vehicle_rad_s
-    out = (np.abs(w_v) < FLOOR_FRACTION * np.max(np.abs(w_v))) | run.pair_locked
-    window = slice(0, int(np.argmax(out)) if out.any() else w_v.size)
-    left, right = run.target.left, run.target.right
-    w = run.omega_bench_rad_s[window]
-    ground = np.minimum(-run.torque_left_nm[window], left.adhesion_torque_nm) + np.minimum(
-        -run.torque_right_nm[window], right.adhesion_torque_nm
-    )
-    resistance = np.array([left.resistance(x) + right.resistance(x) for x in w])
-    j_sim = equivalent_inertia(run.t_s[window], w, 0.5 * (resistance - ground))
-    saturated = [
-        name
-        for name, flags in (("left", run.saturated_left), ("right", run.saturated_right))
-        if flags.any()
-    ]
-    at_rest = w_v == 0.0
-    rolling = slice(0, int(np.argmax(at_rest)) if at_rest.any() else w_v.size)
-    chamber = (
-        relative_error(run.chamber_torque_nm[rolling], run.transfer_torque_nm[rolling], fs)
-        if saturated
-        else None
-    )
-    cfg = run.config
-    return {
-        "speed_e_max": speed.e_max,
-        "speed_rms_error_rad_s": speed.rms_error,
-        "inertia_error": j_sim / left.inertia_kgm2 - 1.0,
-        "masked_samples": speed.masked,
-        "removed_samples": speed.removed,
-        "samples": speed.samples,
-        "chamber_torque_e_max": chamber.e_max if chamber else None,
-        "chamber_torque_rms_error_nm": chamber.rms_error if chamber else None,
-        "chamber_masked_samples": chamber.masked if chamber else None,
-        "saturated_sides": saturated,
-        "saturated_samples": {
-            "left": int(np.count_nonzero(run.saturated_left)),
-            "right": int(np.count_nonzero(run.saturated_right)),
-        },
-        "pair_locked_samples": int(np.count_nonzero(run.pair_locked)),
-        "peak_transfer_torque_nm": float(np.max(np.abs(run.transfer_torque_nm))),
-        "input": cfg.input,
-        "variant": cfg.variant,
-        "pressure_mpa": cfg.pressure_mpa,
-        "bench": "axle",
-        "vehicle_inertia_kgm2": left.inertia_kgm2,
-        "simulated_inertia_kgm2": j_sim,
-        "bench_inertia_kgm2": run.choice.inertia_kgm2,
-        "flywheel_inertia_kgm2": run.choice.inertia_kgm2 - cfg.bench.base_inertia_kgm2,
-        "flywheels": run.choice.reason,
-        "peak_motor_torque_nm": {
-            "left": float(np.max(np.abs(run.motor_left_nm))),
-            "right": float(np.max(np.abs(run.motor_right_nm))),
-        },
-        "duration_s": float(run.t_s[-1]) if run.t_s.size else 0.0,
-    }

@@ -16,8 +16,6 @@ import numpy as np
 import numpy.typing as npt
 
 ArrayLike = npt.ArrayLike
-Array = npt.NDArray[np.float64]
-BoolArray = npt.NDArray[np.bool_]
 # float or array in, same out: the closed forms serve the scalar contract and the vectorised path.
 F = Any
 

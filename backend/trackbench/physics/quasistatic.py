@@ -12,8 +12,9 @@ from typing import Any
 
 import numpy as np
 
+from trackbench.arrays import Array, BoolArray
 from trackbench.physics import ground, longitudinal, turning
-from trackbench.physics.ground import Array, ArrayLike, BoolArray, F
+from trackbench.physics.ground import ArrayLike, F
 from trackbench.physics.parameters import Road, Vehicle
 
 LOCK_BOTH, LOCK_SIDE1, LOCK_SIDE2 = 0, 1, 2

@@ -28,10 +28,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from trackbench.arrays import Array, BoolArray
 from trackbench.physics import brakes as brk
 from trackbench.physics import longitudinal, turning
 from trackbench.physics.brakes import PA_PER_MPA
-from trackbench.physics.ground import Array, BoolArray
 from trackbench.physics.parameters import Road, Vehicle
 from trackbench.physics.quasistatic import road_loads, steering_resistance
 from trackbench.physics.validation import ParameterError, finite, require
