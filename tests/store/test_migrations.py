@@ -12,8 +12,10 @@ from alembic.migration import MigrationContext
 from alembic.script import ScriptDirectory
 from sqlalchemy.exc import OperationalError
 
-from trackbench.store.db import alembic_config, make_engine, sqlite_url, upgrade
-from trackbench.store.models import Base
+from tests.store.conftest import new_run
+from trackbench.contracts.channels import CHANNELS
+from trackbench.store.db import Store, alembic_config, make_engine, sqlite_url, upgrade
+from trackbench.store.models import Base, BenchRow, VehicleVersion
 
 
 def _schema(path: Path) -> list[tuple[str, str, str]]:
@@ -38,7 +40,7 @@ def test_an_empty_file_is_migrated_to_head_and_again_changes_nothing(tmp_path):
     tables = {name for kind, name, _ in _schema(path) if kind == "table"}
     assert tables == {*Base.metadata.tables, "alembic_version"}
     head = ScriptDirectory.from_config(alembic_config(url)).get_current_head()
-    assert head == "0003"
+    assert head == "0004"
     with sqlite3.connect(path) as db:
         assert db.execute("SELECT version_num FROM alembic_version").fetchall() == [(head,)]
         db.execute(
@@ -74,6 +76,31 @@ def test_tokens_made_before_expiry_expire_90_days_after_their_creation(tmp_path)
         (expires,) = db.execute("SELECT expires_at FROM api_tokens").fetchone()
         (seen,) = db.execute("SELECT last_seen_at FROM sessions").fetchone()
     assert expires.startswith("2026-04-01 10:00:00") and seen.startswith("2026-02-01 10:00:00")
+
+
+def test_chunks_written_before_0004_get_the_names_of_their_channel_table(tmp_path):
+    """0004 (issue 16): a chunk of the 26-channel table gets its names; a chunk of any other
+    width gets none (and is refused when read, store/samples.py), rather than a wrong label."""
+    url = sqlite_url(tmp_path)
+    command.upgrade(alembic_config(url), "0003")
+    store = Store(url)  # the run's rows are the same in 0003 and at head
+    with store.session() as session:
+        session.add_all(
+            [BenchRow(name="b", bus=""), VehicleVersion(name="v", version=1, parameters={})]
+        )
+    new_run(store, 1)
+    store.close()
+    with sqlite3.connect(tmp_path / "trackbench.db") as db:
+        for seq, channels in ((0, 26), (1, 20)):
+            db.execute(
+                "INSERT INTO chunks (run_id, seq, t0_s, t1_s, samples, channels, data) "
+                "VALUES (1, ?, 0.0, 0.0, 0, ?, x'')",
+                (seq, channels),
+            )
+    upgrade(url)
+    with sqlite3.connect(tmp_path / "trackbench.db") as db:
+        names = db.execute("SELECT channel_names FROM chunks ORDER BY seq").fetchall()
+    assert names == [(",".join(CHANNELS),), (None,)]
 
 
 def test_the_migrated_schema_is_models_py(url):

@@ -3,15 +3,17 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from tests.store.conftest import chunk, new_run
-from trackbench.contracts.channels import CHANNELS
-from trackbench.store.models import Run
+from trackbench.contracts.channels import CHANNELS, COLUMN
+from trackbench.store.models import ChunkRow, Run
 from trackbench.store.queries import append_chunk
 from trackbench.store.samples import (
+    chunk_samples,
     count_samples,
     decode,
     encode,
@@ -43,6 +45,42 @@ def test_encode_decode_is_bit_exact(bits):
     back = decode(encode(rows), *rows.shape)
     assert back.shape == rows.shape
     assert np.array_equal(_bits(back), bits)
+
+
+def test_a_chunk_is_read_by_its_channel_names_not_their_places():
+    """A chunk written by another channel table (reordered, one channel fewer, one the table
+    no longer has) reads back under today's names; one without names is refused."""
+    written = ["radius_m", "t_s", "retired_channel", *CHANNELS[2:8]]
+    rows = np.arange(3.0 * len(written)).reshape(3, len(written))
+    old = ChunkRow(
+        run_id=1,
+        seq=0,
+        samples=3,
+        channels=len(written),
+        channel_names=",".join(written),
+        data=encode(rows),
+    )
+    back = chunk_samples(old)
+    assert back.shape == (3, len(CHANNELS))
+    for name in CHANNELS:
+        column = back[:, COLUMN[name]]
+        if name in written:
+            assert np.array_equal(column, rows[:, written.index(name)]), name
+        else:
+            assert np.isnan(column).all(), name
+    with pytest.raises(ValueError, match="without names"):
+        chunk_samples(replace_names(old, None))
+
+
+def replace_names(chunk: ChunkRow, names: str | None) -> ChunkRow:
+    return ChunkRow(
+        run_id=chunk.run_id,
+        seq=chunk.seq,
+        samples=chunk.samples,
+        channels=chunk.channels,
+        channel_names=names,
+        data=chunk.data,
+    )
 
 
 def test_samples_with_nan_and_inf_come_back_bit_exact_from_the_file(store, bench_ids):

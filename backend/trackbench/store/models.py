@@ -2,7 +2,7 @@
 editing a plan or a vehicle later never changes what an old run reports.
 
 Samples live in `chunks`: one row per recorded second (or less, for the last), all channels of it
-in one compressed BLOB (samples.py), written as the run goes.
+in one raw float64 BLOB with their names (samples.py), written as the run goes.
 """
 
 from __future__ import annotations
@@ -185,7 +185,8 @@ class Run(Base):
 
 
 class ChunkRow(Base):
-    """Consecutive samples of a run, all channels, compressed (store/samples.py)."""
+    """Consecutive samples of a run, all channels, raw float64 channel-major, with the channel
+    names they were written with (store/samples.py)."""
 
     __tablename__ = "chunks"
     __table_args__ = (UniqueConstraint("run_id", "seq"),)
@@ -197,6 +198,8 @@ class ChunkRow(Base):
     t1_s: Mapped[float] = mapped_column(Float)
     samples: Mapped[int] = mapped_column(Integer)
     channels: Mapped[int] = mapped_column(Integer)
+    # comma-separated, in column order; NULL only on rows of a table before migration 0004
+    channel_names: Mapped[str | None] = mapped_column(Text, nullable=True)
     data: Mapped[bytes] = mapped_column(LargeBinary)
 
 

@@ -1,4 +1,8 @@
-"""Samples in chunks: all channels of consecutive samples in one BLOB.
+"""Samples in chunks: all channels of consecutive samples in one BLOB, with their names.
+
+A chunk records the channel names it was written with (issue 16), and is read back by name into
+today's CHANNELS order: a channel table reordered or grown later cannot mislabel an old run (a
+channel the chunk lacks reads NaN, one the table dropped is left out).
 
 A chunk is stored channel-major (one contiguous little-endian float64 array per channel), raw:
 full resolution, nothing rounded. Not compressed: zlib (level 1) saved only 28 % on recorder-like
@@ -19,6 +23,7 @@ from trackbench.contracts.channels import CHANNELS
 from trackbench.store.models import ChunkRow
 
 CHUNKS_PER_FETCH = 64  # rows the driver fetches at a time when a run is streamed
+RECORDED = ",".join(CHANNELS)  # a chunk's channel_names as the recorder writes them
 
 
 def encode(rows: np.ndarray) -> bytes:
@@ -40,8 +45,27 @@ def chunk_row(run_id: int, seq: int, rows: np.ndarray) -> ChunkRow:
         t1_s=float(rows[-1, 0]),
         samples=rows.shape[0],
         channels=rows.shape[1],
+        channel_names=RECORDED,
         data=encode(rows),
     )
+
+
+def chunk_samples(chunk: ChunkRow) -> np.ndarray:
+    """A stored chunk's samples, columns in CHANNELS order by the names it was written with."""
+    rows = decode(chunk.data, chunk.samples, chunk.channels)
+    if chunk.channel_names == RECORDED:
+        return rows
+    if chunk.channel_names is None:
+        raise ValueError(
+            f"chunk {chunk.seq} of run {chunk.run_id}: {chunk.channels} channels without names"
+            " (written before migration 0004 by a different channel table): not readable"
+        )
+    written = {name: k for k, name in enumerate(chunk.channel_names.split(","))}
+    out = np.full((chunk.samples, len(CHANNELS)), np.nan)
+    for k, name in enumerate(CHANNELS):
+        if name in written:
+            out[:, k] = rows[:, written[name]]
+    return out
 
 
 def count_samples(
@@ -61,7 +85,7 @@ def count_samples(
             cut.append(seq)
     for seq in cut:
         chunk = session.scalars(_chunks(run_id).where(ChunkRow.seq == seq)).one()
-        total += len(_window(decode(chunk.data, chunk.samples, chunk.channels), t0_s, t1_s))
+        total += len(_window(chunk_samples(chunk), t0_s, t1_s))
     return total
 
 
@@ -72,7 +96,7 @@ def iter_samples(
     or reduction holds one chunk and the database driver's buffer)."""
     query = _chunks(run_id, t0_s, t1_s).execution_options(yield_per=CHUNKS_PER_FETCH)
     for chunk in session.scalars(query):
-        yield _window(decode(chunk.data, chunk.samples, chunk.channels), t0_s, t1_s)
+        yield _window(chunk_samples(chunk), t0_s, t1_s)
         session.expunge(chunk)  # not kept in the session's identity map
 
 
@@ -126,6 +150,6 @@ def read_rows(session: Session, run_id: int, first: int, last: int) -> np.ndarra
         .where(ChunkRow.run_id == run_id, ChunkRow.seq.in_(wanted))
         .order_by(ChunkRow.seq)
     )
-    data = np.concatenate([decode(c.data, c.samples, c.channels) for c in session.scalars(query)])
+    data = np.concatenate([chunk_samples(c) for c in session.scalars(query)])
     assert begin is not None
     return data[first - begin : last - begin]
