@@ -98,7 +98,9 @@ class TwinTruth:
         """The pads' friction against the brake model's: scale × speed law × fade."""
         rpm = max(abs(speed_rad_s) * RPM_PER_RAD_S, MU_FLOOR_RPM)
         speed = (rpm / self.mu_reference_rpm) ** self.mu_speed_exponent
-        return self.brake_mu_scale * speed * fade(self.fade_onset_c, self.fade_per_100k, disc_c)
+        return float(
+            self.brake_mu_scale * speed * fade(self.fade_onset_c, self.fade_per_100k, disc_c)
+        )
 
 
 MU_FLOOR_RPM = 50.0  # I: below this the speed law is held (static friction, not V^b → 0)

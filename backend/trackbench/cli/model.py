@@ -119,7 +119,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     preset = TABLE2_ROADS[args.road]
     try:
         road = Road(
-            phi=tuple(args.phi) if args.phi else preset.phi,  # type: ignore[arg-type]
+            phi=tuple(args.phi) if args.phi else preset.phi,
             alpha_deg=preset.alpha_deg if args.alpha_deg is None else args.alpha_deg,
             beta_deg=preset.beta_deg if args.beta_deg is None else args.beta_deg,
         )

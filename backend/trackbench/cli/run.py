@@ -22,7 +22,7 @@ from trackbench.bench.truth import TwinTruth
 from trackbench.cli.errors import UsageError
 from trackbench.cli.truth_args import add_truth_arguments, truth_flags, truth_from_args
 from trackbench.contracts.plans import Plan, PlanError
-from trackbench.pacing import pacing_json
+from trackbench.pacing import Clock, pacing_json
 from trackbench.physics.validation import ParameterError
 from trackbench.worker.loop import CLOCKS, PACES, LoopSettings
 from trackbench.worker.plan import load_plan, select_stops
@@ -162,7 +162,7 @@ def _settings(args: argparse.Namespace) -> LoopSettings:
         raise UsageError("--clock: a bench on --bus keeps its own clock: expected realtime")
     if args.bus and (args.twin_truth or args.twin_set):
         raise UsageError("--twin-set: a bench on --bus is real hardware: there is no twin to set")
-    clock = args.clock or ("realtime" if args.bus else "lockstep")
+    clock: Clock = args.clock or ("realtime" if args.bus else "lockstep")
     truth, seed = truth_from_args(args)
     try:
         return LoopSettings(

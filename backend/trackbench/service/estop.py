@@ -35,12 +35,13 @@ class EStopLine:
         self._client: BenchClient | None = None
 
     def press(self) -> str:
-        frame = {"EStopCommand": 1, "EStopCause": CAUSE_OPERATOR}
+        frame: dict[str, float] = {"EStopCommand": 1, "EStopCause": CAUSE_OPERATOR}
         return self._send([("ESTOP_WORKER", frame)] * REPEATS)
 
     def reset(self) -> str:
-        withdraw = {"EStopCommand": 0, "EStopCause": 0}
-        return self._send([("ESTOP_WORKER", withdraw), ("ESTOP_RESET", {"EStopReset": 1})])
+        withdraw: dict[str, float] = {"EStopCommand": 0, "EStopCause": 0}
+        reset: dict[str, float] = {"EStopReset": 1}
+        return self._send([("ESTOP_WORKER", withdraw), ("ESTOP_RESET", reset)])
 
     def close(self) -> None:
         with self._lock:

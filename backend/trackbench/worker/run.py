@@ -136,7 +136,7 @@ def _on_signals(handlers: Any) -> dict[int, Any]:
     main thread; returns the handlers they replace, to put back."""
     if threading.current_thread() is not threading.main_thread():
         return {}
-    previous = {signum: signal.getsignal(signum) for signum in _SIGNALS}
+    previous: dict[int, Any] = {signum: signal.getsignal(signum) for signum in _SIGNALS}
     for signum in _SIGNALS:
         handler = handlers.get(signum) if isinstance(handlers, dict) else handlers
         if handler is not None:

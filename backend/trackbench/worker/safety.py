@@ -108,9 +108,8 @@ def with_overrides(limits: tuple[Limit, ...], overrides: dict[str, Any]) -> tupl
                 raise ParameterError(f"{name}.{key}", f"one of {', '.join(LIMIT_FIELDS)}", key)
             if not (ok and math.isfinite(value)):
                 raise ParameterError(f"{name}.{key}", "a finite number", value)
-        by_name[name] = dataclasses.replace(
-            by_name[name], **{k: float(v) for k, v in changes.items()}
-        )
+        values: dict[str, Any] = {k: float(v) for k, v in changes.items()}
+        by_name[name] = dataclasses.replace(by_name[name], **values)
     return tuple(by_name.values())
 
 

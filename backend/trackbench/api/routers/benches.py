@@ -49,8 +49,8 @@ def _limits(bench: BenchRow) -> list[dict[str, Any]]:
 def _bench_json(request: Request, bench: BenchRow, runs: RunManager) -> dict[str, Any]:
     monitor = request.app.state.monitors.get(bench.id)
     status = monitor.status.as_json() if monitor else {"connected": False, "state": "unknown"}
-    status["current_run_id"] = runs.bench_run(bench.id)
-    active = runs.active(status["current_run_id"]) if status["current_run_id"] else None
+    status["current_run_id"] = run_id = runs.bench_run(bench.id)
+    active = runs.active(run_id) if run_id else None
     alarms = [e for e in active.events if e.kind == "alarm"][-20:] if active else []
     status["alarms"] = [{"t_s": e.t_s, "cause": e.cause, "detail": e.detail} for e in alarms]
     latch = monitor.latch if monitor else None

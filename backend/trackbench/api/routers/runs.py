@@ -9,18 +9,19 @@ import tempfile
 from collections.abc import Iterable, Iterator
 from datetime import datetime
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, TypeVar, cast
 
 import numpy as np
 from fastapi import APIRouter, HTTPException, Query, Request, Response
 from fastapi.responses import FileResponse, HTMLResponse, JSONResponse, StreamingResponse
 from pydantic import Field
-from sqlalchemy import delete, select
+from sqlalchemy import CursorResult, delete, select
+from sqlalchemy.orm import Session
 from starlette.background import BackgroundTask
 
 from trackbench.analysis.decimate import minmax_blocks
 from trackbench.analysis.export import csv_parts, metadata, write_mdf4
-from trackbench.analysis.record import SampleDigest
+from trackbench.analysis.record import RunRecord, SampleDigest
 from trackbench.analysis.report import (
     PAPER_FIGURES_NOTE,
     paper_figures,
@@ -28,7 +29,6 @@ from trackbench.analysis.report import (
     report_json,
 )
 from trackbench.api.deps import (
-    ID_MAX,
     Anyone,
     Id,
     IdQuery,
@@ -41,7 +41,7 @@ from trackbench.api.deps import (
 )
 from trackbench.api.errors import unprocessable
 from trackbench.api.routers.catalog import plan_error
-from trackbench.api.schemas import EventOut, RunDetail, RunIn, RunList, RunOut, StopOrder
+from trackbench.api.schemas import ID_MAX, EventOut, RunDetail, RunIn, RunList, RunOut, StopOrder
 from trackbench.api.security import policy, script_hashes
 from trackbench.bench.truth import TwinTruth, run_seed, split_seed, truth_of
 from trackbench.contracts.channels import CHANNELS, COLUMN
@@ -65,6 +65,7 @@ from trackbench.store.samples import count_samples, iter_samples
 from trackbench.worker.plan import parse_plan, plan_body, select_stops
 
 router = APIRouter(prefix="/runs", tags=["runs"])
+Out = TypeVar("Out", bound=RunOut)
 MAX_POINTS = 100_000
 
 
@@ -72,7 +73,7 @@ def _roads(plan: Plan) -> list[str]:
     return sorted({s.road.kind for s in plan.stops})
 
 
-def _run_out(run: Run, runs: RunManager, cls: type[RunOut] = RunOut, **extra: Any) -> Any:
+def _run_out(run: Run, runs: RunManager, cls: type[Out] = RunOut, **extra: Any) -> Out:  # type: ignore[assignment]
     active = runs.active(run.id)
     return cls(
         id=run.id,
@@ -95,14 +96,14 @@ def _run_out(run: Run, runs: RunManager, cls: type[RunOut] = RunOut, **extra: An
     )
 
 
-def _get(s: Any, run_id: int) -> Run:
+def _get(s: Session, run_id: int) -> Run:
     run = s.get(Run, run_id)
     if run is None:
         raise not_found("run", run_id)
     return run
 
 
-def _resolve_plan(s: Any, body: RunIn) -> Plan:
+def _resolve_plan(s: Session, body: RunIn) -> Plan:
     if isinstance(body.plan, str):
         row = s.scalar(select(PlanRow).where(PlanRow.name == body.plan))
         if row is None:
@@ -257,7 +258,7 @@ def runs_list(
             limit=limit,
             offset=offset,
         )
-        items = [_run_out(r, runs) for r in rows]
+        items: list[RunOut] = [_run_out(r, runs) for r in rows]
     return RunList(items=items, total=total, limit=limit, offset=offset)
 
 
@@ -306,7 +307,10 @@ def delete_run(run_id: Id, who: Launcher, db: StoreDep) -> Response:
     A run that has started keeps its record: its samples and events are the test's evidence."""
     with db.session() as s:
         _owned(_get(s, run_id), who, "delete")
-        deleted = s.execute(delete(Run).where(Run.id == run_id, Run.status == "created"))
+        deleted = cast(
+            CursorResult[Any],
+            s.execute(delete(Run).where(Run.id == run_id, Run.status == "created")),
+        )
         if not deleted.rowcount:
             status = _get(s, run_id).status
             raise HTTPException(
@@ -478,7 +482,7 @@ def run_events(
 
 
 # -- reports and exports ------------------------------------------------------------------
-def _record(db: Store, run_id: int, samples: bool = True) -> Any:
+def _record(db: Store, run_id: int, samples: bool = True) -> RunRecord:
     """The ended run's record (without its samples if not `samples`); 409 while it goes on."""
     with db.session() as s:
         run = _get(s, run_id)
@@ -522,8 +526,8 @@ def export_csv(run_id: Id, _: Reader, db: StoreDep) -> StreamingResponse:
     exports in bounded memory (issue 15: the whole run as Python lists was ≈ 8 GB a run-hour)."""
     record, digest = _record(db, run_id, samples=False), SampleDigest()
     with db.session() as s:
-        for _ in digest.through(iter_samples(s, run_id)):
-            pass
+        for block in iter_samples(s, run_id):
+            digest.update(block)
     identity = metadata(record, digest)
 
     def body() -> Iterator[bytes]:
