@@ -15,7 +15,7 @@ import numpy as np
 from fastapi import APIRouter, HTTPException, Query, Request, Response
 from fastapi.responses import FileResponse, HTMLResponse, JSONResponse, StreamingResponse
 from pydantic import Field
-from sqlalchemy import CursorResult, delete, select
+from sqlalchemy import CursorResult, delete
 from sqlalchemy.orm import Session
 from starlette.background import BackgroundTask
 
@@ -40,37 +40,25 @@ from trackbench.api.deps import (
     not_found,
 )
 from trackbench.api.errors import unprocessable
-from trackbench.api.routers.catalog import plan_error
 from trackbench.api.schemas import ID_MAX, EventOut, RunDetail, RunIn, RunList, RunOut, StopOrder
 from trackbench.api.security import policy, script_hashes
-from trackbench.bench.truth import TwinTruth, run_seed, split_seed, truth_of
 from trackbench.contracts.channels import CHANNELS, COLUMN
-from trackbench.contracts.plans import Plan, PlanError
 from trackbench.contracts.verdict import Verdict
-from trackbench.physics.brakes import with_blending
-from trackbench.physics.validation import ParameterError
 from trackbench.service.accounts import Principal
 from trackbench.service.admission import (
     BusyError,
-    CapError,
-    check_caps,
-    run_settings,
 )
 from trackbench.service.manager import RunManager
 from trackbench.service.records import events_of, load_record
+from trackbench.service.run_requests import FieldError, RunRequest, dry_run_of, new_run
 from trackbench.store.db import Store
-from trackbench.store.models import RUN_KINDS, RUN_STATUSES, BenchRow, PlanRow, Run, VehicleVersion
+from trackbench.store.models import RUN_KINDS, RUN_STATUSES, Run
 from trackbench.store.queries import list_runs
 from trackbench.store.samples import count_samples, iter_samples
-from trackbench.worker.plan import parse_plan, plan_body, select_stops
 
 router = APIRouter(prefix="/runs", tags=["runs"])
 Out = TypeVar("Out", bound=RunOut)
 MAX_POINTS = 100_000
-
-
-def _roads(plan: Plan) -> list[str]:
-    return sorted({s.road.kind for s in plan.stops})
 
 
 def _run_out(run: Run, runs: RunManager, cls: type[Out] = RunOut, **extra: Any) -> Out:  # type: ignore[assignment]
@@ -103,125 +91,18 @@ def _get(s: Session, run_id: int) -> Run:
     return run
 
 
-def _resolve_plan(s: Session, body: RunIn) -> Plan:
-    if isinstance(body.plan, str):
-        row = s.scalar(select(PlanRow).where(PlanRow.name == body.plan))
-        if row is None:
-            raise unprocessable("plan", f"no stored plan is called {body.plan!r}")
-        plan = parse_plan(row.body, row.name)
-    else:
-        try:
-            plan = parse_plan(body.plan.model_dump(), body.plan.name)
-        except PlanError as exc:
-            raise plan_error(exc, "plan") from None
-    if body.stops:
-        try:
-            plan = select_stops(plan, body.stops)
-        except PlanError as exc:
-            raise plan_error(exc) from None
-    return plan
-
-
-def _admitted(
-    run: Run, plan: Plan, bench: BenchRow, vehicle: VehicleVersion, runs: RunManager
-) -> list[float]:
-    """The run held to the service's caps, its loop settings built once (422 naming the field
-    otherwise); the plan's step estimates, kept with the run for its progress."""
-    try:
-        check_caps(plan, runs.caps)
-    except CapError as exc:
-        raise unprocessable(exc.field, exc.reason) from None
-    try:
-        settings = run_settings(run, bench, vehicle)
-    except ParameterError as exc:
-        raise unprocessable(exc.field, f"expected {exc.expected}, got {exc.got!r}") from None
-    return runs.pool.estimates(plan, settings)  # in the compute process: the GIL stays free
-
-
-def _twin_truth(body: RunIn, settable: bool) -> TwinTruth | None:
-    """The twin's truth for the run: where the run sets it (lockstep, a dry run), the body's;
-    None where the bench's hardware is its own (a real bench, the twin on its own clock)."""
-    if not settable:
-        if body.twin_truth is not None or body.twin_set:
-            raise unprocessable(
-                "twin_set",
-                "only a lockstep run or a dry run sets the twin's truth: a hardware bench, and "
-                "the twin on its own clock, keep theirs",
-            )
-        return None
-    try:
-        changes, _ = split_seed(body.twin_set)  # the seed itself: run_seed
-        return truth_of(body.twin_truth or "default", changes)
-    except ParameterError as exc:
-        name = exc.field.removeprefix("twin.")
-        raise unprocessable(
-            f"twin_set.{name}", f"expected {exc.expected}, got {exc.got!r}"
-        ) from None
-
-
-def _seed(body: RunIn) -> int:
-    """The twin's noise seed: `seed`, or `twin_set.seed` (422 when both differ)."""
-    try:
-        return run_seed(body.seed, split_seed(body.twin_set)[1])
-    except ParameterError as exc:
-        raise unprocessable("twin_set.seed", f"expected {exc.expected}, got {exc.got!r}") from None
-
-
 @router.post("", response_model=RunDetail, status_code=201)
 def create_run(body: RunIn, who: Launcher, db: StoreDep, runs: ManagerDep) -> RunDetail:
     """A run configured and stored (status "created"); `launch` starts it."""
-    try:  # the brake model checks its thresholds' order
-        with_blending(body.blending.model_dump())
-    except ParameterError as exc:
-        raise unprocessable(
-            f"blending.{exc.field}", f"expected {exc.expected}, got {exc.got!r}"
-        ) from None
-    with db.session() as s:
-        plan = _resolve_plan(s, body)
-        if body.bench_id is None:
-            bench = s.scalar(select(BenchRow).order_by(BenchRow.id).limit(1))
-        else:
-            bench = s.get(BenchRow, body.bench_id)
-        if bench is None:
-            raise unprocessable("bench_id", f"no bench has id {body.bench_id}")
-        if body.clock == "lockstep" and not bench.twin:
-            raise unprocessable("clock", "a hardware bench keeps its own clock: realtime")
-        clock = body.clock or ("lockstep" if bench.twin else "realtime")
-        twin = _twin_truth(body, bench.twin and (body.dry_run or clock == "lockstep"))
-        if body.vehicle_id is None:
-            vehicle = s.scalar(select(VehicleVersion).order_by(VehicleVersion.id.desc()).limit(1))
-        else:
-            vehicle = s.get(VehicleVersion, body.vehicle_id)
-        if vehicle is None:
-            raise unprocessable("vehicle_id", f"no vehicle version has id {body.vehicle_id}")
-        run = Run(
-            kind="dry_run" if body.dry_run else "bench",
-            bench_id=bench.id,
-            vehicle_id=vehicle.id,
-            plan_name=plan.name,
-            plan=plan_body(plan),
-            roads="," + ",".join(_roads(plan)) + ",",
-            settings={
-                "variant": body.variant,
-                "period_s": body.period_s,
-                "link_timeout_s": bench.link_timeout_s,  # the bench's, at creation
-                "blending": body.blending.model_dump(),
-                "axle": bench.axle,
-                "clock": clock,
-                "pace": body.pace,
-                "seed": _seed(body),
-                "twin": None if twin is None else twin.as_json(),
-            },
-            operator=who.username,
-            steps_total=len(plan.steps),
-        )
-        run.settings = run.settings | {
-            "step_estimates_s": _admitted(run, plan, bench, vehicle, runs)
-        }
-        s.add(run)
-        s.flush()
-        out = _run_out(run, runs, RunDetail, plan=run.plan, results=[], summary={})
-    audit(db, who.username, "run_created", f"run {out.id}", plan=plan.name, dry_run=body.dry_run)
+    try:
+        with db.session() as s:
+            run = new_run(s, RunRequest(**body.model_dump()), who.username, runs)
+            out = _run_out(run, runs, RunDetail, plan=run.plan, results=[], summary={})
+    except FieldError as exc:
+        raise unprocessable(exc.field, exc.reason) from None
+    audit(
+        db, who.username, "run_created", f"run {out.id}", plan=out.plan_name, dry_run=body.dry_run
+    )
     return out
 
 
@@ -347,21 +228,7 @@ def dry_run(run_id: Id, who: Launcher, db: StoreDep, runs: ManagerDep) -> RunOut
     """A dry run of this run's configuration against the twin's model, unpaced, as a new run:
     its report predicts the torques and the limit hits before the bench turns."""
     with db.session() as s:
-        source = _get(s, run_id)
-        copy = Run(
-            kind="dry_run",
-            bench_id=source.bench_id,
-            vehicle_id=source.vehicle_id,
-            plan_name=source.plan_name,
-            plan=source.plan,
-            roads=source.roads,
-            settings=source.settings,
-            operator=who.username,
-            steps_total=source.steps_total,
-        )
-        s.add(copy)
-        s.flush()
-        new_id = copy.id
+        new_id = dry_run_of(s, _get(s, run_id), who.username).id
     runs.launch(new_id)
     audit(db, who.username, "dry_run", f"run {new_id}", source=run_id)
     with db.session() as s:
