@@ -22,7 +22,7 @@ from fastapi.staticfiles import StaticFiles
 
 from trackbench import __version__
 from trackbench.api import errors
-from trackbench.api.routers import auth, benches, catalog, live, runs
+from trackbench.api.routers import auth, benches, catalog, live, run_data, runs
 from trackbench.api.security import BodyLimit, OriginCheck, SecurityHeaders
 from trackbench.api.settings import Settings
 from trackbench.bench.bus import HUB_SECRET_ENV, BusConfig
@@ -101,7 +101,7 @@ def create_app(
     app.add_middleware(BodyLimit)
     app.add_middleware(OriginCheck, origins=settings.origins)
     app.add_middleware(SecurityHeaders)
-    for module in (auth, benches, catalog, runs, live):
+    for module in (auth, benches, catalog, run_data, runs, live):
         app.include_router(module.router, prefix=API)
 
     @app.get("/static/plotly.min.js", include_in_schema=False)

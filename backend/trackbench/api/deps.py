@@ -6,13 +6,14 @@ from __future__ import annotations
 from typing import Annotated, Any
 
 from fastapi import Depends, HTTPException, Path, Query, Request
+from sqlalchemy.orm import Session
 
 from trackbench.api import auth
 from trackbench.api.schemas import ID_MAX
 from trackbench.service.accounts import Principal
 from trackbench.service.manager import RunManager
 from trackbench.store.db import Store
-from trackbench.store.models import AuditEntry
+from trackbench.store.models import AuditEntry, Run
 
 # SQLite's INTEGER: a larger id cannot exist, and must not reach the driver
 Id = Annotated[int, Path(ge=1, le=ID_MAX)]
@@ -36,6 +37,14 @@ Reader = Annotated[Principal, auth.require("read")]
 Configurer = Annotated[Principal, auth.require("configure")]
 Launcher = Annotated[Principal, auth.require("launch")]
 Admin = Annotated[Principal, auth.require("admin")]
+
+
+def get_run(s: Session, run_id: int) -> Run:
+    """The run, or 404."""
+    run = s.get(Run, run_id)
+    if run is None:
+        raise not_found("run", run_id)
+    return run
 
 
 def audit(store_: Store, actor: str, action: str, target: str = "", **detail: Any) -> None:
