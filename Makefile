@@ -8,7 +8,7 @@ CHROMIUM := /usr/bin/chromium
 OPENSSL := /usr/bin/openssl
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: install test lint bench run clean debian
+.PHONY: install test test-fast lint bench run clean debian
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -29,8 +29,13 @@ debian:
 	@test -x $(CHROMIUM) -a -x $(OPENSSL) || ($(SUDO) apt-get update -qq && \
 		$(SUDO) apt-get install -y -qq chromium openssl)
 
+# every tier (pyproject.toml's markers): unit, api, system, browser (realtime within system)
 test: lint debian
 	$(BIN)/python -m pytest
+
+# the tiers without processes or a browser, for the edit-test loop (issue 16: ≤ 2 min)
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -m "unit or api"
 
 bench: $(STAMP) debian
 	$(BIN)/python -m benchmarks

@@ -17,6 +17,20 @@ from tests.server import Service
 from trackbench.bench.bus import BusConfig, open_bus
 
 TRACKBENCH = Path(sys.executable).with_name("trackbench")
+TIERS = ("unit", "api", "system", "browser")
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Each test in exactly one tier: a module's `pytestmark` or the test's mark; unit when
+    unmarked; a realtime test is a system test."""
+    for item in items:
+        if item.get_closest_marker("realtime"):
+            item.add_marker(pytest.mark.system)
+        tiers = {mark.name for mark in item.iter_markers() if mark.name in TIERS}
+        if not tiers:
+            item.add_marker(pytest.mark.unit)
+        elif len(tiers) > 1:
+            raise pytest.UsageError(f"{item.nodeid}: in more than one tier: {sorted(tiers)}")
 
 
 @pytest.fixture

@@ -9,6 +9,8 @@ from tests.api.helpers import FIRST_STOP, create
 from trackbench.analysis.stops import ACCEPTANCE_LIMIT, CHANNELS, TABLE3, VERDICT_CHANNELS
 from trackbench.contracts.channels import CHANNELS as RECORDED
 
+pytestmark = pytest.mark.system
+
 API = "/api/v1"
 
 

@@ -3,8 +3,12 @@ its data are kept. The twin and the worker leave with the killed service (no orp
 
 from __future__ import annotations
 
+import pytest
+
 from tests.api.helpers import launch, wait_until
 from tests.server import Service
+
+pytestmark = pytest.mark.system
 
 
 def test_a_killed_service_keeps_the_committed_chunks_and_marks_the_run_interrupted(tmp_path):

@@ -15,6 +15,8 @@ from tests.api.helpers import create, launch, wait_until
 from tests.api.test_estop import RESET, fault_estop, latch
 from tests.server import Service
 
+pytestmark = pytest.mark.system
+
 SIZE_MB = 64  # room for stop 1's worst case (≈ 48 MB), not for the paper plan's (≈ 380 MB)
 
 

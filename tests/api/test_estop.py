@@ -13,6 +13,8 @@ from tests.server import open_service_bus
 from trackbench.bench.bus import BusConfig
 from trackbench.bench.protocol import Protocol
 
+pytestmark = pytest.mark.system
+
 P = Protocol()
 RESET = {"reason": "checked the bench after the test's e-stop"}
 

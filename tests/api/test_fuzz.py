@@ -4,8 +4,11 @@ and invalid), the real server answers each; none may be a 5xx."""
 from __future__ import annotations
 
 import httpx
+import pytest
 import schemathesis
 from hypothesis import HealthCheck, given, settings
+
+pytestmark = pytest.mark.system
 
 # what the fuzzer must not do to the service it runs against: start runs (minutes of bench
 # time), log itself out, or lock its own admin out

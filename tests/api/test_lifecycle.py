@@ -17,6 +17,8 @@ from tests.api.helpers import create, launch, wait_end, wait_until
 from tests.api.test_estop import RESET, fault_estop, latch
 from tests.server import descendants
 
+pytestmark = pytest.mark.system
+
 API = "/api/v1"
 SHORT_SPIN = {
     "plan": {

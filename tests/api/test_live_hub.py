@@ -6,7 +6,11 @@ from __future__ import annotations
 import asyncio
 import json
 
+import pytest
+
 from trackbench.service.live import STALE_S, Subscriber, merge
+
+pytestmark = pytest.mark.system
 
 
 def frame(t_s: list[float], e: dict[str, float | None], events: tuple[str, ...] = ()) -> dict:

@@ -8,10 +8,13 @@ import statistics
 import time
 
 import httpx
+import pytest
 
 from tests.api.helpers import launch, wait_end
 from tests.server import PASSWORDS, rss_mb
 from trackbench.service.logins import FREE_FAILURES_USER
+
+pytestmark = pytest.mark.system
 
 API = "/api/v1"
 

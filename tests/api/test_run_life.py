@@ -17,6 +17,8 @@ from trackbench.analysis.record import raw_sha256
 from trackbench.bench.truth import TwinTruth
 from trackbench.contracts.channels import CHANNELS, COLUMN
 
+pytestmark = pytest.mark.system
+
 
 def _live(service, token, run_id, frames_wanted=None):
     """Messages of the run's live stream until its end (or `frames_wanted` frames)."""

@@ -25,6 +25,8 @@ from trackbench.api.security import MAX_BODY_BYTES
 from trackbench.bench.bus import BusConfig
 from trackbench.service.bootstrap import PASSWORD_FILE
 
+pytestmark = pytest.mark.system
+
 EVIL = "http://127.0.0.1:1"  # another port of the same host: same-site, another origin
 
 

@@ -15,6 +15,8 @@ import pytest
 
 from trackbench.bench.protocol import Decoded, Protocol
 
+pytestmark = pytest.mark.system
+
 P = Protocol()
 # a lockstep twin that has not answered in this much wall time is silent (it returns to its own
 # clock after 1 s: LOCKSTEP_IDLE_S)
@@ -84,6 +86,7 @@ def count(frames, name: str) -> int:
     return sum(f.name == name for _, f in frames)
 
 
+@pytest.mark.realtime
 def test_the_twin_sends_every_frame_at_its_dbc_rate(twin):
     """1000 periods: each fast frame every period, the slow ones every tenth, the e-stop
     button's every hundredth (and each once more in the restart's full state)."""
@@ -250,6 +253,7 @@ def test_bad_frames_are_counted_not_fatal(twin, msg, kind):
     assert bench.stop()["rejected"] == {kind: 3}
 
 
+@pytest.mark.realtime
 def test_watchdog_removes_motor_torque_within_50_ms_of_the_last_command(twin):
     """Real-time behaviour, on the twin's own clock: it trips at its first period after 48 ms
     without a command (a period the host delayed allowed for), and the drive stays off."""
@@ -264,6 +268,7 @@ def test_watchdog_removes_motor_torque_within_50_ms_of_the_last_command(twin):
     assert 0.048 <= stats["trip_silence_s"] <= 0.049 + stats["trip_own_gap_s"]
 
 
+@pytest.mark.realtime
 def test_a_lockstep_twin_left_alone_returns_to_its_own_clock_with_torque_off(twin):
     """Its worker gone without a word: after 1 s without a command the twin runs on its own
     clock again, its drives in safe torque off, and reports so."""

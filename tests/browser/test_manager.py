@@ -18,6 +18,8 @@ from tests.browser.pages import (
 )
 from tests.server import Service
 
+pytestmark = pytest.mark.browser
+
 MDF_MAGIC = b"MDF     "
 
 

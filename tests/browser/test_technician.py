@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import time
 
+import pytest
 from playwright.sync_api import Browser, Page, Route, expect
 
 from tests.api.helpers import launch, wait_until
@@ -19,6 +20,8 @@ from tests.browser.pages import (
     wait_for_js,
 )
 from tests.server import Service
+
+pytestmark = pytest.mark.browser
 
 LIVE = "live-plots"  # one figure: torques, chamber torque and T_d, speeds and targets, R, E
 TRACES = 13

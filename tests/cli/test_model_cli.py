@@ -9,6 +9,8 @@ import json
 import pytest
 from numpy.testing import assert_allclose
 
+pytestmark = pytest.mark.system
+
 OUTPUT_KEYS = [
     "normal_load_n",
     "adhesion_limit_n",

@@ -6,6 +6,8 @@ import pytest
 
 from tests.server import Service, free_port
 
+pytestmark = pytest.mark.system
+
 
 @pytest.mark.parametrize(
     ("args", "env", "message"),

@@ -7,6 +7,8 @@ import json
 
 import pytest
 
+pytestmark = pytest.mark.system
+
 KEYS = {"speed_e_max", "speed_rms_error_rad_s", "inertia_error", "masked_samples"}
 COLUMNS = [
     "t_s",

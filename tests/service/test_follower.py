@@ -112,6 +112,7 @@ def follow(store: Store, tmp_path: Path, worker: ScriptedWorker) -> tuple[Run, M
     return row, monitor, events
 
 
+@pytest.mark.realtime
 def test_a_worker_silent_once_its_loop_runs_is_hung_and_the_bench_estopped(store, tmp_path):
     worker = ScriptedWorker(Started(time.time()), chunk(0.0), chunk(0.04))
     run, monitor, events = follow(store, tmp_path, worker)

@@ -84,6 +84,7 @@ with store.session() as session:
 """
 
 
+@pytest.mark.system
 def test_a_process_killed_mid_write_leaves_the_committed_chunks(store, url, bench_ids):
     run_id = new_run(store, bench_ids[0])
     with store.session() as session:

@@ -32,6 +32,8 @@ from trackbench.worker.recorder import Recorder
 from trackbench.worker.run import BenchRun, RunResult, dry_run
 from trackbench.worker.safety import AlarmMonitor, Limit
 
+pytestmark = pytest.mark.system
+
 REALTIME = LoopSettings(clock="realtime")
 FAST = LoopSettings(pace="max")  # lockstep as fast as the CAN round trip allows
 
@@ -214,6 +216,7 @@ def test_a_lockstep_run_over_can_gives_the_dry_runs_numbers_bit_for_bit(twin):
     assert stats["rejected"] == {} and stats["restarts"] == 2
 
 
+@pytest.mark.realtime
 def test_a_host_stall_pauses_a_lockstep_run_and_changes_nothing(twin):
     """SIGSTOP of the twin for 0.3 s mid-run: on the realtime clock that is a lost link; in
     lockstep the worker waits, counts a stall, and the numbers are those of the dry run."""
@@ -235,6 +238,7 @@ def test_a_host_stall_pauses_a_lockstep_run_and_changes_nothing(twin):
     assert result.pacing is not None and result.pacing.stalls.longest_s >= 0.25
 
 
+@pytest.mark.realtime
 def test_a_lockstep_twin_that_stops_answering_is_a_lost_link_after_1_s(twin):
     bench = twin("--fault", "kind=silence,at=1.0")
     result = BenchRun(SHORT, FAST, bench.config).collect()
@@ -273,6 +277,7 @@ def test_an_estop_latches_the_bench_until_its_reset_and_runs_follow_on_either_cl
     assert stats["estops"] == 1 and stats["resets"] == 1
 
 
+@pytest.mark.realtime
 def test_lost_bench_frames_put_a_realtime_loop_in_the_safe_state_within_20_ms(twin):
     """Real-time behaviour: the loop trips at the first period past 20 ms without a frame; a
     period that the host delayed is allowed for (it trips at once when it runs)."""
@@ -290,6 +295,7 @@ def test_lost_bench_frames_put_a_realtime_loop_in_the_safe_state_within_20_ms(tw
     assert t[-1] > safe.t_s
 
 
+@pytest.mark.realtime
 def test_killing_the_worker_makes_the_twin_remove_motor_torque_within_50_ms(twin):
     """Real-time behaviour: the twin trips at the first period of its own after 48 ms of
     silence (its own period, delayed by the host, allowed for); an observer on the bus sees it."""
