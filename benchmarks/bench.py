@@ -9,19 +9,16 @@ safety deadlines, whose subject is the wall clock, from the twin on its own cloc
 from __future__ import annotations
 
 import contextlib
-import os
-import signal
-import time
 from collections.abc import Iterator
 
 import numpy as np
+from tests.watchdog import kill_mid_spin_up
 
 from benchmarks.report import Figure, cpu_hog, host_steal_s
 from trackbench.analysis.error import relative_error
 from trackbench.analysis.stops import simulated_reference
 from trackbench.bench.bus import open_bus
 from trackbench.bench.embedded import embedded_twin
-from trackbench.bench.protocol import Protocol
 from trackbench.contracts.channels import BENCH_COLUMNS, COLUMN
 from trackbench.worker.loop import LoopSettings
 from trackbench.worker.plan import paper_plan, parse_plan
@@ -171,29 +168,12 @@ def link_loss() -> Figure:
 
 def worker_killed() -> Figure:
     """Kill -9 the worker mid spin-up: time from its last command to the twin's safe torque off."""
-    protocol = Protocol()
     with embedded_twin("rigid", "--clock", "realtime") as config:
         observer = open_bus(config)
-        run = BenchRun(SHORT, REALTIME, config)
-        last = tripped = None
-        start = time.perf_counter()
-        killed = False
         try:
-            while time.perf_counter() - start < 20 and tripped is None:
-                msg = observer.recv(0.01)
-                if msg is None:
-                    continue
-                frame, now = protocol.decode(msg), time.perf_counter()
-                if frame.name == "MOTOR_CMD" and not killed:
-                    last = now
-                    if now - start > 1.5:
-                        os.kill(run.process.pid, signal.SIGKILL)
-                        killed = True
-                elif killed and frame.name == "BENCH_STATUS" and frame.signals["BenchState"] == 3:
-                    tripped = now
+            last, tripped = kill_mid_spin_up(observer, BenchRun(SHORT, REALTIME, config), 1.5, 20)
         finally:
             observer.shutdown()
-            run.process.join(5)
     latency = (tripped - last) * 1e3 if tripped and last else float("inf")
     return Figure(
         "worker killed → twin removes motor torque",

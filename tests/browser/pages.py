@@ -6,7 +6,6 @@ import time
 import weakref
 from pathlib import Path
 
-import httpx
 from playwright.sync_api import Browser, BrowserContext, Page, expect
 
 from tests.server import PASSWORDS, Service
@@ -22,7 +21,6 @@ ARGS = [
 ]
 SCREENSHOTS = Path(__file__).resolve().parents[2] / "artifacts" / "screenshots"
 VIEWPORT = {"width": 1400, "height": 1000}
-RUN_TIMEOUT_S = 90.0
 # what Chromium logged against the Content-Security-Policy, per page (issue 15)
 _VIOLATIONS: weakref.WeakKeyDictionary[Page, list[str]] = weakref.WeakKeyDictionary()
 
@@ -66,17 +64,6 @@ def screenshot(page: Page, name: str) -> None:
     # written here, not by Playwright: its file writes start an executor thread that outlives
     # the test (the suite fails tests on leaked threads)
     (SCREENSHOTS / f"{name}.png").write_bytes(page.screenshot(full_page=True))
-
-
-def wait_ended(client: httpx.Client, run_id: int) -> dict:
-    """The run once it is no longer created or running."""
-    deadline = time.monotonic() + RUN_TIMEOUT_S
-    while time.monotonic() < deadline:
-        run = client.get(f"/api/v1/runs/{run_id}").json()
-        if run["status"] not in ("created", "running"):
-            return run
-        time.sleep(0.3)
-    raise AssertionError(f"run {run_id} did not end within {RUN_TIMEOUT_S:g} s")
 
 
 def point_counts(page: Page, plot_id: str) -> list[int]:

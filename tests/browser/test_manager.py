@@ -8,12 +8,12 @@ from collections.abc import Iterator
 import pytest
 from playwright.sync_api import Browser, expect
 
+from tests.api.helpers import wait_end
 from tests.browser.pages import (
     csp_violations,
     log_in,
     point_counts,
     screenshot,
-    wait_ended,
     wait_for_js,
 )
 from tests.server import Service
@@ -36,7 +36,7 @@ def finished(service: Service) -> Iterator[list[int]]:
             ids.append(r.json()["id"])
             launched = client.post(f"/api/v1/runs/{ids[-1]}/launch")
             assert launched.status_code == 202, launched.text
-            assert wait_ended(client, ids[-1])["status"] == "completed"
+            assert wait_end(client, ids[-1])["status"] == "completed"
     yield ids
 
 

@@ -10,13 +10,12 @@ import time
 import pytest
 from playwright.sync_api import Browser, Page, Route, expect
 
-from tests.api.helpers import launch, wait_until
+from tests.api.helpers import launch, wait_end, wait_until
 from tests.browser.pages import (
     csp_violations,
     log_in,
     point_counts,
     screenshot,
-    wait_ended,
     wait_for_js,
 )
 from tests.server import Service
@@ -198,7 +197,7 @@ def test_launch_watch_live_and_estop_from_the_keyboard(browser: Browser, service
         expect(page.locator(".run-end")).to_contain_text(f"Run {run_id} ended: aborted")
         screenshot(page, "live")
         with service.client("tech") as client:
-            assert wait_ended(client, run_id)["status"] == "aborted"
+            assert wait_end(client, run_id)["status"] == "aborted"
         reset_from_the_panel(page, f"run {run_id}")
         assert csp_violations(page) == []  # live plots and the socket under the CSP (issue 15)
     finally:
@@ -246,7 +245,7 @@ def test_a_late_joiner_sees_the_recent_e_at_once(browser: Browser, service: Serv
         finally:
             context.close()
             client.post(f"/api/v1/runs/{run_id}/abort")
-            wait_ended(client, run_id)
+            wait_end(client, run_id)
     assert len(e_points) == E_TRACES
     assert min(e_points[:3]) > 25, e_points  # torques and speed: over 1 s of frames with E
 

@@ -17,6 +17,7 @@ import can
 import numpy as np
 import pytest
 
+from tests.watchdog import kill_mid_spin_up
 from trackbench.analysis.reference import load_measurement, reference_stop
 from trackbench.analysis.stops import ACCEPTANCE_LIMIT, BRAKE_COMMANDS, analyse_run
 from trackbench.bench.errors import BenchError
@@ -300,25 +301,8 @@ def test_killing_the_worker_makes_the_twin_remove_motor_torque_within_50_ms(twin
     """Real-time behaviour: the twin trips at the first period of its own after 48 ms of
     silence (its own period, delayed by the host, allowed for); an observer on the bus sees it."""
     bench = twin("--clock", "realtime")
-    observer = bench.bus()
-    protocol = Protocol()
-    run = BenchRun(SHORT, REALTIME, bench.config)
-    tripped = False
-    killed_at = None
-    start = time.perf_counter()
-    while time.perf_counter() - start < 30.0 and not tripped:
-        msg = observer.recv(0.01)
-        if msg is None:
-            continue
-        frame = protocol.decode(msg)
-        if frame.name == "MOTOR_CMD" and killed_at is None and time.perf_counter() - start > 1.5:
-            os.kill(run.process.pid, signal.SIGKILL)
-            killed_at = time.perf_counter()
-        tripped = killed_at is not None and (
-            frame.name == "BENCH_STATUS" and frame.signals["BenchState"] == 3
-        )
-    run.process.join(5)
-    assert tripped
+    _, tripped = kill_mid_spin_up(bench.bus(), BenchRun(SHORT, REALTIME, bench.config))
+    assert tripped is not None
     stats = bench.stop()
     assert stats["watchdog_trips"] == 1
     assert 0.048 <= stats["trip_silence_s"] <= 0.049 + stats["trip_own_gap_s"]

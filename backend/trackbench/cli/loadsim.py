@@ -16,8 +16,9 @@ from typing import Any
 
 from trackbench.analysis import relative_error
 from trackbench.analysis.offline import axle_summary, summary
+from trackbench.cli.bench_args import add_variant
 from trackbench.cli.errors import UsageError
-from trackbench.loadsim import INPUTS, VARIANTS, LoadSimRun, RunConfig, simulate
+from trackbench.loadsim import INPUTS, LoadSimRun, RunConfig, simulate
 from trackbench.loadsim.runner import AxleRun, simulate_axle
 
 PRESSURES_MPA = (1.0, 2.0, 3.0)  # Section 5.3
@@ -50,13 +51,7 @@ def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
         default="stop",
         help="ramp, square (Fig. 23) or the 1500 rpm stop (default)",
     )
-    parser.add_argument(
-        "--variant",
-        choices=VARIANTS,
-        default="d",
-        help="controller: a PI, b + torque feedforward, c + compensation module, "
-        "d + compensator (default d)",
-    )
+    add_variant(parser)
     parser.add_argument(
         "--pressure-mpa", default="1", help="brake line pressure of the stop: 1, 2 or 3 (default 1)"
     )

@@ -19,6 +19,7 @@ from trackbench.bench.bus import BusConfig
 from trackbench.bench.embedded import embedded_twin
 from trackbench.bench.errors import BenchError, BusConfigError
 from trackbench.bench.truth import TwinTruth
+from trackbench.cli.bench_args import add_axle, add_variant
 from trackbench.cli.errors import UsageError
 from trackbench.cli.truth_args import add_truth_arguments, truth_flags, truth_from_args
 from trackbench.contracts.plans import Plan, PlanError
@@ -42,18 +43,8 @@ def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
     run.add_argument(
         "--bus", help="the bench's bus (key=value,… or .json); default: start the twin"
     )
-    run.add_argument(
-        "--variant",
-        choices=("a", "b", "c", "d"),
-        default="d",
-        help="load-simulation controller (default d, the paper's choice)",
-    )
-    run.add_argument(
-        "--axle",
-        choices=("rigid", "independent"),
-        default="rigid",
-        help="the bench's sides: joined by the hard axle (default) or independent",
-    )
+    add_variant(run)
+    add_axle(run)
     run.add_argument(
         "--reference",
         metavar="FILE.csv",

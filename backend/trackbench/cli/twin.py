@@ -16,6 +16,7 @@ from trackbench.bench.errors import BenchError, BusConfigError
 from trackbench.bench.port import CanPort
 from trackbench.bench.twin import Fault, TwinNode
 from trackbench.bench.twin_model import Axle, TwinModel, TwinParameters
+from trackbench.cli.bench_args import add_axle
 from trackbench.cli.errors import UsageError
 from trackbench.cli.truth_args import add_truth_arguments, truth_from_args
 
@@ -27,7 +28,7 @@ def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
     twin.add_argument(
         "--bus", help="join this bus instead of hosting the hub (key=value,… or .json)"
     )
-    twin.add_argument("--axle", choices=("rigid", "independent"), default="rigid")
+    add_axle(twin)
     twin.add_argument(
         "--fault",
         action="append",
