@@ -179,10 +179,9 @@ def test_launch_watch_live_and_estop_from_the_keyboard(browser: Browser, service
             page, f"document.getElementById('{LIVE}')?.data?.[0]?.x?.length > 20", timeout=60_000
         )
         before = point_counts(page, LIVE)
-        time.sleep(1.0)
-        after = point_counts(page, LIVE)
-        assert len(before) == len(after) == TRACES
-        assert all(b < a for b, a in zip(before, after, strict=True)), (before, after)
+        assert len(before) == TRACES
+        grown = f"document.getElementById('{LIVE}').data.every((t, i) => t.x.length > {before}[i])"
+        wait_for_js(page, grown, timeout=30_000)
         expect(page.locator(".progress-text")).to_contain_text("of 3")
         expect(page.locator('[data-field="radius"]')).to_have_text("R: straight")
         # no screenshot while the run goes: on a 2-core machine a full-page capture starves the
