@@ -4,6 +4,8 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
+NODE_BIN := node_modules/.bin
+NODE_STAMP := node_modules/.installed
 CHROMIUM := /usr/bin/chromium
 OPENSSL := /usr/bin/openssl
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
@@ -18,10 +20,20 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
-lint: $(STAMP)
+# the frontend's checkers (package.json, versions pinned by package-lock.json); the dashboard
+# itself needs no node: plain ES modules served as they are
+$(NODE_STAMP): package.json package-lock.json
+	npm ci --no-audit --no-fund --loglevel=error
+	touch $(NODE_STAMP)
+
+FRONTEND_CHECKED := frontend tests/frontend eslint.config.js
+
+lint: $(STAMP) $(NODE_STAMP)
 	$(BIN)/ruff check backend tests benchmarks
 	$(BIN)/ruff format --check backend tests benchmarks
 	$(BIN)/mypy
+	$(NODE_BIN)/eslint $(FRONTEND_CHECKED)
+	$(NODE_BIN)/prettier --check --log-level warn $(FRONTEND_CHECKED)
 
 # Debian's packages the tests use: Chromium for the browser tests (Playwright never downloads a
 # browser here), openssl for the TLS test's certificate
@@ -31,17 +43,19 @@ debian:
 
 # every tier (pyproject.toml's markers): unit, api, system, browser (realtime within system)
 test: lint debian
+	node --test tests/frontend/
 	$(BIN)/python -m pytest
 
 # the tiers without processes or a browser, for the edit-test loop (issue 16: ≤ 2 min)
 test-fast: $(STAMP)
+	node --test tests/frontend/
 	$(BIN)/python -m pytest -m "unit or api"
 
 bench: $(STAMP) debian
 	$(BIN)/python -m benchmarks
 
 clean:
-	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis artifacts
+	rm -rf $(VENV) node_modules .pytest_cache .mypy_cache .ruff_cache .hypothesis artifacts
 
 # the whole system on http://127.0.0.1:8000: migrations, the bench twin, the API and dashboard
 run: $(STAMP)

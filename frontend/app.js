@@ -28,7 +28,7 @@ const PAGES = [
 ];
 
 let me = null;
-let leaving = [];
+const leaving = [];
 let serial = 0;
 let unwatchLatches = null;
 
@@ -41,7 +41,10 @@ function shell(loggedIn) {
   document.getElementById("who").textContent = loggedIn ? `${me.username} (${me.role})` : "";
   document.body.dataset.role = loggedIn ? me.role : "";
   if (loggedIn) {
-    replace(document.getElementById("nav"), PAGES.map(([path, label]) => h("a", { href: `#${path}`, dataset: { path } }, label)));
+    replace(
+      document.getElementById("nav"),
+      PAGES.map(([path, label]) => h("a", { href: `#${path}`, dataset: { path } }, label)),
+    );
   }
 }
 

@@ -4,11 +4,13 @@ const problems = new Map();
 
 function show() {
   const banner = document.getElementById("banner");
-  banner.replaceChildren(...[...problems.values()].map((text) => {
-    const line = document.createElement("div");
-    line.textContent = text;
-    return line;
-  }));
+  banner.replaceChildren(
+    ...[...problems.values()].map((text) => {
+      const line = document.createElement("div");
+      line.textContent = text;
+      return line;
+    }),
+  );
   banner.hidden = problems.size === 0;
 }
 

@@ -16,30 +16,53 @@ function card(bench) {
       "dl",
       { class: "pairs" },
       h("dt", null, "Link"),
-      h("dd", { class: st.connected ? "good" : "bad", dataset: { field: "connected" } }, st.connected ? "connected" : "not connected"),
+      h(
+        "dd",
+        { class: st.connected ? "good" : "bad", dataset: { field: "connected" } },
+        st.connected ? "connected" : "not connected",
+      ),
       h("dt", null, "State"),
       h("dd", { dataset: { field: "state" } }, st.state),
       h("dt", null, "Heartbeat"),
-      h("dd", { class: lost ? "bad" : "", dataset: { field: "heartbeat" } },
-        st.heartbeat_age_s === null ? "never seen" : `${num(st.heartbeat_age_s, 2)} s ago`),
+      h(
+        "dd",
+        { class: lost ? "bad" : "", dataset: { field: "heartbeat" } },
+        st.heartbeat_age_s === null ? "never seen" : `${num(st.heartbeat_age_s, 2)} s ago`,
+      ),
       h("dt", null, "Current run"),
-      h("dd", { dataset: { field: "run" } }, run ? h("a", { href: `#/live/${run}` }, `run ${run} (watch live)`) : "none"),
+      h(
+        "dd",
+        { dataset: { field: "run" } },
+        run ? h("a", { href: `#/live/${run}` }, `run ${run} (watch live)`) : "none",
+      ),
       h("dt", null, "Faults"),
-      h("dd", { class: st.faults.length ? "bad" : "" }, st.faults.length ? st.faults.join(", ") : "none"),
+      h(
+        "dd",
+        { class: st.faults.length ? "bad" : "" },
+        st.faults.length ? st.faults.join(", ") : "none",
+      ),
       h("dt", null, "Axle, bus"),
       h("dd", null, `${bench.axle}; ${bench.bus}`),
     ),
     st.detail ? h("p", { class: "bad" }, st.detail) : null,
     h("h3", null, "Alarms of the current run"),
     st.alarms.length
-      ? h("ul", { class: "alarms" }, st.alarms.map((a) => h("li", null, `${num(a.t_s, 2)} s ${a.cause}: ${a.detail}`)))
+      ? h(
+          "ul",
+          { class: "alarms" },
+          st.alarms.map((a) => h("li", null, `${num(a.t_s, 2)} s ${a.cause}: ${a.detail}`)),
+        )
       : h("p", { class: "muted" }, "none"),
   );
 }
 
 /** [element, stop]: the cards, updated on every poll; marks the first render for benchmarks. */
 export function benchStatus() {
-  const el = h("div", { class: "bench-status", "aria-live": "off" }, h("p", { class: "muted" }, "Bench status…"));
+  const el = h(
+    "div",
+    { class: "bench-status", "aria-live": "off" },
+    h("p", { class: "muted" }, "Bench status…"),
+  );
   let first = true;
   const stop = subscribe((benches) => {
     replace(el, benches.length ? benches.map(card) : h("p", null, "No bench is configured."));

@@ -13,11 +13,29 @@ const POINTS = 1000;
 const DEFAULT = ["speed_rpm_left", "brake_torque_nm_left", "brake_torque_nm_right"];
 
 function picker(ids, chosen) {
-  const form = h("form", { class: "channel-picker no-print", "aria-label": "Channels" },
-    h("fieldset", null, h("legend", null, "Channels"),
-      Object.keys(CHANNELS).map((name) => h("label", { class: "choice" },
-        h("input", { type: "checkbox", name: "channel", value: name, checked: chosen.includes(name) }), name))),
-    h("button", { type: "submit", class: "primary" }, "Show"));
+  const form = h(
+    "form",
+    { class: "channel-picker no-print", "aria-label": "Channels" },
+    h(
+      "fieldset",
+      null,
+      h("legend", null, "Channels"),
+      Object.keys(CHANNELS).map((name) =>
+        h(
+          "label",
+          { class: "choice" },
+          h("input", {
+            type: "checkbox",
+            name: "channel",
+            value: name,
+            checked: chosen.includes(name),
+          }),
+          name,
+        ),
+      ),
+    ),
+    h("button", { type: "submit", class: "primary" }, "Show"),
+  );
   form.addEventListener("submit", (event) => {
     event.preventDefault();
     const channels = [...form.querySelectorAll("[name=channel]:checked")].map((c) => c.value);
@@ -27,13 +45,26 @@ function picker(ids, chosen) {
 }
 
 export async function compareView(root, { query }) {
-  const ids = (query.get("ids") || "").split(",").map(Number).filter((n) => Number.isInteger(n) && n > 0);
-  const chosen = (query.get("channels") || DEFAULT.join(",")).split(",").filter((c) => c in CHANNELS);
+  const ids = (query.get("ids") || "")
+    .split(",")
+    .map(Number)
+    .filter((n) => Number.isInteger(n) && n > 0);
+  const chosen = (query.get("channels") || DEFAULT.join(","))
+    .split(",")
+    .filter((c) => c in CHANNELS);
   if (ids.length < 2) {
-    replace(root, h("h1", null, "Compare runs"), h("p", null, "Tick two or more runs in ", h("a", { href: "#/runs" }, "the run list"), "."));
+    replace(
+      root,
+      h("h1", null, "Compare runs"),
+      h("p", null, "Tick two or more runs in ", h("a", { href: "#/runs" }, "the run list"), "."),
+    );
     return;
   }
-  replace(root, h("h1", null, `Compare runs ${ids.join(", ")}`), h("p", { class: "muted" }, "Loading…"));
+  replace(
+    root,
+    h("h1", null, `Compare runs ${ids.join(", ")}`),
+    h("p", { class: "muted" }, "Loading…"),
+  );
   const [Plotly, answer] = await Promise.all([
     loadPlotly(),
     api("/runs/compare", { query: { ids, channels: chosen.join(","), points: POINTS } }),
@@ -44,13 +75,38 @@ export async function compareView(root, { query }) {
     h("h1", null, `Compare runs ${ids.join(", ")}`),
     picker(ids, chosen),
     h("div", { class: "compare-plots" }, plots),
-    h("div", { class: "compare-tables" }, answer.runs.map(({ report }) =>
-      h("section", { class: "card" },
-        h("h2", null, h("a", { href: `#/runs/${report.run.run_id}` }, `Run ${report.run.run_id}`), `: ${report.run.plan_name} — ${report.run.status}, ${report.verdict}`),
-        table3(report.results)))),
+    h(
+      "div",
+      { class: "compare-tables" },
+      answer.runs.map(({ report }) =>
+        h(
+          "section",
+          { class: "card" },
+          h(
+            "h2",
+            null,
+            h("a", { href: `#/runs/${report.run.run_id}` }, `Run ${report.run.run_id}`),
+            `: ${report.run.plan_name} — ${report.run.status}, ${report.verdict}`,
+          ),
+          table3(report.results),
+        ),
+      ),
+    ),
   );
-  await Promise.all(chosen.map((name, k) => Plotly.newPlot(plots[k],
-    answer.runs.map(({ report, data }) => line(`run ${report.run.run_id}`, data.t_s,
-      name === "radius_m" ? data.channels[name].map(drawnRadius) : data.channels[name])),
-    layout(name, CHANNELS[name], { xaxis: { title: { text: "t / s since the run began" } } }), CONFIG)));
+  await Promise.all(
+    chosen.map((name, k) =>
+      Plotly.newPlot(
+        plots[k],
+        answer.runs.map(({ report, data }) =>
+          line(
+            `run ${report.run.run_id}`,
+            data.t_s,
+            name === "radius_m" ? data.channels[name].map(drawnRadius) : data.channels[name],
+          ),
+        ),
+        layout(name, CHANNELS[name], { xaxis: { title: { text: "t / s since the run began" } } }),
+        CONFIG,
+      ),
+    ),
+  );
 }

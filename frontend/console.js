@@ -49,9 +49,12 @@ function setupSection(catalog, alive) {
     }
   };
   form.append(
-    h("div", { class: "actions" },
+    h(
+      "div",
+      { class: "actions" },
       h("button", { type: "button", class: "action secondary", onclick: act("dry") }, "Dry run"),
-      h("button", { type: "button", class: "action primary", onclick: act("launch") }, "Launch")),
+      h("button", { type: "button", class: "action primary", onclick: act("launch") }, "Launch"),
+    ),
     h("p", { class: "form-message", role: "alert" }),
   );
   form.addEventListener("submit", (event) => event.preventDefault());
@@ -61,19 +64,36 @@ function setupSection(catalog, alive) {
 export async function consoleView(root, { me, onLeave, alive }) {
   const [status, stopStatus] = benchStatus();
   onLeave(stopStatus);
-  const main = h("div", { class: "console-main" }, h("p", { class: "muted" }, "Loading the setup…"));
+  const main = h(
+    "div",
+    { class: "console-main" },
+    h("p", { class: "muted" }, "Loading the setup…"),
+  );
   const side = h("div", { class: "console-side" }, status);
   replace(root, h("h1", null, "Console"), h("div", { class: "console" }, side, main));
   const may = (right) => me.rights.includes(right);
   const [benches, vehicles, plans, roads] = await Promise.all(
-    may("launch") ? ["/benches", "/vehicles", "/plans", "/roads"].map((p) => api(p)) : [api("/benches")],
+    may("launch")
+      ? ["/benches", "/vehicles", "/plans", "/roads"].map((p) => api(p))
+      : [api("/benches")],
   );
   side.append(...benches.map((b) => limitsSection(b, may("admin"))));
   if (may("launch")) {
     replace(main, ...setupSection({ benches, vehicles, plans, roads }, alive));
   } else {
-    replace(main, h("section", { class: "card" }, h("h2", null, "Runs"),
-      h("p", null, `Your role (${me.role}) reads runs and reports; setting up and launching tests is for technicians.`),
-      h("p", null, h("a", { href: "#/runs" }, "Find a run and its report"))));
+    replace(
+      main,
+      h(
+        "section",
+        { class: "card" },
+        h("h2", null, "Runs"),
+        h(
+          "p",
+          null,
+          `Your role (${me.role}) reads runs and reports; setting up and launching tests is for technicians.`,
+        ),
+        h("p", null, h("a", { href: "#/runs" }, "Find a run and its report")),
+      ),
+    );
   }
 }

@@ -8,9 +8,9 @@ function fill(el, props, children) {
     if (value === undefined || value === null || value === false) continue;
     if (key === "class") el.setAttribute("class", value);
     else if (key === "dataset") {
-      for (const [name, v] of Object.entries(value)) if (v !== undefined && v !== null) el.dataset[name] = v;
-    }
-    else if (key.startsWith("on")) el.addEventListener(key.slice(2), value);
+      for (const [name, v] of Object.entries(value))
+        if (v !== undefined && v !== null) el.dataset[name] = v;
+    } else if (key.startsWith("on")) el.addEventListener(key.slice(2), value);
     else if (PROPERTIES.has(key)) el[key] = value;
     else el.setAttribute(key, value === true ? "" : String(value));
   }

@@ -18,27 +18,50 @@ async function untilEnded(id, panel, alive) {
     const run = await api(`/runs/${id}`);
     if (!["created", "running"].includes(run.status) || !alive()) return run;
     const p = run.progress;
-    replace(panel, h("p", { class: "muted" }, p && p.step
-      ? `Dry run ${id}: step ${p.step} of ${p.steps} (${p.step_kind}), ${num(p.elapsed_s, 1)} s simulated, about ${seconds(p.remaining_s)} left`
-      : `Dry run ${id}: starting…`));
+    replace(
+      panel,
+      h(
+        "p",
+        { class: "muted" },
+        p && p.step
+          ? `Dry run ${id}: step ${p.step} of ${p.steps} (${p.step_kind}), ${num(p.elapsed_s, 1)} s simulated, about ${seconds(p.remaining_s)} left`
+          : `Dry run ${id}: starting…`,
+      ),
+    );
     await sleep(POLL_MS);
   }
 }
 
 async function torquePlot(id, div) {
-  const [Plotly, data] = await Promise.all([loadPlotly(), api(`/runs/${id}/data`, { query: { points: POINTS, channels: TORQUES.join(",") } })]);
+  const [Plotly, data] = await Promise.all([
+    loadPlotly(),
+    api(`/runs/${id}/data`, { query: { points: POINTS, channels: TORQUES.join(",") } }),
+  ]);
   const c = data.channels;
-  await Plotly.newPlot(div, [
-    line("left brake torque", data.t_s, c.brake_torque_nm_left),
-    line("right brake torque", data.t_s, c.brake_torque_nm_right),
-    line("T_d (model)", data.t_s, c.transfer_torque_nm, "dash"),
-  ], layout("Predicted torques", "N·m"), CONFIG);
+  await Plotly.newPlot(
+    div,
+    [
+      line("left brake torque", data.t_s, c.brake_torque_nm_left),
+      line("right brake torque", data.t_s, c.brake_torque_nm_right),
+      line("T_d (model)", data.t_s, c.transfer_torque_nm, "dash"),
+    ],
+    layout("Predicted torques", "N·m"),
+    CONFIG,
+  );
 }
 
 function limitHits(alarms) {
-  if (!alarms.length) return h("p", { class: "good", dataset: { field: "limit-hits" } }, "No limit hit: none of the bench's limits would trip.");
-  return h("ul", { class: "alarms", dataset: { field: "limit-hits" } },
-    alarms.map((a) => h("li", null, `${num(a.t_s, 3)} s ${a.cause}: ${a.detail}`)));
+  if (!alarms.length)
+    return h(
+      "p",
+      { class: "good", dataset: { field: "limit-hits" } },
+      "No limit hit: none of the bench's limits would trip.",
+    );
+  return h(
+    "ul",
+    { class: "alarms", dataset: { field: "limit-hits" } },
+    alarms.map((a) => h("li", null, `${num(a.t_s, 3)} s ${a.cause}: ${a.detail}`)),
+  );
 }
 
 /** Run the dry run of `body` into `panel`; `alive()` false stops following it (page left). */
@@ -52,7 +75,12 @@ export async function dryRun(body, panel, alive) {
   const plot = h("div", { class: "plot", id: "dry-run-torque" });
   replace(
     panel,
-    h("h3", null, `Dry run ${run.id}: ${run.status}`, run.outcome_detail ? ` (${run.outcome_detail})` : ""),
+    h(
+      "h3",
+      null,
+      `Dry run ${run.id}: ${run.status}`,
+      run.outcome_detail ? ` (${run.outcome_detail})` : "",
+    ),
     h("h4", null, "Limit hits"),
     limitHits(alarms),
     plot,

@@ -35,7 +35,10 @@ function resetForm(bench) {
         button.disabled = true;
         message.textContent = "";
         try {
-          await api(`/benches/${bench.id}/estop/reset`, { method: "POST", body: { reason: reason.value } });
+          await api(`/benches/${bench.id}/estop/reset`, {
+            method: "POST",
+            body: { reason: reason.value },
+          });
           message.textContent = "Reset: the bench confirms it.";
           button.blur(); // the panel may redraw now, without this bench
           pollNow();
@@ -65,11 +68,20 @@ function show(benches) {
   }
   const focused = panel.contains(document.activeElement); // never redraw under the typing hand
   if (!focused) {
-    replace(panel, latched.map((bench) =>
-      h("div", { class: "latch", dataset: { bench: bench.id } },
-        h("strong", null, `E-stop latched — ${bench.name}`),
-        ` ${bench.status.estop.by}, since ${dateTime(bench.status.estop.since)}. No run starts until it is reset.`,
-        mayReset ? formOf(bench) : h("span", { class: "muted" }, " A technician or an admin may reset it."))));
+    replace(
+      panel,
+      latched.map((bench) =>
+        h(
+          "div",
+          { class: "latch", dataset: { bench: bench.id } },
+          h("strong", null, `E-stop latched — ${bench.name}`),
+          ` ${bench.status.estop.by}, since ${dateTime(bench.status.estop.since)}. No run starts until it is reset.`,
+          mayReset
+            ? formOf(bench)
+            : h("span", { class: "muted" }, " A technician or an admin may reset it."),
+        ),
+      ),
+    );
   }
   panel.hidden = latched.length === 0;
 }

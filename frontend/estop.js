@@ -34,13 +34,21 @@ async function press() {
   }
   const list = targets(benches);
   if (list.length === 0) {
-    replace(out, h("span", { class: "bad" }, "E-stop: no bench known yet — use the bench's own e-stop."));
+    replace(
+      out,
+      h("span", { class: "bad" }, "E-stop: no bench known yet — use the bench's own e-stop."),
+    );
     return;
   }
   const answers = await Promise.all(
     list.map(([path, label]) =>
       api(path, { method: "POST" }).then(
-        (order) => h("div", { class: order.status.startsWith("estop_unconfirmed") ? "bad" : "" }, `E-stop ${label}: ${order.detail}`),
+        (order) =>
+          h(
+            "div",
+            { class: order.status.startsWith("estop_unconfirmed") ? "bad" : "" },
+            `E-stop ${label}: ${order.detail}`,
+          ),
         (error) => h("div", { class: "bad" }, `E-stop ${label} failed: ${error.message}`),
       ),
     ),

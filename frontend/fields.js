@@ -37,7 +37,9 @@ export function selectField({ label, loc, name, options, value, disabled }) {
   const select = h(
     "select",
     { id, name, disabled, "aria-describedby": `${id}-error` },
-    options.map(([v, text]) => h("option", { value: v, selected: String(v) === String(value) }, text)),
+    options.map(([v, text]) =>
+      h("option", { value: v, selected: String(v) === String(value) }, text),
+    ),
   );
   return h(
     "div",

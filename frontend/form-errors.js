@@ -58,12 +58,15 @@ export function showError(form, error) {
     const out = field.querySelector(":scope > .field-error");
     out.textContent = out.textContent ? `${out.textContent}; ${entry.msg}` : entry.msg;
     field.classList.add("invalid");
-    for (const input of field.querySelectorAll("input, select")) input.setAttribute("aria-invalid", "true");
+    for (const input of field.querySelectorAll("input, select"))
+      input.setAttribute("aria-invalid", "true");
     placed += 1;
   }
   if (line) {
     line.textContent =
-      placed && placed === entries.length ? "The server refused this: see the marked field." : error.message;
+      placed && placed === entries.length
+        ? "The server refused this: see the marked field."
+        : error.message;
   }
   const first = form.querySelector(".invalid input, .invalid select");
   if (first) first.focus();

@@ -28,7 +28,8 @@ export function seconds(value) {
 /** Any value as short text: objects as JSON. */
 export function text(value) {
   if (value === null || value === undefined) return DASH;
-  if (typeof value === "number") return Number.isInteger(value) ? String(value) : String(+value.toPrecision(6));
+  if (typeof value === "number")
+    return Number.isInteger(value) ? String(value) : String(+value.toPrecision(6));
   if (typeof value === "object") return JSON.stringify(value);
   return String(value);
 }

@@ -17,18 +17,38 @@ function readOnly(bench) {
     h(
       "table",
       { class: "limits" },
-      h("thead", null, h("tr", null, h("th", null, "Limit"), KEYS.map(([, t]) => h("th", null, t)), h("th", null, "Rating"))),
+      h(
+        "thead",
+        null,
+        h(
+          "tr",
+          null,
+          h("th", null, "Limit"),
+          KEYS.map(([, t]) => h("th", null, t)),
+          h("th", null, "Rating"),
+        ),
+      ),
       h(
         "tbody",
         null,
         bench.limits.map((l) =>
-          h("tr", null, h("td", null, l.name, h("span", { class: "note" }, l.channel)),
-            h("td", null, `${l.warning} ${l.unit}`), h("td", null, `${l.critical} ${l.unit}`), h("td", null, `${l.delay_s} s`),
-            h("td", null, `${+l.rating.toPrecision(6)} ${l.unit}`)),
+          h(
+            "tr",
+            null,
+            h("td", null, l.name, h("span", { class: "note" }, l.channel)),
+            h("td", null, `${l.warning} ${l.unit}`),
+            h("td", null, `${l.critical} ${l.unit}`),
+            h("td", null, `${l.delay_s} s`),
+            h("td", null, `${+l.rating.toPrecision(6)} ${l.unit}`),
+          ),
         ),
       ),
     ),
-    h("p", { dataset: { field: "link-timeout" } }, `Link timeout: ${bench.link_timeout_s * 1e3} ms without a bench frame → safe state`),
+    h(
+      "p",
+      { dataset: { field: "link-timeout" } },
+      `Link timeout: ${bench.link_timeout_s * 1e3} ms without a bench frame → safe state`,
+    ),
   ];
 }
 
@@ -50,14 +70,27 @@ function editor(bench) {
           name: `${l.name}.${key}`,
           value: l[key],
           unit: key === "delay_s" ? "s" : l.unit,
-          range: key === "delay_s" ? [0, 1] : key === "critical" ? [0, +l.rating.toPrecision(6)] : null,
+          range:
+            key === "delay_s" ? [0, 1] : key === "critical" ? [0, +l.rating.toPrecision(6)] : null,
         }),
       ),
     ),
   );
-  const timeout = numberField({ label: "Link timeout", loc: "link_timeout_s", name: "link_timeout_s",
-    value: bench.link_timeout_s, unit: "s without a bench frame", range: [0.002, 0.05], step: 0.001 });
-  form.append(...rows, timeout, h("button", { type: "submit" }, "Save limits"), h("p", { class: "form-message", role: "alert" }));
+  const timeout = numberField({
+    label: "Link timeout",
+    loc: "link_timeout_s",
+    name: "link_timeout_s",
+    value: bench.link_timeout_s,
+    unit: "s without a bench frame",
+    range: [0.002, 0.05],
+    step: 0.001,
+  });
+  form.append(
+    ...rows,
+    timeout,
+    h("button", { type: "submit" }, "Save limits"),
+    h("p", { class: "form-message", role: "alert" }),
+  );
   form.addEventListener("submit", async (event) => {
     event.preventDefault();
     clearErrors(form);
@@ -71,7 +104,10 @@ function editor(bench) {
     }
     try {
       const linkTimeout = Number(form.querySelector('[name="link_timeout_s"]').value);
-      const saved = await api(`/benches/${bench.id}/limits`, { method: "PUT", body: { limits, link_timeout_s: linkTimeout } });
+      const saved = await api(`/benches/${bench.id}/limits`, {
+        method: "PUT",
+        body: { limits, link_timeout_s: linkTimeout },
+      });
       for (const l of saved) for (const [key] of KEYS) input(form, l.name, key).value = l[key];
       form.querySelector(".form-message").textContent = "Saved: the next run uses these limits.";
     } catch (error) {
@@ -83,6 +119,10 @@ function editor(bench) {
 
 /** The limits section of a bench; `admin` makes it editable. */
 export function limitsSection(bench, admin) {
-  return h("section", { class: "card" }, h("h2", null, `Limits of ${bench.name}`),
-    admin ? editor(bench) : readOnly(bench));
+  return h(
+    "section",
+    { class: "card" },
+    h("h2", null, `Limits of ${bench.name}`),
+    admin ? editor(bench) : readOnly(bench),
+  );
 }

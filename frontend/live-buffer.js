@@ -36,7 +36,10 @@ function bucketExtremes(values, begin, end) {
  * arrays always (plotly redraws a trace only when its arrays are new). */
 function minmax(t, series, points) {
   if (t.length <= points) {
-    return { t: t.slice(), series: Object.fromEntries(Object.entries(series).map(([n, v]) => [n, v.slice()])) };
+    return {
+      t: t.slice(),
+      series: Object.fromEntries(Object.entries(series).map(([n, v]) => [n, v.slice()])),
+    };
   }
   const buckets = points / 2;
   const outT = new Array(points);
@@ -72,7 +75,7 @@ export class ChannelWindow {
     for (const name of this.names) {
       const column = columns[name];
       const target = this.values[name];
-      for (let k = 0; k < t.length; k += 1) target.push(column ? column[k] ?? null : null);
+      for (let k = 0; k < t.length; k += 1) target.push(column ? (column[k] ?? null) : null);
     }
     for (const time of t) this.t.push(time);
     const cut = lowerBound(this.t, this.newest() - WINDOW_S - STEP_S);

@@ -22,7 +22,12 @@ export const FIGURE = "live-plots";
 const LIVE_CONFIG = { ...CONFIG, staticPlot: true };
 const LEFT = "#1f77b4";
 const RIGHT = "#e8710a";
-const E_COLORS = { left_torque: LEFT, right_torque: RIGHT, speed: "#2ca02c", chamber_torque: "#9467bd" };
+const E_COLORS = {
+  left_torque: LEFT,
+  right_torque: RIGHT,
+  speed: "#2ca02c",
+  chamber_torque: "#9467bd",
+};
 const HEADROOM = 1.1; // a y range reaches 10 % past the data, then up to a round number:
 const ROUND = [1, 1.5, 2, 3, 4, 5, 6, 8, 10]; // steps ≤ 1.5×: the data fill most of the height
 const E_TOP_PCT = 6; // the E axis reaches at least this: the 5 % acceptance line stays in view
@@ -31,13 +36,32 @@ const DATA_ONLY = { transition: { duration: 0 }, frame: { duration: 0, redraw: f
 
 /** Subplots: title, unit, traces [channel, name, color, dash]; the last one is E. */
 const SUBPLOTS = [
-  ["Brake torque: left, right", "N·m", [
-    ["brake_torque_nm_left", "left brake torque", LEFT], ["brake_torque_nm_right", "right brake torque", RIGHT]]],
-  ["Chamber torque against the model's transfer torque T_d (dashed)", "N·m", [
-    ["chamber_torque_nm", "chamber torque", "#444"], ["transfer_torque_nm", "T_d (model)", "#d62728", "dash"]]],
-  ["Spindle speed: left, right; the vehicle's target (dashed)", "rpm", [
-    ["speed_rpm_left", "left speed", LEFT], ["speed_rpm_right", "right speed", RIGHT],
-    ["target_rpm_left", "left target", LEFT, "dash"], ["target_rpm_right", "right target", RIGHT, "dash"]]],
+  [
+    "Brake torque: left, right",
+    "N·m",
+    [
+      ["brake_torque_nm_left", "left brake torque", LEFT],
+      ["brake_torque_nm_right", "right brake torque", RIGHT],
+    ],
+  ],
+  [
+    "Chamber torque against the model's transfer torque T_d (dashed)",
+    "N·m",
+    [
+      ["chamber_torque_nm", "chamber torque", "#444"],
+      ["transfer_torque_nm", "T_d (model)", "#d62728", "dash"],
+    ],
+  ],
+  [
+    "Spindle speed: left, right; the vehicle's target (dashed)",
+    "rpm",
+    [
+      ["speed_rpm_left", "left speed", LEFT],
+      ["speed_rpm_right", "right speed", RIGHT],
+      ["target_rpm_left", "left target", LEFT, "dash"],
+      ["target_rpm_right", "right target", RIGHT, "dash"],
+    ],
+  ],
   ["Turning radius R (straight: not drawn)", "m", [["radius_m", "R", "#444"]]],
 ];
 export const CHANNEL_NAMES = SUBPLOTS.flatMap(([, , traces]) => traces.map(([channel]) => channel));
@@ -51,16 +75,43 @@ export function drawnRadius(r) {
 const axis = (k) => (k === 1 ? "" : String(k));
 
 function title(k, text) {
-  return { xref: `x${axis(k)} domain`, yref: `y${axis(k)} domain`, x: 0, y: 1.02, xanchor: "left", yanchor: "bottom",
-    text, showarrow: false, font: { size: 12 } };
+  return {
+    xref: `x${axis(k)} domain`,
+    yref: `y${axis(k)} domain`,
+    x: 0,
+    y: 1.02,
+    xanchor: "left",
+    yanchor: "bottom",
+    text,
+    showarrow: false,
+    font: { size: 12 },
+  };
 }
 
 /** A horizontal line across the E subplot with its label (`side` 0 left, 1 right). */
 function level(value, text, color, dash, side) {
   return [
-    { type: "line", xref: `x${E_AXIS} domain`, yref: `y${E_AXIS}`, x0: 0, x1: 1, y0: value, y1: value, line: { color, dash, width: 1.2 } },
-    { xref: `x${E_AXIS} domain`, yref: `y${E_AXIS}`, x: side, y: value, xanchor: side ? "right" : "left", yanchor: "bottom",
-      text, showarrow: false, font: { size: 10, color } },
+    {
+      type: "line",
+      xref: `x${E_AXIS} domain`,
+      yref: `y${E_AXIS}`,
+      x0: 0,
+      x1: 1,
+      y0: value,
+      y1: value,
+      line: { color, dash, width: 1.2 },
+    },
+    {
+      xref: `x${E_AXIS} domain`,
+      yref: `y${E_AXIS}`,
+      x: side,
+      y: value,
+      xanchor: side ? "right" : "left",
+      yanchor: "bottom",
+      text,
+      showarrow: false,
+      font: { size: 10, color },
+    },
   ];
 }
 
@@ -83,8 +134,11 @@ function yRange(values, previous, top = 1) {
     if (v > high) high = v;
   }
   const wanted = [bound(low), low === 0 && high === 0 ? top : Math.max(top, bound(high))];
-  const fits = previous && previous[0] <= wanted[0] && wanted[1] <= previous[1]
-    && 2 * (wanted[1] - wanted[0]) > previous[1] - previous[0];
+  const fits =
+    previous &&
+    previous[0] <= wanted[0] &&
+    wanted[1] <= previous[1] &&
+    2 * (wanted[1] - wanted[0]) > previous[1] - previous[0];
   return fits ? previous : wanted;
 }
 
@@ -107,26 +161,54 @@ function rangeChanges(before, after) {
 }
 
 function channelTraces(view) {
-  return SUBPLOTS.flatMap(([, , specs], k) => specs.map(([channel, name, color, dash]) => ({
-    type: "scatter", mode: "lines", name, x: view.t,
-    y: channel === "radius_m" ? view.series[channel].map(drawnRadius) : view.series[channel],
-    xaxis: `x${axis(k + 1)}`, yaxis: `y${axis(k + 1)}`, line: { color, dash: dash || "solid", width: 1.5 },
-  })));
+  return SUBPLOTS.flatMap(([, , specs], k) =>
+    specs.map(([channel, name, color, dash]) => ({
+      type: "scatter",
+      mode: "lines",
+      name,
+      x: view.t,
+      y: channel === "radius_m" ? view.series[channel].map(drawnRadius) : view.series[channel],
+      xaxis: `x${axis(k + 1)}`,
+      yaxis: `y${axis(k + 1)}`,
+      line: { color, dash: dash || "solid", width: 1.5 },
+    })),
+  );
 }
 
 function errorTraces(eView) {
   return E_CHANNELS.map(([key, label]) => ({
-    type: "scatter", mode: "lines", name: `E ${label.toLowerCase()}`, x: eView.t,
+    type: "scatter",
+    mode: "lines",
+    name: `E ${label.toLowerCase()}`,
+    x: eView.t,
     y: eView.series[key].map((e) => (e === null ? null : 100 * e)),
-    xaxis: `x${E_AXIS}`, yaxis: `y${E_AXIS}`, line: { color: E_COLORS[key], width: 1.5, shape: "hv" },
+    xaxis: `x${E_AXIS}`,
+    yaxis: `y${E_AXIS}`,
+    line: { color: E_COLORS[key], width: 1.5, shape: "hv" },
   }));
 }
 
 /** The figure's layout for the current stop's road and the axis ranges ({x, y: [per subplot]}). */
 function figureLayout(road, ranges) {
-  const levels = [level(100 * ACCEPTANCE_LIMIT, `acceptance limit ${100 * ACCEPTANCE_LIMIT} %`, "#c00", "dash", 1)];
+  const levels = [
+    level(
+      100 * ACCEPTANCE_LIMIT,
+      `acceptance limit ${100 * ACCEPTANCE_LIMIT} %`,
+      "#c00",
+      "dash",
+      1,
+    ),
+  ];
   Object.entries(TABLE3[road] || {}).forEach(([key, paper], k) => {
-    levels.push(level(100 * paper, `paper ${key.replace("_", " ")} ${(100 * paper).toFixed(1)} %`, E_COLORS[key], "dot", k % 2));
+    levels.push(
+      level(
+        100 * paper,
+        `paper ${key.replace("_", " ")} ${(100 * paper).toFixed(1)} %`,
+        E_COLORS[key],
+        "dot",
+        k % 2,
+      ),
+    );
   });
   const eTitle = `Error E of the current stop, running E_max: left, right torque, speed, chamber${road ? `; paper's Table 3: ${road}` : ""}`;
   const layout = {
@@ -134,14 +216,27 @@ function figureLayout(road, ranges) {
     margin: { l: 60, r: 16, t: 28, b: 36 },
     showlegend: false,
     shapes: levels.map(([shape]) => shape),
-    annotations: [...SUBPLOTS.map(([text], k) => title(k + 1, text)), title(E_AXIS, eTitle), ...levels.map(([, note]) => note)],
+    annotations: [
+      ...SUBPLOTS.map(([text], k) => title(k + 1, text)),
+      title(E_AXIS, eTitle),
+      ...levels.map(([, note]) => note),
+    ],
   };
   SUBPLOTS.forEach(([, unit], k) => {
     layout[`xaxis${axis(k + 1)}`] = { type: "linear", range: ranges.x, title: { text: "t / s" } };
     layout[`yaxis${axis(k + 1)}`] = { type: "linear", range: ranges.y[k], title: { text: unit } };
   });
-  layout[`xaxis${E_AXIS}`] = { type: "linear", range: ranges.x, title: { text: "t / s" }, domain: [0, 1] }; // the whole last row
-  layout[`yaxis${E_AXIS}`] = { type: "linear", range: ranges.y[E_AXIS - 1], title: { text: "E / %" } };
+  layout[`xaxis${E_AXIS}`] = {
+    type: "linear",
+    range: ranges.x,
+    title: { text: "t / s" },
+    domain: [0, 1],
+  }; // the whole last row
+  layout[`yaxis${E_AXIS}`] = {
+    type: "linear",
+    range: ranges.y[E_AXIS - 1],
+    title: { text: "E / %" },
+  };
   return layout;
 }
 
@@ -166,7 +261,10 @@ export class LivePlots {
 
   /** Draw for the current stop's road; resolves when plotly is done. */
   async draw(road) {
-    const traces = [...channelTraces(this.channels.view(this.points)), ...errorTraces(this.errors.view())];
+    const traces = [
+      ...channelTraces(this.channels.view(this.points)),
+      ...errorTraces(this.errors.view()),
+    ];
     const ranges = this.ranges(traces);
     if (!this.shown || this.shown.road !== road) {
       // the config once: given again, plotly compares it with the plot's on every redraw

@@ -27,7 +27,8 @@ function socketUrl(id) {
 function stopRoad(plan, progress) {
   const steps = plan.steps || [];
   const from = progress && progress.step ? progress.step - 1 : 0;
-  const brake = steps.slice(from).find((s) => s.kind === "brake") || steps.find((s) => s.kind === "brake");
+  const brake =
+    steps.slice(from).find((s) => s.kind === "brake") || steps.find((s) => s.kind === "brake");
   return brake ? roadKind(brake.road) : null;
 }
 
@@ -61,14 +62,27 @@ export async function liveView(root, { params, onLeave, alive }) {
   const plots = h("div", { id: FIGURE, class: "live-plot" });
   replace(
     root,
-    h("h1", null, `Run ${id}: ${run.plan_name} `, status, run.kind === "dry_run" ? h("span", { class: "muted" }, " (dry run)") : null),
+    h(
+      "h1",
+      null,
+      `Run ${id}: ${run.plan_name} `,
+      status,
+      run.kind === "dry_run" ? h("span", { class: "muted" }, " (dry run)") : null,
+    ),
     h("div", { class: "progress" }, progressBar, progressText),
     h("div", { class: "readouts" }, radius, eNow),
     endPanel,
-    h("div", { class: "live" }, plots,
-      h("aside", { class: "live-side" },
+    h(
+      "div",
+      { class: "live" },
+      plots,
+      h(
+        "aside",
+        { class: "live-side" },
         h("section", { class: "card" }, h("h2", null, "Alarms"), alarmList),
-        h("section", { class: "card" }, h("h2", null, "Events"), eventList))),
+        h("section", { class: "card" }, h("h2", null, "Events"), eventList),
+      ),
+    ),
   );
   const livePlots = new LivePlots(await loadPlotly(), channels, errors);
 
@@ -77,7 +91,11 @@ export async function liveView(root, { params, onLeave, alive }) {
       const key = `${e.t_s}|${e.kind}|${e.cause}`;
       if (seen.has(key)) continue;
       seen.add(key);
-      const item = h("li", { class: `event ${e.kind}`, dataset: { kind: e.kind, cause: e.cause } }, `${num(e.t_s, 2)} s ${e.kind} ${e.cause}: ${e.detail}`);
+      const item = h(
+        "li",
+        { class: `event ${e.kind}`, dataset: { kind: e.kind, cause: e.cause } },
+        `${num(e.t_s, 2)} s ${e.kind} ${e.cause}: ${e.detail}`,
+      );
       eventList.prepend(item);
       if (e.kind === "alarm") {
         noAlarm.remove();
@@ -94,7 +112,10 @@ export async function liveView(root, { params, onLeave, alive }) {
       errors.push(history.t_s, history);
     } else if (t.length) {
       const e = message.e || {};
-      errors.push([t[t.length - 1]], Object.fromEntries(E_CHANNELS.map(([key]) => [key, [e[key] ?? null]])));
+      errors.push(
+        [t[t.length - 1]],
+        Object.fromEntries(E_CHANNELS.map(([key]) => [key, [e[key] ?? null]])),
+      );
     }
     if (message.progress) progress = message.progress;
     addEvents(message.events || []);
@@ -110,8 +131,11 @@ export async function liveView(root, { params, onLeave, alive }) {
       progressBar.value = progress.step;
       progressText.textContent = `Step ${progress.step} of ${progress.steps}${progress.step_kind ? ` (${progress.step_kind})` : ""} · ${num(progress.elapsed_s, 1)} s elapsed · ${progress.remaining_s === null ? "time left unknown" : `about ${seconds(progress.remaining_s)} left`}`;
     }
-    const r = channels.t.length ? channels.values.radius_m[channels.values.radius_m.length - 1] : undefined;
-    radius.textContent = r === undefined ? "R —" : drawnRadius(r) === null ? "R: straight" : `R: ${num(r, 0)} m`;
+    const r = channels.t.length
+      ? channels.values.radius_m[channels.values.radius_m.length - 1]
+      : undefined;
+    radius.textContent =
+      r === undefined ? "R —" : drawnRadius(r) === null ? "R: straight" : `R: ${num(r, 0)} m`;
     const last = (key) => errors.values[key][errors.values[key].length - 1];
     eNow.textContent = `E now: ${E_CHANNELS.map(([key, label]) => `${label.toLowerCase()} ${pct(last(key) ?? null)}`).join(" · ")}`;
   }
@@ -126,7 +150,11 @@ export async function liveView(root, { params, onLeave, alive }) {
     try {
       drawText();
       await livePlots.draw(stopRoad(run.plan, progress));
-      document.dispatchEvent(new CustomEvent("trackbench:live-render", { detail: { t_s: newest, receivedAt: arrived, wallS: handedOn } }));
+      document.dispatchEvent(
+        new CustomEvent("trackbench:live-render", {
+          detail: { t_s: newest, receivedAt: arrived, wallS: handedOn },
+        }),
+      );
     } finally {
       drawing = false;
       if (dirty) requestAnimationFrame(draw);
@@ -137,13 +165,26 @@ export async function liveView(root, { params, onLeave, alive }) {
     ended = true;
     status.textContent = message.verdict ? `${message.status}, ${message.verdict}` : message.status;
     status.dataset.status = message.status;
-    if (progress) progressText.textContent = `Ended after ${num(progress.elapsed_s, 1)} s of step ${progress.step} of ${progress.steps}`;
+    if (progress)
+      progressText.textContent = `Ended after ${num(progress.elapsed_s, 1)} s of step ${progress.step} of ${progress.steps}`;
     endPanel.hidden = false;
-    const link = h("a", { href: `#/runs/${id}` }, message.status === "created" ? "Its configuration" : "Open the report");
-    replace(endPanel,
-      h("h2", null, message.status === "created" ? `Run ${id} has not been launched` : `Run ${id} ended: ${message.status}`),
+    const link = h(
+      "a",
+      { href: `#/runs/${id}` },
+      message.status === "created" ? "Its configuration" : "Open the report",
+    );
+    replace(
+      endPanel,
+      h(
+        "h2",
+        null,
+        message.status === "created"
+          ? `Run ${id} has not been launched`
+          : `Run ${id} ended: ${message.status}`,
+      ),
       message.results ? table3(message.results) : null,
-      h("p", null, link));
+      h("p", null, link),
+    );
   }
 
   let socket = null;

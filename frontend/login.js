@@ -13,7 +13,13 @@ export function loginView(root, onLoggedIn) {
     h("label", { for: "username" }, "User name"),
     h("input", { id: "username", name: "username", autocomplete: "username", required: true }),
     h("label", { for: "password" }, "Password"),
-    h("input", { id: "password", name: "password", type: "password", autocomplete: "current-password", required: true }),
+    h("input", {
+      id: "password",
+      name: "password",
+      type: "password",
+      autocomplete: "current-password",
+      required: true,
+    }),
     h("button", { type: "submit", class: "primary" }, "Log in"),
     message,
   );

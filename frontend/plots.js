@@ -19,7 +19,11 @@ export function loadPlotly() {
   return loading;
 }
 
-export const CONFIG = { displaylogo: false, responsive: true, modeBarButtonsToRemove: ["lasso2d", "select2d"] };
+export const CONFIG = {
+  displaylogo: false,
+  responsive: true,
+  modeBarButtonsToRemove: ["lasso2d", "select2d"],
+};
 
 /** A compact layout: title, legend under it, linear axes (typed: plotly need not guess). */
 export function layout(title, yTitle, { xaxis = {}, yaxis = {}, ...extra } = {}) {
@@ -28,7 +32,14 @@ export function layout(title, yTitle, { xaxis = {}, yaxis = {}, ...extra } = {})
     margin: { l: 60, r: 16, t: 46, b: 36 },
     xaxis: { type: "linear", title: { text: "t / s" }, ...xaxis },
     yaxis: { type: "linear", title: { text: yTitle }, ...yaxis },
-    legend: { orientation: "h", x: 1, xanchor: "right", y: 1.0, yanchor: "bottom", font: { size: 11 } },
+    legend: {
+      orientation: "h",
+      x: 1,
+      xanchor: "right",
+      y: 1.0,
+      yanchor: "bottom",
+      font: { size: 11 },
+    },
     ...extra,
   };
 }

@@ -15,8 +15,18 @@ const POINTS = 2000;
 /** As backend analysis/report.py PLOTS: id, title, unit, channels (dashed: reference, target). */
 const PLOTS = [
   ["report-torque", "Brake torques", "N·m", ["brake_torque_nm_left", "brake_torque_nm_right"]],
-  ["report-chamber", "Chamber torque and the model's transfer torque T_d", "N·m", ["chamber_torque_nm", "transfer_torque_nm"]],
-  ["report-speed", "Spindle speeds and their targets", "rpm", ["speed_rpm_left", "speed_rpm_right", "target_rpm_left", "target_rpm_right"]],
+  [
+    "report-chamber",
+    "Chamber torque and the model's transfer torque T_d",
+    "N·m",
+    ["chamber_torque_nm", "transfer_torque_nm"],
+  ],
+  [
+    "report-speed",
+    "Spindle speeds and their targets",
+    "rpm",
+    ["speed_rpm_left", "speed_rpm_right", "target_rpm_left", "target_rpm_right"],
+  ],
   ["report-radius", "Turning radius R (straight: not drawn)", "m", ["radius_m"]],
 ];
 const DASHED = ["target_rpm_left", "target_rpm_right", "transfer_torque_nm"];
@@ -24,46 +34,98 @@ const DASHED = ["target_rpm_left", "target_rpm_right", "transfer_torque_nm"];
 /** [dotted key, value] of a mapping with mappings in it ("blending.retarder_only_above_rpm"). */
 function flat(mapping, prefix = "") {
   return Object.entries(mapping || {}).flatMap(([k, v]) =>
-    (v && typeof v === "object" && !Array.isArray(v) ? flat(v, `${prefix}${k}.`) : [[`${prefix}${k}`, v]]));
+    v && typeof v === "object" && !Array.isArray(v)
+      ? flat(v, `${prefix}${k}.`)
+      : [[`${prefix}${k}`, v]],
+  );
 }
 
 function pairs(mapping) {
   const entries = flat(mapping);
   if (!entries.length) return h("p", { class: "muted" }, "None.");
-  return h("table", { class: "pairs-table" }, h("tbody", null, entries.map(([k, v]) => h("tr", null, h("th", null, k), h("td", null, text(v))))));
+  return h(
+    "table",
+    { class: "pairs-table" },
+    h(
+      "tbody",
+      null,
+      entries.map(([k, v]) => h("tr", null, h("th", null, k), h("td", null, text(v)))),
+    ),
+  );
 }
 
 function table(headers, rows, className) {
-  return h("table", { class: className }, h("thead", null, h("tr", null, headers.map((t) => h("th", null, t)))),
-    h("tbody", null, rows.map((cells) => h("tr", null, cells.map((c) => h("td", null, text(c)))))));
+  return h(
+    "table",
+    { class: className },
+    h(
+      "thead",
+      null,
+      h(
+        "tr",
+        null,
+        headers.map((t) => h("th", null, t)),
+      ),
+    ),
+    h(
+      "tbody",
+      null,
+      rows.map((cells) =>
+        h(
+          "tr",
+          null,
+          cells.map((c) => h("td", null, text(c))),
+        ),
+      ),
+    ),
+  );
 }
 
 function planTable(plan) {
   const steps = plan.steps || [];
   const keys = [...new Set(steps.flatMap((s) => Object.keys(s)))];
-  return table(["#", ...keys], steps.map((s, k) => [k + 1, ...keys.map((key) => s[key])]), "plan-steps");
+  return table(
+    ["#", ...keys],
+    steps.map((s, k) => [k + 1, ...keys.map((key) => s[key])]),
+    "plan-steps",
+  );
 }
 
 function eventsTable(events) {
   if (!events.length) return h("p", { class: "muted" }, "No alarms or events.");
   const keys = ["t_s", "kind", "cause", "detail", "value"];
-  const el = table(keys, events.map((e) => keys.map((k) => e[k])), "events-table");
+  const el = table(
+    keys,
+    events.map((e) => keys.map((k) => e[k])),
+    "events-table",
+  );
   el.querySelectorAll("tbody tr").forEach((tr, k) => tr.classList.add(events[k].kind));
   return el;
 }
 
 function downloads(id) {
-  const link = (path, label, query) => h("a", { class: "button secondary", href: apiUrl(`/runs/${id}${path}`, query).href, download: "" }, label);
-  return h("div", { class: "actions no-print" },
+  const link = (path, label, query) =>
+    h(
+      "a",
+      { class: "button secondary", href: apiUrl(`/runs/${id}${path}`, query).href, download: "" },
+      label,
+    );
+  return h(
+    "div",
+    { class: "actions no-print" },
     link("/export.csv", "Download CSV"),
     link("/export.mf4", "Download MDF4"),
     link("/report.html", "Download the report (HTML)", { download: "true" }),
-    h("button", { type: "button", class: "secondary", onclick: () => window.print() }, "Print"));
+    h("button", { type: "button", class: "secondary", onclick: () => window.print() }, "Print"),
+  );
 }
 
 async function drawPlots(container, id) {
   const channels = [...new Set(PLOTS.flatMap(([, , , c]) => c))];
-  const [Plotly, data] = await Promise.all([loadPlotly(), api(`/runs/${id}/data`, { query: { points: POINTS, channels: channels.join(",") } })]);
+  const [Plotly, data] = await Promise.all([
+    loadPlotly(),
+    api(`/runs/${id}/data`, { query: { points: POINTS, channels: channels.join(",") } }),
+  ]);
   if (!data.t_s.length) {
     replace(container, h("p", { class: "muted" }, "No samples were recorded."));
     return;
@@ -71,12 +133,40 @@ async function drawPlots(container, id) {
   const divs = PLOTS.map(([pid]) => h("div", { id: pid, class: "plot" }));
   replace(container, divs);
   const straight = data.channels.radius_m.every((r) => drawnRadius(r) === null);
-  await Promise.all(PLOTS.map(([pid, title, unit, names]) => Plotly.newPlot(pid,
-    names.map((n) => line(n, data.t_s, n === "radius_m" ? data.channels[n].map(drawnRadius) : data.channels[n], DASHED.includes(n) ? "dash" : "solid")),
-    layout(title, unit, pid === "report-radius" && straight
-      ? { annotations: [{ xref: "paper", yref: "paper", x: 0.5, y: 0.5, text: "straight throughout (R = ∞)", showarrow: false }] }
-      : {}),
-    CONFIG)));
+  await Promise.all(
+    PLOTS.map(([pid, title, unit, names]) =>
+      Plotly.newPlot(
+        pid,
+        names.map((n) =>
+          line(
+            n,
+            data.t_s,
+            n === "radius_m" ? data.channels[n].map(drawnRadius) : data.channels[n],
+            DASHED.includes(n) ? "dash" : "solid",
+          ),
+        ),
+        layout(
+          title,
+          unit,
+          pid === "report-radius" && straight
+            ? {
+                annotations: [
+                  {
+                    xref: "paper",
+                    yref: "paper",
+                    x: 0.5,
+                    y: 0.5,
+                    text: "straight throughout (R = ∞)",
+                    showarrow: false,
+                  },
+                ],
+              }
+            : {},
+        ),
+        CONFIG,
+      ),
+    ),
+  );
 }
 
 /** The paper's Figs. 26–28 as the server computes them for the report (analysis/report.py). */
@@ -87,20 +177,36 @@ async function drawPaperFigures(container, id) {
     replace(container, h("p", { class: "muted" }, "No samples were recorded."));
     return;
   }
-  replace(container, h("p", null, answer.note), ids.map((fid) => h("div", { id: fid, class: "plot" })));
-  await Promise.all(ids.map((fid) => Plotly.newPlot(fid, answer.figures[fid].data, answer.figures[fid].layout, CONFIG)));
+  replace(
+    container,
+    h("p", null, answer.note),
+    ids.map((fid) => h("div", { id: fid, class: "plot" })),
+  );
+  await Promise.all(
+    ids.map((fid) =>
+      Plotly.newPlot(fid, answer.figures[fid].data, answer.figures[fid].layout, CONFIG),
+    ),
+  );
 }
 
 function launchButton(id) {
-  return h("button", { type: "button", class: "primary no-print", onclick: async (event) => {
-    const out = event.target.nextElementSibling;
-    try {
-      await api(`/runs/${id}/launch`, { method: "POST" });
-      go(`/live/${id}`);
-    } catch (error) {
-      out.textContent = error.message;
-    }
-  } }, "Launch this run");
+  return h(
+    "button",
+    {
+      type: "button",
+      class: "primary no-print",
+      onclick: async (event) => {
+        const out = event.target.nextElementSibling;
+        try {
+          await api(`/runs/${id}/launch`, { method: "POST" });
+          go(`/live/${id}`);
+        } catch (error) {
+          out.textContent = error.message;
+        }
+      },
+    },
+    "Launch this run",
+  );
 }
 
 export async function reportView(root, { params, me }) {
@@ -108,19 +214,41 @@ export async function reportView(root, { params, me }) {
   const run = await api(`/runs/${id}`);
   const heading = h("h1", null, `Run ${id}: ${run.plan_name} — ${run.status}`);
   if (run.status === "created" || run.status === "running") {
-    replace(root, heading,
+    replace(
+      root,
+      heading,
       run.status === "running"
-        ? h("p", null, "The run is under way: ", h("a", { href: `#/live/${id}` }, "watch it live"), ". Its report comes when it ends.")
+        ? h(
+            "p",
+            null,
+            "The run is under way: ",
+            h("a", { href: `#/live/${id}` }, "watch it live"),
+            ". Its report comes when it ends.",
+          )
         : h("p", null, "The run is configured but not launched."),
-      run.status === "created" && me.rights.includes("launch") ? [launchButton(id), h("p", { class: "form-message", role: "alert" })] : null,
-      h("h2", null, "Plan"), planTable(run.plan));
+      run.status === "created" && me.rights.includes("launch")
+        ? [launchButton(id), h("p", { class: "form-message", role: "alert" })]
+        : null,
+      h("h2", null, "Plan"),
+      planTable(run.plan),
+    );
     return;
   }
   const report = await api(`/runs/${id}/report`);
   const plots = h("div", { class: "plots-report" }, h("p", { class: "muted" }, "Plots…"));
   const paperFigures = h("div", { class: "plots-report" }, h("p", { class: "muted" }, "Figures…"));
   const verdict = report.verdict;
-  heading.append(" ", h("span", { class: `verdict ${verdict === "pass" ? "pass" : verdict === "fail" ? "fail" : "reported"}`, dataset: { field: "verdict" } }, verdict));
+  heading.append(
+    " ",
+    h(
+      "span",
+      {
+        class: `verdict ${verdict === "pass" ? "pass" : verdict === "fail" ? "fail" : "reported"}`,
+        dataset: { field: "verdict" },
+      },
+      verdict,
+    ),
+  );
   const info = {
     Kind: run.kind === "dry_run" ? "dry run (the twin in-process, unpaced)" : "bench",
     Clock: run.kind === "dry_run" ? "lockstep (dry run)" : clockOf(run.settings),
@@ -154,12 +282,18 @@ export async function reportView(root, { params, me }) {
     h("h2", { id: "paper-figures" }, "The paper's Figs. 26–28"),
     paperFigures,
     h("h2", { id: "configuration" }, "Configuration"),
-    h("h3", null, `Plan ${run.plan_name}`), planTable(config.plan),
-    h("h3", null, "Vehicle"), pairs({ name: config.vehicle.name, version: config.vehicle.version }),
-    h("h4", null, "Parameters (overrides of the paper's Table 1)"), pairs(config.vehicle.parameters),
-    h("h3", null, "Bench"), pairs(config.bench),
-    h("h3", null, "Settings"), pairs(Object.fromEntries(Object.entries(config.settings).filter(([k]) => k !== "twin"))),
-    h("h3", null, "The twin's truth"), truthOf(config.settings, pairs),
+    h("h3", null, `Plan ${run.plan_name}`),
+    planTable(config.plan),
+    h("h3", null, "Vehicle"),
+    pairs({ name: config.vehicle.name, version: config.vehicle.version }),
+    h("h4", null, "Parameters (overrides of the paper's Table 1)"),
+    pairs(config.vehicle.parameters),
+    h("h3", null, "Bench"),
+    pairs(config.bench),
+    h("h3", null, "Settings"),
+    pairs(Object.fromEntries(Object.entries(config.settings).filter(([k]) => k !== "twin"))),
+    h("h3", null, "The twin's truth"),
+    truthOf(config.settings, pairs),
     h("h2", { id: "events" }, "Alarms and events"),
     eventsTable(report.events),
     h("h2", { id: "loop" }, "Loop and bus"),

@@ -22,13 +22,22 @@ function dayStart(date, days = 0) {
 }
 
 function filterField(label, name, control) {
-  return h("div", { class: "field", dataset: { loc: name } }, h("label", { for: `filter-${name}` }, label), control,
-    h("span", { class: "field-error", "aria-live": "polite" }));
+  return h(
+    "div",
+    { class: "field", dataset: { loc: name } },
+    h("label", { for: `filter-${name}` }, label),
+    control,
+    h("span", { class: "field-error", "aria-live": "polite" }),
+  );
 }
 
 function choice(name, options, value) {
-  return h("select", { id: `filter-${name}`, name }, h("option", { value: "" }, "any"),
-    options.map(([v, t]) => h("option", { value: v, selected: String(v) === value }, t)));
+  return h(
+    "select",
+    { id: `filter-${name}`, name },
+    h("option", { value: "" }, "any"),
+    options.map(([v, t]) => h("option", { value: v, selected: String(v) === value }, t)),
+  );
 }
 
 function filterForm(query, benches) {
@@ -36,21 +45,93 @@ function filterForm(query, benches) {
   const form = h(
     "form",
     { class: "filters no-print", "aria-label": "Filters" },
-    filterField("Since", "since", h("input", { id: "filter-since", name: "since", type: "date", value: get("since") })),
-    filterField("Until", "until", h("input", { id: "filter-until", name: "until", type: "date", value: get("until") })),
-    filterField("Bench", "bench_id", choice("bench_id", benches.map((b) => [b.id, b.name]), get("bench_id"))),
-    filterField("Road", "road", choice("road", ROADS.map((r) => [r, r]), get("road"))),
-    filterField("Verdict", "verdict", choice("verdict", [["pass", "pass"], ["fail", "fail"], ["incomplete", "incomplete"], ["no verdict", "no verdict"]], get("verdict"))),
-    filterField("Operator", "operator", h("input", { id: "filter-operator", name: "operator", value: get("operator"), maxlength: 64 })),
-    filterField("Status", "status", choice("status", STATUSES.map((s) => [s, s]), get("status"))),
-    filterField("Kind", "kind", choice("kind", [["bench", "bench"], ["dry_run", "dry run"]], get("kind"))),
-    h("div", { class: "actions" }, h("button", { type: "submit", class: "primary" }, "Filter"),
-      h("button", { type: "button", class: "secondary", onclick: () => go("/runs") }, "Clear")),
+    filterField(
+      "Since",
+      "since",
+      h("input", { id: "filter-since", name: "since", type: "date", value: get("since") }),
+    ),
+    filterField(
+      "Until",
+      "until",
+      h("input", { id: "filter-until", name: "until", type: "date", value: get("until") }),
+    ),
+    filterField(
+      "Bench",
+      "bench_id",
+      choice(
+        "bench_id",
+        benches.map((b) => [b.id, b.name]),
+        get("bench_id"),
+      ),
+    ),
+    filterField(
+      "Road",
+      "road",
+      choice(
+        "road",
+        ROADS.map((r) => [r, r]),
+        get("road"),
+      ),
+    ),
+    filterField(
+      "Verdict",
+      "verdict",
+      choice(
+        "verdict",
+        [
+          ["pass", "pass"],
+          ["fail", "fail"],
+          ["incomplete", "incomplete"],
+          ["no verdict", "no verdict"],
+        ],
+        get("verdict"),
+      ),
+    ),
+    filterField(
+      "Operator",
+      "operator",
+      h("input", {
+        id: "filter-operator",
+        name: "operator",
+        value: get("operator"),
+        maxlength: 64,
+      }),
+    ),
+    filterField(
+      "Status",
+      "status",
+      choice(
+        "status",
+        STATUSES.map((s) => [s, s]),
+        get("status"),
+      ),
+    ),
+    filterField(
+      "Kind",
+      "kind",
+      choice(
+        "kind",
+        [
+          ["bench", "bench"],
+          ["dry_run", "dry run"],
+        ],
+        get("kind"),
+      ),
+    ),
+    h(
+      "div",
+      { class: "actions" },
+      h("button", { type: "submit", class: "primary" }, "Filter"),
+      h("button", { type: "button", class: "secondary", onclick: () => go("/runs") }, "Clear"),
+    ),
     h("p", { class: "form-message", role: "alert" }),
   );
   form.addEventListener("submit", (event) => {
     event.preventDefault();
-    go("/runs", Object.fromEntries(FILTERS.map((name) => [name, form.elements[name].value.trim()])));
+    go(
+      "/runs",
+      Object.fromEntries(FILTERS.map((name) => [name, form.elements[name].value.trim()])),
+    );
   });
   return form;
 }
@@ -60,14 +141,32 @@ function row(run, selected, onTick) {
   return h(
     "tr",
     { dataset: { runId: run.id } },
-    h("td", null, h("input", { type: "checkbox", "aria-label": `Compare run ${run.id}`, checked: selected.has(run.id), onchange: (e) => onTick(run.id, e.target.checked) })),
-    h("td", null, h("a", { href: `#/runs/${run.id}` }, `Run ${run.id}`), live ? [" ", h("a", { href: `#/live/${run.id}`, class: "live-link" }, "live")] : null),
+    h(
+      "td",
+      null,
+      h("input", {
+        type: "checkbox",
+        "aria-label": `Compare run ${run.id}`,
+        checked: selected.has(run.id),
+        onchange: (e) => onTick(run.id, e.target.checked),
+      }),
+    ),
+    h(
+      "td",
+      null,
+      h("a", { href: `#/runs/${run.id}` }, `Run ${run.id}`),
+      live ? [" ", h("a", { href: `#/live/${run.id}`, class: "live-link" }, "live")] : null,
+    ),
     h("td", null, dateTime(run.created_at)),
     h("td", null, run.plan_name),
     h("td", null, run.roads.join(", ")),
     h("td", null, run.kind === "dry_run" ? "dry run" : "bench"),
     h("td", null, run.status),
-    h("td", { class: run.verdict === "pass" ? "pass" : run.verdict === "fail" ? "fail" : "" }, text(run.verdict)),
+    h(
+      "td",
+      { class: run.verdict === "pass" ? "pass" : run.verdict === "fail" ? "fail" : "" },
+      text(run.verdict),
+    ),
     h("td", null, run.operator),
     h("td", { class: "number" }, String(run.samples)),
   );
@@ -81,8 +180,16 @@ export async function runsView(root, { query }) {
   params.since = dayStart(params.since);
   params.until = dayStart(params.until, 1);
   const selected = new Set();
-  const compare = h("button", { type: "button", class: "primary", disabled: true,
-    onclick: () => go("/compare", { ids: [...selected].join(",") }) }, "Compare the ticked runs");
+  const compare = h(
+    "button",
+    {
+      type: "button",
+      class: "primary",
+      disabled: true,
+      onclick: () => go("/compare", { ids: [...selected].join(",") }),
+    },
+    "Compare the ticked runs",
+  );
   const onTick = (id, on) => {
     if (on) selected.add(id);
     else selected.delete(id);
@@ -101,19 +208,60 @@ export async function runsView(root, { query }) {
     return;
   }
   const pageLink = (to, label, enabled) =>
-    h("button", { type: "button", class: "secondary", disabled: !enabled,
-      onclick: () => go("/runs", { ...Object.fromEntries(query), offset: to }) }, label);
+    h(
+      "button",
+      {
+        type: "button",
+        class: "secondary",
+        disabled: !enabled,
+        onclick: () => go("/runs", { ...Object.fromEntries(query), offset: to }),
+      },
+      label,
+    );
   const first = page.total ? offset + 1 : 0;
   replace(
     list,
-    h("table", { class: "runs" },
-      h("thead", null, h("tr", null, ["", "Run", "Created", "Plan", "Roads", "Kind", "Status", "Verdict", "Operator", "Samples"].map((t) => h("th", null, t)))),
-      h("tbody", null, page.items.map((run) => row(run, selected, onTick)))),
+    h(
+      "table",
+      { class: "runs" },
+      h(
+        "thead",
+        null,
+        h(
+          "tr",
+          null,
+          [
+            "",
+            "Run",
+            "Created",
+            "Plan",
+            "Roads",
+            "Kind",
+            "Status",
+            "Verdict",
+            "Operator",
+            "Samples",
+          ].map((t) => h("th", null, t)),
+        ),
+      ),
+      h(
+        "tbody",
+        null,
+        page.items.map((run) => row(run, selected, onTick)),
+      ),
+    ),
     page.items.length ? null : h("p", { class: "muted" }, "No run matches."),
-    h("div", { class: "pager no-print" },
+    h(
+      "div",
+      { class: "pager no-print" },
       pageLink(Math.max(0, offset - PAGE), "← Newer", offset > 0),
-      h("span", { dataset: { field: "range" } }, `${first}–${offset + page.items.length} of ${page.total}`),
+      h(
+        "span",
+        { dataset: { field: "range" } },
+        `${first}–${offset + page.items.length} of ${page.total}`,
+      ),
       pageLink(offset + PAGE, "Older →", offset + PAGE < page.total),
-      compare),
+      compare,
+    ),
   );
 }

@@ -14,16 +14,28 @@ function cell(result, channel) {
   const rms = (result.difference_rms || {})[channel];
   const peak = (result.difference_peak || {})[channel];
   // the chamber torque against T_d in N·m too (error.py step 6): T_d passes through zero
-  const difference = channel === "chamber_torque" && rms !== null && rms !== undefined && peak !== null && peak !== undefined
-    ? h("span", { class: "difference" }, `RMS ${num(rms, 1)} N·m, peak ${num(peak, 0)} N·m`)
-    : null;
+  const difference =
+    channel === "chamber_torque" &&
+    rms !== null &&
+    rms !== undefined &&
+    peak !== null &&
+    peak !== undefined
+      ? h("span", { class: "difference" }, `RMS ${num(rms, 1)} N·m, peak ${num(peak, 0)} N·m`)
+      : null;
   let mark = null;
-  if (VERDICT_CHANNELS.includes(channel)) mark = h("span", { class: within ? "pass" : "fail" }, within ? "pass" : "fail");
-  else if (e !== null && e !== undefined) mark = h("span", { class: "reported" }, within ? "within limit" : "over limit");
+  if (VERDICT_CHANNELS.includes(channel))
+    mark = h("span", { class: within ? "pass" : "fail" }, within ? "pass" : "fail");
+  else if (e !== null && e !== undefined)
+    mark = h("span", { class: "reported" }, within ? "within limit" : "over limit");
   return h(
     "td",
-    { class: VERDICT_CHANNELS.includes(channel) ? (within ? "cell-pass" : "cell-fail") : "", dataset: { channel } },
-    pct(e), " ", mark,
+    {
+      class: VERDICT_CHANNELS.includes(channel) ? (within ? "cell-pass" : "cell-fail") : "",
+      dataset: { channel },
+    },
+    pct(e),
+    " ",
+    mark,
     paper !== undefined ? h("span", { class: "paper" }, `paper ${pct(paper, 1)}`) : null,
     difference,
     note ? h("span", { class: "note" }, note) : null,
@@ -31,7 +43,10 @@ function cell(result, channel) {
 }
 
 /** The table of a run's results (the run's `results`, or the report's). */
-export function table3(results, caption = "E_max per channel and stop against the stop's limit; beside it the paper's Table 3 figure for that road") {
+export function table3(
+  results,
+  caption = "E_max per channel and stop against the stop's limit; beside it the paper's Table 3 figure for that road",
+) {
   if (!results || results.length === 0) return h("p", { class: "muted" }, "No stop was compared.");
   return h(
     "table",
@@ -40,18 +55,41 @@ export function table3(results, caption = "E_max per channel and stop against th
     h(
       "thead",
       null,
-      h("tr", null, h("th", null, "Stop"), h("th", null, "Road"), h("th", null, "p / MPa"), h("th", null, "Limit"),
-        E_CHANNELS.map(([key, label]) => h("th", null, VERDICT_CHANNELS.includes(key) ? label : `${label} (reported, not in the verdict)`)),
-        h("th", null, "Verdict")),
+      h(
+        "tr",
+        null,
+        h("th", null, "Stop"),
+        h("th", null, "Road"),
+        h("th", null, "p / MPa"),
+        h("th", null, "Limit"),
+        E_CHANNELS.map(([key, label]) =>
+          h(
+            "th",
+            null,
+            VERDICT_CHANNELS.includes(key) ? label : `${label} (reported, not in the verdict)`,
+          ),
+        ),
+        h("th", null, "Verdict"),
+      ),
     ),
     h(
       "tbody",
       null,
       results.map((r, k) =>
-        h("tr", null, h("td", null, String(k + 1)), h("td", null, text(r.road)), h("td", null, text(r.pressure_mpa)),
+        h(
+          "tr",
+          null,
+          h("td", null, String(k + 1)),
+          h("td", null, text(r.road)),
+          h("td", null, text(r.pressure_mpa)),
           h("td", null, pct(r.limit || ACCEPTANCE_LIMIT, 1)),
           E_CHANNELS.map(([key]) => cell(r, key)),
-          h("td", null, h("span", { class: r.verdict === "pass" ? "pass" : "fail" }, text(r.verdict)))),
+          h(
+            "td",
+            null,
+            h("span", { class: r.verdict === "pass" ? "pass" : "fail" }, text(r.verdict)),
+          ),
+        ),
       ),
     ),
   );
