@@ -20,8 +20,9 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
-# the frontend's checkers (package.json, versions pinned by package-lock.json); the dashboard
-# itself needs no node: plain ES modules served as they are
+# the frontend's checkers (package.json, versions pinned by package-lock.json): eslint, prettier
+# and tsc over the JSDoc types (jsconfig.json); the dashboard itself needs no node: plain ES
+# modules served as they are
 $(NODE_STAMP): package.json package-lock.json
 	npm ci --no-audit --no-fund --loglevel=error
 	touch $(NODE_STAMP)
@@ -34,6 +35,7 @@ lint: $(STAMP) $(NODE_STAMP)
 	$(BIN)/mypy
 	$(NODE_BIN)/eslint $(FRONTEND_CHECKED)
 	$(NODE_BIN)/prettier --check --log-level warn $(FRONTEND_CHECKED)
+	$(NODE_BIN)/tsc -p jsconfig.json
 
 # Debian's packages the tests use: Chromium for the browser tests (Playwright never downloads a
 # browser here), openssl for the TLS test's certificate

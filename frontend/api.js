@@ -27,8 +27,13 @@ export function apiUrl(path, query = {}) {
   return url;
 }
 
-/** Call the API; resolves to the JSON answer (null for 204), rejects with an ApiError. */
+/**
+ * Call the API; resolves to the JSON answer (null for 204), rejects with an ApiError.
+ * @param {string} path
+ * @param {{method?: string, body?: unknown, query?: Record<string, unknown>}} [options]
+ */
 export async function api(path, { method = "GET", body, query } = {}) {
+  /** @type {RequestInit & {headers: Record<string, string>}} */
   const init = { method, credentials: "same-origin", headers: { Accept: "application/json" } };
   if (body !== undefined) {
     init.headers["Content-Type"] = "application/json";

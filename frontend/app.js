@@ -68,6 +68,7 @@ async function render() {
     return;
   }
   for (const link of document.querySelectorAll("#nav a")) {
+    if (!(link instanceof HTMLElement)) continue;
     link.toggleAttribute("aria-current", path.startsWith(link.dataset.path));
   }
   const context = {

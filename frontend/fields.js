@@ -4,7 +4,24 @@ import { h } from "./dom.js";
 
 let serial = 0;
 
-/** A labelled number input: {label, loc, name, value, unit, range: [low, high], step}. */
+/**
+ * @typedef {object} FieldSpec
+ * @property {string} label
+ * @property {string} [loc] where the server's 422 points (body.…)
+ * @property {string} name
+ * @property {unknown} [value]
+ * @property {string} [unit]
+ * @property {number[]} [range] [low, high]
+ * @property {string | number} [step]
+ * @property {boolean} [disabled]
+ * @property {string} [hint]
+ * @property {Array<Array<unknown>>} [options] [value, text] pairs
+ */
+
+/**
+ * A labelled number input: {label, loc, name, value, unit, range: [low, high], step}.
+ * @param {FieldSpec} spec
+ */
 export function numberField({ label, loc, name, value, unit, range, step = "any", disabled }) {
   serial += 1;
   const id = `f${serial}`;
@@ -30,7 +47,10 @@ export function numberField({ label, loc, name, value, unit, range, step = "any"
   );
 }
 
-/** A labelled select of [value, text] options. */
+/**
+ * A labelled select of [value, text] options.
+ * @param {FieldSpec} spec
+ */
 export function selectField({ label, loc, name, options, value, disabled }) {
   serial += 1;
   const id = `f${serial}`;
@@ -51,7 +71,10 @@ export function selectField({ label, loc, name, options, value, disabled }) {
   );
 }
 
-/** A labelled text input with a hint. */
+/**
+ * A labelled text input with a hint.
+ * @param {FieldSpec} spec
+ */
 export function textField({ label, loc, name, hint, disabled }) {
   serial += 1;
   const id = `f${serial}`;
@@ -67,6 +90,7 @@ export function textField({ label, loc, name, hint, disabled }) {
 
 /** The number in a field, null when empty (the server then says what it expects). */
 export function numberOf(container, name) {
+  /** @type {HTMLInputElement} */
   const input = container.querySelector(`[name="${name}"]`);
   return input.value === "" ? null : Number(input.value);
 }

@@ -34,7 +34,10 @@ const E_TOP_PCT = 6; // the E axis reaches at least this: the 5 % acceptance lin
 // data only, drawn at once: no transition, no frame delay, no full redraw
 const DATA_ONLY = { transition: { duration: 0 }, frame: { duration: 0, redraw: false } };
 
-/** Subplots: title, unit, traces [channel, name, color, dash]; the last one is E. */
+/**
+ * Subplots: title, unit, traces [channel, name, color, dash]; the last one is E.
+ * @type {Array<[string, string, string[][]]>}
+ */
 const SUBPLOTS = [
   [
     "Brake torque: left, right",
@@ -243,7 +246,12 @@ function figureLayout(road, ranges) {
 /** The live figure, drawn from the windows of the channels and of E. */
 export class LivePlots {
   constructor(Plotly, channels, errors) {
-    Object.assign(this, { Plotly, channels, errors, shown: null });
+    this.Plotly = Plotly;
+    /** @type {import("./live-buffer.js").ChannelWindow} */
+    this.channels = channels;
+    /** @type {import("./live-buffer.js").ChannelWindow} */
+    this.errors = errors;
+    this.shown = null;
     // one point per pixel column of a subplot is all it can show (min/max kept): ≤ MAX_POINTS
     const width = document.getElementById(FIGURE).clientWidth / 2;
     this.points = Math.min(MAX_POINTS, Math.max(200, 2 * Math.round(width / 2)));

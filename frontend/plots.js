@@ -25,7 +25,12 @@ export const CONFIG = {
   modeBarButtonsToRemove: ["lasso2d", "select2d"],
 };
 
-/** A compact layout: title, legend under it, linear axes (typed: plotly need not guess). */
+/**
+ * A compact layout: title, legend under it, linear axes (typed: plotly need not guess).
+ * @param {string} title
+ * @param {string} yTitle
+ * @param {{xaxis?: object, yaxis?: object, [key: string]: unknown}} [options]
+ */
 export function layout(title, yTitle, { xaxis = {}, yaxis = {}, ...extra } = {}) {
   return {
     title: { text: title, font: { size: 13 }, x: 0.01, xanchor: "left", y: 0.98, yanchor: "top" },

@@ -12,7 +12,10 @@ import { attributions, basisTable, fidelityTable, truthOf } from "./stop-basis.j
 import { table3 } from "./table3.js";
 
 const POINTS = 2000;
-/** As backend analysis/report.py PLOTS: id, title, unit, channels (dashed: reference, target). */
+/**
+ * As backend analysis/report.py PLOTS: id, title, unit, channels (dashed: reference, target).
+ * @type {Array<[string, string, string, string[]]>}
+ */
 const PLOTS = [
   ["report-torque", "Brake torques", "N·m", ["brake_torque_nm_left", "brake_torque_nm_right"]],
   [
