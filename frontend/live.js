@@ -1,8 +1,8 @@
-// #/live/ID: a run as it happens, over WS /api/v1/runs/{id}/live ("window", then "frame"s at
-// 25 Hz, then "end"). Frames are kept (live-buffer.js) and drawn once per animation frame at
-// most; after each drawing the event "trackbench:live-render" tells how far the plots are
-// ({t_s, receivedAt, wallS}: the newest sample drawn, performance.now() when it arrived, and
-// the frame's wall_s: the UNIX time the worker handed that sample on).
+// #/live/ID: a run as it happens. The link and the state are live-session.js's (the socket with
+// its back-off; `reduce` from messages to state); this module draws them, once per animation
+// frame at most. After each drawing the event "trackbench:live-render" tells how far the plots
+// are ({t_s, receivedAt, wallS}: the newest sample drawn, performance.now() when it arrived,
+// and the frame's wall_s: the UNIX time the worker handed that sample on).
 
 import { api } from "./api.js";
 import { problem } from "./banner.js";
@@ -13,11 +13,8 @@ import { num, pct, seconds } from "./format.js";
 import { ChannelWindow } from "./live-buffer.js";
 import { CHANNEL_NAMES, FIGURE, LivePlots, drawnRadius } from "./live-plots.js";
 import { loadPlotly } from "./plots.js";
+import { LiveSession, initialState, reduce } from "./live-session.js";
 import { table3 } from "./table3.js";
-
-const RECONNECT_MS = 1000;
-const CLOSE_UNAUTHORIZED = 4401;
-const CLOSE_NOT_FOUND = 4404;
 
 function socketUrl(id) {
   return `${location.protocol === "https:" ? "wss" : "ws"}://${location.host}/api/v1/runs/${id}/live`;
@@ -42,11 +39,9 @@ export async function liveView(root, { params, onLeave, alive }) {
   const run = await api(`/runs/${id}`);
   const channels = new ChannelWindow(CHANNEL_NAMES);
   const errors = new ChannelWindow(E_CHANNELS.map(([key]) => key));
-  const seen = new Set();
-  let progress = run.progress;
-  let ended = false;
+  const windows = { channels, errors };
+  let state = initialState(run);
   let receivedAt = 0;
-  let wallS = null;
   let dirty = false;
   let drawing = false;
 
@@ -88,9 +83,6 @@ export async function liveView(root, { params, onLeave, alive }) {
 
   function addEvents(list) {
     for (const e of list) {
-      const key = `${e.t_s}|${e.kind}|${e.cause}`;
-      if (seen.has(key)) continue;
-      seen.add(key);
       const item = h(
         "li",
         { class: `event ${e.kind}`, dataset: { kind: e.kind, cause: e.cause } },
@@ -104,28 +96,24 @@ export async function liveView(root, { params, onLeave, alive }) {
     }
   }
 
+  function showStatus() {
+    status.textContent = state.verdict ? `${state.status}, ${state.verdict}` : state.status;
+    status.dataset.status = state.status;
+  }
+
   function take(message) {
-    const t = message.t_s || [];
-    if (t.length) channels.push(t, message.channels || {});
-    const history = message.e_history; // the window's: E as it was at each of its frames
-    if (history && history.t_s.length) {
-      errors.push(history.t_s, history);
-    } else if (t.length) {
-      const e = message.e || {};
-      errors.push(
-        [t[t.length - 1]],
-        Object.fromEntries(E_CHANNELS.map(([key]) => [key, [e[key] ?? null]])),
-      );
-    }
-    if (message.progress) progress = message.progress;
-    addEvents(message.events || []);
+    state = reduce(state, message, windows);
+    if (message.type === "window") problem("live", null);
+    showStatus();
+    if (message.type === "end") return finish(message);
+    addEvents(state.added);
     receivedAt = performance.now();
-    wallS = message.wall_s ?? wallS;
     dirty = true;
     requestAnimationFrame(draw);
   }
 
   function drawText() {
+    const progress = state.progress;
     if (progress && progress.steps) {
       progressBar.max = progress.steps;
       progressBar.value = progress.step;
@@ -146,10 +134,10 @@ export async function liveView(root, { params, onLeave, alive }) {
     drawing = true;
     const newest = channels.newest();
     const arrived = receivedAt;
-    const handedOn = wallS;
+    const handedOn = state.wallS;
     try {
       drawText();
-      await livePlots.draw(stopRoad(run.plan, progress));
+      await livePlots.draw(stopRoad(run.plan, state.progress));
       document.dispatchEvent(
         new CustomEvent("trackbench:live-render", {
           detail: { t_s: newest, receivedAt: arrived, wallS: handedOn },
@@ -162,9 +150,7 @@ export async function liveView(root, { params, onLeave, alive }) {
   }
 
   function finish(message) {
-    ended = true;
-    status.textContent = message.verdict ? `${message.status}, ${message.verdict}` : message.status;
-    status.dataset.status = message.status;
+    const progress = state.progress;
     if (progress)
       progressText.textContent = `Ended after ${num(progress.elapsed_s, 1)} s of step ${progress.step} of ${progress.steps}`;
     endPanel.hidden = false;
@@ -187,35 +173,20 @@ export async function liveView(root, { params, onLeave, alive }) {
     );
   }
 
-  let socket = null;
-  function connect() {
-    socket = new WebSocket(socketUrl(id));
-    socket.onmessage = (event) => {
-      const message = JSON.parse(event.data);
-      if (message.type === "window") {
-        problem("live", null);
-        channels.clear();
-        errors.clear();
-        status.textContent = message.status;
-        status.dataset.status = message.status;
-        take(message);
-      } else if (message.type === "frame") take(message);
-      else if (message.type === "end") finish(message);
-    };
-    socket.onclose = (event) => {
-      if (ended || !alive()) return;
-      if (event.code === CLOSE_UNAUTHORIZED) {
-        window.dispatchEvent(new Event("trackbench:logged-out"));
-      } else if (event.code === CLOSE_NOT_FOUND) {
-        problem("live", null);
-        replace(endPanel, h("p", { class: "bad" }, event.reason));
-        endPanel.hidden = false;
-      } else {
-        problem("live", `Live link lost for run ${id}: the connection dropped; reconnecting…`);
-        setTimeout(() => alive() && connect(), RECONNECT_MS);
-      }
-    };
-  }
-  connect();
-  onLeave(() => socket && socket.close());
+  const session = new LiveSession(socketUrl(id), {
+    onMessage: take,
+    onUnauthorized: () => window.dispatchEvent(new Event("trackbench:logged-out")),
+    onGone: (reason) => {
+      problem("live", null);
+      replace(endPanel, h("p", { class: "bad" }, reason));
+      endPanel.hidden = false;
+    },
+    onLost: (waitMs) =>
+      problem(
+        "live",
+        `Live link lost for run ${id}: the connection dropped; reconnecting in ${seconds(waitMs / 1000)}…`,
+      ),
+    alive,
+  });
+  onLeave(() => session.close());
 }

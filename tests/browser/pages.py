@@ -21,6 +21,7 @@ ARGS = [
 ]
 SCREENSHOTS = Path(__file__).resolve().parents[2] / "artifacts" / "screenshots"
 VIEWPORT = {"width": 1400, "height": 1000}
+LOGIN_TIMEOUT_MS = 30_000
 # what Chromium logged against the Content-Security-Policy, per page (issue 15)
 _VIOLATIONS: weakref.WeakKeyDictionary[Page, list[str]] = weakref.WeakKeyDictionary()
 
@@ -38,7 +39,9 @@ def log_in(browser: Browser, service: Service, user: str) -> tuple[BrowserContex
     page.get_by_label("User name").fill(user)
     page.get_by_label("Password").fill(PASSWORDS[user])
     page.get_by_role("button", name="Log in").click()
-    expect(page.locator("#who")).to_contain_text(user)
+    # argon2 and the console's first requests: ≈ 0.3 s alone, seen over Playwright's 5 s once
+    # beside a CI run on this 2-core machine
+    expect(page.locator("#who")).to_contain_text(user, timeout=LOGIN_TIMEOUT_MS)
     return context, page
 
 
