@@ -6,69 +6,33 @@ and a report must still open from a USB stick years later. Every text from the r
 
 from __future__ import annotations
 
-import functools
 import html
-import json
-import math
-from collections.abc import Iterator, Mapping
+from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
-import numpy as np
-from plotly.offline import get_plotlyjs
-
-from trackbench.analysis import paper_views as views
-from trackbench.analysis.decimate import minmax
-from trackbench.analysis.export import unit_of
+from trackbench.analysis.figures import (
+    PAPER_FIGURES_NOTE,
+    PLOTS,
+    figures_script,
+    paper_figures,
+    plotly_script,
+    recorded_figure,
+)
+from trackbench.analysis.html_parts import esc, html_table, pairs_table, readable
+from trackbench.analysis.jsonable import jsonable
 from trackbench.analysis.record import RunRecord, SampleDigest, bench_sha256, raw_sha256
 from trackbench.analysis.stops import ACCEPTANCE_LIMIT, CHANNELS, TABLE3, VERDICT_CHANNELS
-from trackbench.contracts.channels import COLUMN
 from trackbench.contracts.verdict import run_verdict
-from trackbench.physics.brakes import with_blending
 
-PLOT_POINTS = 2000  # per figure: enough for a page width, little enough for a browser
 LABELS = {
     "left_torque": "Left brake torque",
     "right_torque": "Right brake torque",
     "speed": "Speed",
     "chamber_torque": "Chamber torque",
 }
-#: id, title, recorded channels (a reference or target drawn dashed).
-PLOTS: tuple[tuple[str, str, tuple[str, ...]], ...] = (
-    ("plot-torque", "Brake torques", ("brake_torque_nm_left", "brake_torque_nm_right")),
-    (
-        "plot-chamber",
-        "Chamber torque and the model's transfer torque T_d",
-        ("chamber_torque_nm", "transfer_torque_nm"),
-    ),
-    (
-        "plot-speed",
-        "Spindle speeds and their targets",
-        ("speed_rpm_left", "speed_rpm_right", "target_rpm_left", "target_rpm_right"),
-    ),
-    ("plot-radius", "Turning radius R (∞ while straight: not drawn)", ("radius_m",)),
-)
-DASHED = ("target_rpm_left", "target_rpm_right", "transfer_torque_nm")
 
-CSS = """
-body { font: 14px/1.4 system-ui, sans-serif; margin: 1.5rem; color: #111; }
-nav a { margin-right: 1rem; }
-table { border-collapse: collapse; margin: 0.5rem 0 1rem; }
-th, td { border: 1px solid #bbb; padding: 0.2rem 0.5rem; text-align: left; vertical-align: top; }
-th { background: #eee; }
-.pass { color: #075; font-weight: 600; }
-.fail { color: #b00; font-weight: 600; }
-.reported, .paper, .difference, .note { color: #555; font-size: 0.85em; }
-.paper, .difference, .note { display: block; }
-.verdict { padding: 0.1rem 0.5rem; border: 2px solid currentColor; }
-.plot { height: 340px; }
-@media print {
-  nav { display: none !important; }
-  body { margin: 0; }
-  table, tr, figure, .plot { break-inside: avoid; page-break-inside: avoid; }
-  thead { display: table-header-group; }
-  h2 { break-after: avoid; page-break-after: avoid; }
-}
-"""
+CSS = (Path(__file__).with_name("report.css")).read_text(encoding="utf-8")
 
 
 def verdict(record: RunRecord) -> str:
@@ -104,8 +68,8 @@ def report_json(record: RunRecord, digest: SampleDigest | None = None) -> dict[s
         "events": record.events,
         "summary": record.summary,
     }
-    jsonable: dict[str, Any] = _jsonable(content)
-    return jsonable
+    plain: dict[str, Any] = jsonable(content)
+    return plain
 
 
 def report_html(record: RunRecord, plotlyjs: str = "inline") -> str:
@@ -132,9 +96,9 @@ def report_html(record: RunRecord, plotlyjs: str = "inline") -> str:
     return (
         "<!DOCTYPE html>\n"
         '<html lang="en">\n<head>\n<meta charset="utf-8">\n'
-        f"<title>{_esc(title)}</title>\n<style>{CSS}</style>\n"
-        f"{_plotly_script(plotlyjs)}\n</head>\n<body>\n{body}\n"
-        f"{_figures_script(figures)}\n</body>\n</html>\n"
+        f"<title>{esc(title)}</title>\n<style>{CSS}</style>\n"
+        f"{plotly_script(plotlyjs)}\n</head>\n<body>\n{body}\n"
+        f"{figures_script(figures)}\n</body>\n</html>\n"
     )
 
 
@@ -145,63 +109,6 @@ def _with_table3(result: Mapping[str, Any]) -> dict[str, Any]:
 
 def _limit(result: Mapping[str, Any]) -> float:
     return float(result.get("limit") or ACCEPTANCE_LIMIT)
-
-
-def _jsonable(value: Any) -> Any:
-    """Plain JSON types: numpy scalars and arrays unwrapped, NaN and ±∞ as None."""
-    if isinstance(value, np.ndarray | np.generic):
-        return _jsonable(value.tolist())
-    if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if value is None or isinstance(value, str | int | bool):
-        return value
-    return str(value)
-
-
-def _text(value: Any) -> str:
-    """A value as an engineer reads it: None a dash, numbers short, structures as JSON."""
-    if value is None:
-        return "—"
-    if isinstance(value, float):
-        if math.isnan(value):
-            return "—"
-        return f"{value:.6g}".replace("inf", "∞")
-    if isinstance(value, Mapping | list | tuple):
-        return json.dumps(_jsonable(value), ensure_ascii=False)
-    return str(value)
-
-
-def _esc(value: Any) -> str:
-    return html.escape(_text(value))
-
-
-def _table(headers: list[str], rows: list[list[str]], caption: str = "") -> str:
-    """A table of already escaped cells (headers are escaped here)."""
-    head = "".join(f"<th>{html.escape(h)}</th>" for h in headers)
-    thead = f"<thead><tr>{head}</tr></thead>" if any(headers) else ""
-    body = "\n".join("<tr>" + "".join(f"<td>{c}</td>" for c in row) + "</tr>" for row in rows)
-    cap = f"<caption>{caption}</caption>" if caption else ""
-    return f"<table>{cap}{thead}\n<tbody>\n{body}\n</tbody></table>"
-
-
-def _flat(mapping: Mapping[str, Any], prefix: str = "") -> Iterator[tuple[str, Any]]:
-    """(dotted key, value) of a mapping with mappings in it ("blending.retarder_only_above_rpm")."""
-    for key, value in mapping.items():
-        if isinstance(value, Mapping):
-            yield from _flat(value, f"{prefix}{key}.")
-        else:
-            yield f"{prefix}{key}", value
-
-
-def _pairs(mapping: Mapping[str, Any]) -> str:
-    """A two-column table of a mapping, or a note when it is empty."""
-    if not mapping:
-        return "<p>None.</p>"
-    return _table(["", ""], [[_esc(k), _esc(v)] for k, v in _flat(mapping)])
 
 
 def _nav() -> str:
@@ -233,8 +140,8 @@ def _header(record: RunRecord, overall: str) -> str:
         ),
     }
     return (
-        f"<h1>Run {_esc(record.run_id)}: {_esc(record.plan_name)} — {_esc(record.status)}"
-        f' <span class="verdict {mark}">{_esc(overall)}</span></h1>\n{_pairs(run)}'
+        f"<h1>Run {esc(record.run_id)}: {esc(record.plan_name)} — {esc(record.status)}"
+        f' <span class="verdict {mark}">{esc(overall)}</span></h1>\n{pairs_table(run)}'
     )
 
 
@@ -258,7 +165,7 @@ def _e_cell(result: Mapping[str, Any], channel: str) -> str:
         cell += _difference(result, channel)
     note = (result.get("notes") or {}).get(channel)
     if note:
-        cell += f' <span class="note">{_esc(note)}</span>'
+        cell += f' <span class="note">{esc(note)}</span>'
     return cell
 
 
@@ -281,21 +188,21 @@ def _table3(record: RunRecord) -> str:
         rows.append(
             [
                 str(number),
-                _esc(result.get("road")),
-                _esc(result.get("pressure_mpa")),
+                esc(result.get("road")),
+                esc(result.get("pressure_mpa")),
                 f"{_limit(result) * 100:.1f} %",
                 *(_e_cell(result, c) for c in CHANNELS),
                 f'<span class="{"pass" if stop_verdict == "pass" else "fail"}">'
-                f"{_esc(stop_verdict)}</span>",
+                f"{esc(stop_verdict)}</span>",
             ]
         )
     caption = (
         "E_max per channel and stop (physics.md §5) against the stop's limit; beside it the "
         "paper's Table 3 figure for that road"
     )
-    table = _table(headers, rows, caption) if rows else "<p>No stop was compared.</p>"
+    table = html_table(headers, rows, caption) if rows else "<p>No stop was compared.</p>"
     notes = "".join(
-        f"<li>Stop {number}: {_esc(result['attribution'])}</li>"
+        f"<li>Stop {number}: {esc(result['attribution'])}</li>"
         for number, result in enumerate(record.results, start=1)
         if result.get("attribution")
     )
@@ -314,7 +221,7 @@ def _pct(value: Any) -> str:
     return "—" if value is None else f"{100 * float(value):.2f} %"
 
 
-def _per_channel(mapping: Mapping[str, Any] | None, show: Any = _text) -> str:
+def _per_channel(mapping: Mapping[str, Any] | None, show: Any = readable) -> str:
     """L / R / speed of one per-channel figure."""
     values = mapping or {}
     return " / ".join(html.escape(show(values.get(c))) for c in VERDICT_CHANNELS)
@@ -334,7 +241,7 @@ def _basis(record: RunRecord) -> str:
         rows.append(
             [
                 str(number),
-                _esc(r.get("reference", "nominal models")),
+                esc(r.get("reference", "nominal models")),
                 _ms((r.get("lag_s") or {}).get("left_torque")),
                 _per_channel(r.get("e_max_unaligned"), _pct),
                 html.escape(fit),
@@ -351,7 +258,7 @@ def _basis(record: RunRecord) -> str:
         "Masked samples",
         "Spikes removed",
     ]
-    table = _table(headers, rows) if rows else "<p>No stop was compared.</p>"
+    table = html_table(headers, rows) if rows else "<p>No stop was compared.</p>"
     return f'<h2 id="basis">What E rests on</h2>\n{table}'
 
 
@@ -383,7 +290,7 @@ def _fidelity(record: RunRecord) -> str:
         "Chamber torque against the vehicle's T_d: E_max, RMS",
         "Brakes − their model: left / right",
     ]
-    table = _table(headers, rows) if rows else "<p>No stop was compared.</p>"
+    table = html_table(headers, rows) if rows else "<p>No stop was compared.</p>"
     return f'<h2 id="fidelity">Load-simulation fidelity</h2>\n{table}\n{_shaft_used(record)}'
 
 
@@ -394,7 +301,7 @@ def _shaft_used(record: RunRecord) -> str:
         e for e in record.events if e.get("kind") == "identified" and e.get("cause") == "shaft"
     ]
     if found:
-        when, what = _esc(found[0].get("t_s")), _esc(found[0].get("detail"))
+        when, what = esc(found[0].get("t_s")), esc(found[0].get("detail"))
         return f"<p>The shaft, identified at {when} s: {what}.</p>"
     if record.bench.get("axle") == "independent":
         return "<p>Independent sides: no shaft between them.</p>"
@@ -413,18 +320,19 @@ def _configuration(record: RunRecord) -> str:
     steps = record.plan.get("steps") or []
     if steps and all(isinstance(s, Mapping) for s in steps):
         keys = list(dict.fromkeys(k for s in steps for k in s))
-        plan = _table(
+        plan = html_table(
             ["#", *keys],
-            [[str(i), *(_esc(s.get(k)) for k in keys)] for i, s in enumerate(steps, start=1)],
+            [[str(i), *(esc(s.get(k)) for k in keys)] for i, s in enumerate(steps, start=1)],
         )
     else:
-        plan = f"<p>{_esc(steps)}</p>"
+        plan = f"<p>{esc(steps)}</p>"
     vehicle = {k: v for k, v in record.vehicle.items() if k != "parameters"}
+    parameters = pairs_table(record.vehicle.get("parameters") or {})
+    settings = pairs_table({k: v for k, v in record.settings.items() if k != "twin"})
     return (
-        f'<h2 id="configuration">Configuration</h2>\n<h3>Plan {_esc(record.plan_name)}</h3>\n'
-        f"{plan}\n<h3>Vehicle</h3>\n{_pairs(vehicle)}\n<h4>Parameters</h4>\n"
-        f"{_pairs(record.vehicle.get('parameters') or {})}\n<h3>Bench</h3>\n{_pairs(record.bench)}"
-        f"\n<h3>Settings</h3>\n{_pairs({k: v for k, v in record.settings.items() if k != 'twin'})}"
+        f'<h2 id="configuration">Configuration</h2>\n<h3>Plan {esc(record.plan_name)}</h3>\n'
+        f"{plan}\n<h3>Vehicle</h3>\n{pairs_table(vehicle)}\n<h4>Parameters</h4>\n{parameters}"
+        f"\n<h3>Bench</h3>\n{pairs_table(record.bench)}\n<h3>Settings</h3>\n{settings}"
         f"\n<h3>The twin's truth</h3>\n{_truth(record.settings)}"
     )
 
@@ -437,13 +345,13 @@ def _truth(settings: Mapping[str, Any]) -> str:
         return (
             "<p>None set by the run: the bench's own hardware (or the twin on its own clock).</p>"
         )
-    return _pairs(settings["twin"])
+    return pairs_table(settings["twin"])
 
 
 def _events(record: RunRecord) -> str:
     keys = ("t_s", "kind", "cause", "detail", "value")
-    rows = [[_esc(event.get(k)) for k in keys] for event in record.events]
-    table = _table(list(keys), rows) if rows else "<p>No alarms or events.</p>"
+    rows = [[esc(event.get(k)) for k in keys] for event in record.events]
+    table = html_table(list(keys), rows) if rows else "<p>No alarms or events.</p>"
     return f'<h2 id="events">Alarms and events</h2>\n{table}'
 
 
@@ -454,7 +362,7 @@ def _summary(record: RunRecord) -> str:
             flat.update({f"{key}.{k}": v for k, v in value.items()})
         else:
             flat[key] = value
-    return f'<h2 id="loop">Loop and bus</h2>\n{_pairs(flat)}'
+    return f'<h2 id="loop">Loop and bus</h2>\n{pairs_table(flat)}'
 
 
 def _plots(record: RunRecord) -> tuple[str, dict[str, Any]]:
@@ -464,24 +372,9 @@ def _plots(record: RunRecord) -> tuple[str, dict[str, Any]]:
     figures: dict[str, Any] = {}
     divs = []
     for plot_id, title, channels in PLOTS:
-        figures[plot_id] = _figure(record.data, title, channels)
+        figures[plot_id] = recorded_figure(record.data, title, channels)
         divs.append(f'<figure><div id="{plot_id}" class="plot"></div></figure>')
     return '<h2 id="plots">Plots</h2>\n' + "\n".join(divs), figures
-
-
-def _figure(data: np.ndarray, title: str, channels: tuple[str, ...]) -> dict[str, Any]:
-    """A plotly figure of recorded `channels` against t_s; non-finite values leave gaps."""
-    series = {name: data[:, COLUMN[name]] for name in channels}
-    return _series_figure(data[:, 0], series, title, unit_of(channels[0]))
-
-
-#: what the paper's Figs. 26–28 show on this bench (the report and the dashboard say it)
-PAPER_FIGURES_NOTE = (
-    "The paper finds the sum of the end torques twice the chamber torque (Fig. 26): its meter "
-    "carries one brake's whole torque. On this bench each spindle has its own loading motor, and "
-    "the axle between them carries only what one side passes to the other, about T_d; the sum "
-    "goes to the motors and flywheels (docs/bench.md)."
-)
 
 
 def _paper_views(record: RunRecord) -> tuple[str, dict[str, Any]]:
@@ -491,136 +384,4 @@ def _paper_views(record: RunRecord) -> tuple[str, dict[str, Any]]:
     if not figures:
         return heading + "<p>No samples were recorded.</p>", {}
     divs = "\n".join(f'<figure><div id="{k}" class="plot"></div></figure>' for k in figures)
-    return f"{heading}<p>{_esc(PAPER_FIGURES_NOTE)}</p>\n{divs}", figures
-
-
-def paper_figures(record: RunRecord) -> dict[str, Any]:
-    """The paper's Figs. 26–28 (analysis/paper_views.py) as plotly figures by id; none
-    without samples."""
-    data = record.data
-    if data.shape[0] == 0:
-        return {}
-    t = views.column(data, "t_s")
-    total, chamber = views.end_torques(data)
-    speed = 0.5 * (views.column(data, "speed_rpm_left") + views.column(data, "speed_rpm_right"))
-    # the stages by the emulated wheel's speed, which the brakes blend by (worker/loop.py)
-    target = 0.5 * (views.column(data, "target_rpm_left") + views.column(data, "target_rpm_right"))
-    stage = views.blending_stage(target, with_blending(record.settings.get("blending", {})))
-    braking = np.isin(views.column(data, "step"), _brake_steps(record.plan))
-    stage[~braking] = 0  # stages mark the stops only, not the spin-ups through the thresholds
-    lines = [_vertical(at) for at, entered in views.stage_changes(t, stage) if entered]
-    return {
-        "fig-26": _series_figure(
-            t,
-            {"T_L + T_R": total, "2 × chamber torque": chamber},
-            "Fig. 26: the end torques' sum and twice the chamber torque",
-            "N·m",
-        ),
-        "fig-27": _series_figure(
-            t,
-            {
-                "T_L − T_R": views.end_torque_difference(data),
-                "retarder left": views.column(data, "retarder_torque_nm_left"),
-                "retarder right": views.column(data, "retarder_torque_nm_right"),
-                "speed (rpm, right axis)": speed,
-            },
-            "Fig. 27: the end torques' difference, the retarders and the speed's three stages "
-            "(dotted: a stage begins)",
-            "N·m",
-            shapes=lines,
-        ),
-        "fig-28": _series_figure(
-            t,
-            {
-                "T_d/i_r": views.column(data, "transfer_torque_nm"),
-                "R (m, right axis)": views.column(data, "radius_m"),
-            },
-            "Fig. 28: the transfer torque and the turning radius R (∞ while straight: not drawn)",
-            "N·m",
-        ),
-    }
-
-
-def _vertical(t_s: float) -> dict[str, Any]:
-    """A dotted vertical line across the plot at t_s (a plotly shape)."""
-    line = {"dash": "dot", "width": 1}
-    return {
-        "type": "line",
-        "xref": "x",
-        "yref": "paper",
-        "x0": t_s,
-        "x1": t_s,
-        "y0": 0,
-        "y1": 1,
-        "line": line,
-    }
-
-
-def _brake_steps(plan: Mapping[str, Any]) -> list[int]:
-    """The indices of the plan's brake steps (the recorded `step` column's values)."""
-    steps = plan.get("steps") or []
-    return [
-        k
-        for k, step in enumerate(steps)
-        if isinstance(step, Mapping) and step.get("kind") == "brake"
-    ]
-
-
-def _series_figure(
-    t: np.ndarray,
-    series: Mapping[str, np.ndarray],
-    title: str,
-    unit: str,
-    shapes: list[dict[str, Any]] | None = None,
-) -> dict[str, Any]:
-    """A plotly figure of `series` against t, decimated by minmax: a reference or target
-    (DASHED) drawn dashed, a series whose name says "right axis" on the second y axis."""
-    points = minmax(
-        np.column_stack([t, *series.values()]), list(range(1, len(series) + 1)), PLOT_POINTS
-    )
-    x = _jsonable(points[:, 0])
-    traces = [
-        {
-            "type": "scatter",
-            "mode": "lines",
-            "name": name,
-            "x": x,
-            "y": _jsonable(points[:, k]),
-            "yaxis": "y2" if "right axis" in name else "y",
-            "line": {"dash": "dash" if name in DASHED else "solid", "width": 1},
-        }
-        for k, name in enumerate(series, start=1)
-    ]
-    layout = {
-        "title": {"text": title},
-        "xaxis": {"title": {"text": "t / s"}},
-        "yaxis": {"title": {"text": unit}},
-        "yaxis2": {"overlaying": "y", "side": "right", "showgrid": False},
-        "shapes": shapes or [],
-        "margin": {"l": 60, "r": 60, "t": 40, "b": 40},
-        "legend": {"orientation": "h"},
-    }
-    return {"data": traces, "layout": layout}
-
-
-@functools.cache
-def _plotly_bundle() -> str:
-    """plotly.js as shipped with the plotly package (4.8 MB: read once per process)."""
-    return str(get_plotlyjs())
-
-
-def _plotly_script(plotlyjs: str) -> str:
-    if plotlyjs == "inline":
-        return f"<script>{_plotly_bundle()}</script>"
-    return f'<script src="{html.escape(plotlyjs)}"></script>'
-
-
-def _figures_script(figures: dict[str, Any]) -> str:
-    """One script drawing every figure; "</" escaped so no text can end the script early."""
-    payload = json.dumps(figures, allow_nan=False).replace("</", "<\\/")
-    return (
-        f"<script>const figures = {payload};\n"
-        "for (const [id, f] of Object.entries(figures)) {\n"
-        "  Plotly.newPlot(id, f.data, f.layout, {displaylogo: false, responsive: true});\n"
-        "}</script>"
-    )
+    return f"{heading}<p>{esc(PAPER_FIGURES_NOTE)}</p>\n{divs}", figures

@@ -19,13 +19,9 @@ from starlette.background import BackgroundTask
 
 from trackbench.analysis.decimate import minmax_blocks
 from trackbench.analysis.export import csv_parts, metadata, write_mdf4
+from trackbench.analysis.figures import PAPER_FIGURES_NOTE, paper_figures
 from trackbench.analysis.record import RunRecord, SampleDigest
-from trackbench.analysis.report import (
-    PAPER_FIGURES_NOTE,
-    paper_figures,
-    report_html,
-    report_json,
-)
+from trackbench.analysis.report import report_html, report_json
 from trackbench.api.deps import Id, Reader, StoreDep, get_run
 from trackbench.api.errors import unprocessable
 from trackbench.api.schemas import ID_MAX, EventOut
