@@ -23,7 +23,7 @@ import numpy as np
 
 from trackbench.arrays import Array
 from trackbench.contracts.plans import STANDSTILL_RPM
-from trackbench.loadsim.coupled import CoupledVehicle, Turning
+from trackbench.loadsim.coupled_vehicle import CoupledVehicle, Turning
 from trackbench.loadsim.target import VehicleWheel, WheelTarget
 from trackbench.physics import brakes as brk
 from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S

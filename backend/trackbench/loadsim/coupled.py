@@ -1,34 +1,4 @@
-"""Both drive wheels at once: the coupled vehicle and the loop bodies of a two-spindle bench.
-
-**Target `CoupledVehicle`.** On the paper's bench the two spindles are joined by a hard axle that
-plays the vehicle's coupling mechanism: the vehicle runs straight and both drive wheels share one
-speed ω_em. Per period, from the measured brake torques b_L, b_R (magnitudes at the spindle,
-b = −T in loadsim's sign convention), each side's ground torque follows Fig. 7,
-
-    g_i = min(b_i, T_φi),   T_φi = φ_i·N_i·r/i_r      (rolling: F_b = F_μ; once reached: φ·N)
-
-and the common speed
-
-    2·J_em·dω_em/dt = −(g_L + g_R) + R_L(ω_em) + R_R(ω_em)
-
-(J_em = Vehicle.spindle_equivalent_inertia; R_i ≤ 0 the side's resistance share, as
-`WheelTarget` has them). A side at its limit does not stop its wheel: its ground force saturates
-and the difference is carried by the coupling, the transfer torque (physics.turning, with the
-side forces F_i = g_i·i_r/r + half of every resistance and M_μβ from
-quasistatic.steering_resistance)
-
-    T_d = r·((F_2 − F_1)/2 − m·B·ψ̈/4),   at the spindle T_d/i_r   (= (g_R − g_L)/2 straight)
-
-with ψ̈ ≠ 0 only when the yaw moment (F_2 − F_1)·B/2 beats M_μβ; R = a/ψ̈ (∞ when straight).
-When both sides saturate the pair locks: the common wheel (2·J_w) is driven by the adhesion
-torques against the brakes while the vehicle (2·(J_em − J_w)) slides on,
-
-    2·J_w·dω/dt = −(b_L + b_R) + T_φL + T_φR,   2·(J_em − J_w)·dv/dt = −(T_φL + T_φR) + R_L + R_R
-
-and it rolls again once the wheel has caught up with the vehicle. This is `VehicleWheel` with
-both sides summed (inertias, limits, resistances) and driven by −(g_L + g_R), or by
-−(b_L + b_R) when both sides are at their limits — so the same code integrates one side and the
-pair.
+"""The loop bodies of a two-spindle bench, following the coupled vehicle (coupled_vehicle.py).
 
 **Controller `AxleLoop`** (hard-axle bench). Common mode: one of the four variants, designed for
 the summed bench (J_L + J_R, both frictions, both motors), makes the mean spindle speed
@@ -63,10 +33,9 @@ T_d/i_r one period ahead:
 k and ζ are the shaft identified at the run's first spin-up (`shaft_identification`: a
 differential multisine, k and c fitted from the chamber meter and ω_L − ω_R), or the bench's
 configured one (`SHAFT_MODEL`, the datasheet's) when the fit is refused; c = 2·ζ·sqrt(k·J_red);
-the filter is told the differential
-command that was actually sent. Speed has priority over the chamber torque: when a
-side's drive limits its command, Δ is cut so that u_L + u_R = u still holds where the other side
-can take it.
+the filter is told the differential command that was actually sent. Speed has priority over the
+chamber torque: when a side's drive limits its command, Δ is cut so that u_L + u_R = u still
+holds where the other side can take it.
 
 **`IndependentPair`**: the same interface around two `SideLoop`s, for a bench whose sides turn
 on their own (the twin's `--axle independent`): each side is a `VehicleWheel` (locks on its own)
@@ -81,14 +50,13 @@ from typing import Literal, Protocol
 
 from trackbench.loadsim.axle import Axle
 from trackbench.loadsim.controllers import Controller, Variant, make_controller
+from trackbench.loadsim.coupled_vehicle import CoupledVehicle, Turning
 from trackbench.loadsim.loop import SideLoop
 from trackbench.loadsim.plant import Bench, Motor
 from trackbench.loadsim.shaft_observer import ObserverModel, ShaftObserver, steady_gain
 from trackbench.loadsim.target import VehicleWheel, WheelTarget
 from trackbench.loadsim.tuning import design
-from trackbench.physics import longitudinal, turning
 from trackbench.physics.parameters import Road, Vehicle
-from trackbench.physics.quasistatic import road_loads, steering_resistance
 from trackbench.physics.validation import ParameterError, positive
 
 AxleLayout = Literal["rigid", "independent"]
@@ -96,13 +64,13 @@ AXLE_LAYOUTS: tuple[AxleLayout, ...] = ("rigid", "independent")
 # the loop's model of the shaft: the bench's configured axle (k = 200 kN·m/rad, ζ = 0.3, its
 # datasheet); the twin as built differs from it (bench/truth.py: k ×0.9, ζ ×1.2)
 SHAFT_MODEL = Axle()
-# assumption: the differential mode's closed loop, placed by the gains on the estimated twist
-# and twist rate at ω_cl = 1.1·ω_n of the shaft model (ω_n = sqrt(k/J_red), 61 rad/s for the
-# twin as built), ζ_cl = 1.0. Measured in dry runs of the 3 MPa stop, the loop on the shaft
-# identified at spin-up, against twins with k ×0.5, ×1 (as built), ×2 and ζ ×1/3 (worst chamber
-# E of 3 seeds, docs/load-simulation.md): ×1.1 ω_n 6.8 / 5.0 / 2.8 %, ζ 0.1 17 %; a fixed
-# 70 rad/s 7.5 / 4.9 / 7.4 %, 15 %; ×1.3 and ×1.6 ω_n worse everywhere; ×0.9 ω_n 9.9 / 6.9 / 4.0;
-# ζ_cl = 0.7 at ω_n 12.9 / 10.1 / 6.9
+# assumption: the differential mode's closed loop, placed by the gains on the estimated twist and
+# twist rate at ω_cl = 1.1·ω_n of the shaft model (ω_n = sqrt(k/J_red), 61 rad/s for the twin as
+# built), ζ_cl = 1.0. Measured in dry runs of the 3 MPa stop, the loop on the shaft identified at
+# spin-up, against twins with k ×0.5, ×1 (as built), ×2 and ζ ×1/3 (worst chamber E of 3 seeds,
+# docs/load-simulation.md): ×1.1 ω_n 6.8 / 5.0 / 2.8 %, ζ 0.1 17 %; a fixed 70 rad/s 7.5 / 4.9 / 7.4
+# %, 15 %; ×1.3 and ×1.6 ω_n worse everywhere; ×0.9 ω_n 9.9 / 6.9 / 4.0; ζ_cl = 0.7 at ω_n 12.9 /
+# 10.1 / 6.9
 SHAFT_LOOP_RATIO = 1.1
 SHAFT_LOOP_DAMPING = 1.0
 # assumption: what the filter allows for the shaft model's own error, as a torque on the mode
@@ -118,85 +86,6 @@ PREDICTION_PERIODS = 1
 # assumption: the brakes' trend ḃ through a first-order filter of 3 ms: long enough that the
 # torque meters' 5 N·m noise adds < 2 N·m to r, short enough to follow the pressure lag
 BRAKE_TREND_FILTER_S = 0.003
-
-
-class Turning:
-    """The model's transfer torque T_d/i_r and radius R from the two ground torques (spindle)."""
-
-    __slots__ = (
-        "_gauge",
-        "_grade",
-        "_lever",
-        "_mass",
-        "_radius",
-        "_ratio",
-        "_resistance",
-        "_rolling",
-        "_wind",
-        "_yaw_inertia",
-        "force_left_n",
-        "force_right_n",
-        "transfer_torque_nm",
-        "yaw_acceleration",
-    )
-
-    def __init__(self, vehicle: Vehicle, road: Road) -> None:
-        loads = road_loads(vehicle, road.alpha, road.beta)
-        self._lever = vehicle.wheel_radius_m / vehicle.reducer_ratio  # ground force → spindle
-        self._ratio = vehicle.reducer_ratio
-        self._radius = vehicle.wheel_radius_m
-        self._mass = vehicle.mass_kg
-        self._gauge = vehicle.track_gauge_m
-        self._yaw_inertia = vehicle.yaw_inertia
-        self._rolling, self._grade = float(loads.rolling), float(loads.grade)
-        # the wind force at 1 m/s is its coefficient: F_w = F_w(1)·v² (as WheelTarget.of)
-        self._wind = float(
-            longitudinal.wind_resistance(
-                vehicle.air_density, vehicle.drag_coefficient, vehicle.frontal_area_m2, 1.0
-            )
-        )
-        # M_μβ for a turn towards side 2 (s = +1) and towards side 1 (s = −1)
-        self._resistance = tuple(
-            float(steering_resistance(vehicle, loads, sign)[2]) for sign in (1.0, -1.0)
-        )
-        self.force_left_n = self.force_right_n = 0.0
-        self.yaw_acceleration = 0.0
-        self.transfer_torque_nm = 0.0
-
-    def update(self, ground_left_nm: float, ground_right_nm: float, speed_rad_s: float) -> float:
-        """T_d/i_r (N·m at the spindle) for these ground torques at this spindle speed."""
-        lever = self._lever
-        v = speed_rad_s * lever
-        f1, f2 = turning.resultant_forces(
-            ground_left_nm / lever,
-            ground_right_nm / lever,
-            self._rolling,
-            self._wind * v * v,
-            self._grade,
-        )
-        towards2, towards1 = self._resistance
-        # physics.turning: ψ̈ = 0 while −M_1 ≤ (F2 − F1)·B/2 ≤ M_2, the usual case; skip numpy
-        if -towards1 <= (f2 - f1) * 0.5 * self._gauge <= towards2:
-            yaw = 0.0
-        else:
-            yaw = float(
-                turning.yaw_acceleration(f1, f2, towards2, towards1, self._yaw_inertia, self._gauge)
-            )
-        t_d = turning.transfer_torque(f1, f2, self._mass, yaw, self._gauge, self._radius)
-        self.force_left_n, self.force_right_n, self.yaw_acceleration = f1, f2, yaw
-        self.transfer_torque_nm = float(t_d) / self._ratio
-        return self.transfer_torque_nm
-
-    @property
-    def radius_m(self) -> float:
-        """R (m), signed (positive towards side 2), ∞ while the vehicle keeps straight."""
-        if self.yaw_acceleration == 0.0:  # physics.turning: R = ∞ when ψ̈ = 0 (skip numpy)
-            return math.inf
-        return float(
-            turning.instantaneous_radius(
-                self.force_left_n, self.force_right_n, self._mass, self.yaw_acceleration
-            )
-        )
 
 
 def observer_model(
@@ -225,78 +114,6 @@ def prepare_axle(
     step's first period pays for it (a real bench's clock does not wait)."""
     bench, j = _engaged(bench, period_s, inertia_kgm2)
     steady_gain(observer_model(bench, shaft, j, period_s))
-
-
-def pair_target(left: WheelTarget, right: WheelTarget) -> WheelTarget:
-    """Both sides as one wheel: inertias, adhesion limits and resistances summed."""
-    return WheelTarget(
-        inertia_kgm2=left.inertia_kgm2 + right.inertia_kgm2,
-        wheel_inertia_kgm2=left.wheel_inertia_kgm2 + right.wheel_inertia_kgm2,
-        adhesion_torque_nm=left.adhesion_torque_nm + right.adhesion_torque_nm,
-        resistance_nm=left.resistance_nm + right.resistance_nm,
-        wind_nm_s2=left.wind_nm_s2 + right.wind_nm_s2,
-    )
-
-
-class CoupledVehicle:
-    """The running coupled target: `speed` is ω_em now; `step(T_L, T_R)` returns dω_em/dt."""
-
-    __slots__ = (
-        "ground_left_nm",
-        "ground_right_nm",
-        "left",
-        "rate",
-        "right",
-        "saturated_left",
-        "saturated_right",
-        "turning",
-        "wheel",
-    )
-
-    def __init__(self, vehicle: Vehicle, road: Road, speed_rad_s: float, period_s: float) -> None:
-        self.left = WheelTarget.of(vehicle, road, 1)
-        self.right = WheelTarget.of(vehicle, road, 2)
-        self.wheel = VehicleWheel(pair_target(self.left, self.right), speed_rad_s, period_s)
-        self.turning = Turning(vehicle, road)
-        self.ground_left_nm = self.ground_right_nm = 0.0
-        self.saturated_left = self.saturated_right = False
-        self.rate = 0.0
-
-    @property
-    def speed(self) -> float:
-        """ω_em (rad/s at the spindle), the common speed of both drive wheels."""
-        return self.wheel.speed
-
-    @property
-    def pair_locked(self) -> bool:
-        """Both sides at their limits: the wheels have locked, the vehicle slides on."""
-        return self.wheel.locked
-
-    @property
-    def transfer_torque_nm(self) -> float:
-        """The model's T_d/i_r (N·m at the spindle), positive when the right holds the left back."""
-        return self.turning.transfer_torque_nm
-
-    @property
-    def radius_m(self) -> float:
-        return self.turning.radius_m
-
-    def step(self, torque_left_nm: float, torque_right_nm: float) -> float:
-        """Hold the measured brake torques T_L, T_R (signed, N·m) over one period.
-
-        Returns the realised rate (ω_em[k+1] − ω_em[k])/Ts; T_d/i_r and R are those of the period.
-        """
-        b_l, b_r = -torque_left_nm, -torque_right_nm
-        limit_l, limit_r = self.left.adhesion_torque_nm, self.right.adhesion_torque_nm
-        sat_l, sat_r = b_l >= limit_l, b_r >= limit_r
-        g_l = limit_l if sat_l else b_l
-        g_r = limit_r if sat_r else b_r
-        self.saturated_left, self.saturated_right = sat_l, sat_r
-        self.ground_left_nm, self.ground_right_nm = g_l, g_r
-        wheel = self.wheel
-        self.turning.update(g_l, g_r, wheel.track_speed)
-        self.rate = wheel.step(-(b_l + b_r) if sat_l and sat_r else -(g_l + g_r))
-        return self.rate
 
 
 class Pair(Protocol):
