@@ -42,14 +42,14 @@ PLOTLY_JS = Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
 API = "/api/v1"
 
 
-def create_app(
-    settings: Settings | None = None, on_ready: Callable[[FastAPI], None] | None = None
-) -> FastAPI:
-    """The app; `on_ready(app)` runs once the service is up (the CLI prints where to go)."""
-    settings = settings or Settings()
+def lifespan(
+    settings: Settings, on_ready: Callable[[FastAPI], None] | None
+) -> Callable[[FastAPI], contextlib.AbstractAsyncContextManager[None]]:
+    """The service's life around the app: store, twin (unless a bus is given), monitor,
+    run manager; at its end every run is stopped and the store closed."""
 
     @contextlib.asynccontextmanager
-    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+    async def run(app: FastAPI) -> AsyncIterator[None]:
         settings.data_dir.mkdir(parents=True, exist_ok=True)
         upgrade(settings.url)
         store = Store(settings.url)
@@ -87,11 +87,19 @@ def create_app(
                 await asyncio.to_thread(manager.shutdown)
                 store.close()
 
+    return run
+
+
+def create_app(
+    settings: Settings | None = None, on_ready: Callable[[FastAPI], None] | None = None
+) -> FastAPI:
+    """The app; `on_ready(app)` runs once the service is up (the CLI prints where to go)."""
+    settings = settings or Settings()
     app = FastAPI(
         title="TrackBench",
         version=__version__,
         description="Operates a tracked-vehicle brake test bench: runs, live data, reports.",
-        lifespan=lifespan,
+        lifespan=lifespan(settings, on_ready),
     )
     app.state.settings = settings
     app.state.logins = LoginThrottle()
@@ -103,6 +111,13 @@ def create_app(
     app.add_middleware(SecurityHeaders)
     for module in (auth, benches, catalog, run_data, runs, live):
         app.include_router(module.router, prefix=API)
+
+    _pages(app)
+    return app
+
+
+def _pages(app: FastAPI) -> None:
+    """The dashboard's files and plotly.js, or /docs where there is no frontend."""
 
     @app.get("/static/plotly.min.js", include_in_schema=False)
     def plotly_js() -> FileResponse:
@@ -122,5 +137,3 @@ def create_app(
         @app.get("/", include_in_schema=False)
         def docs() -> RedirectResponse:
             return RedirectResponse("/docs")
-
-    return app
