@@ -55,9 +55,7 @@ def summary(run: LoadSimRun) -> dict[str, Any]:
 def axle_summary(run: AxleRun) -> dict[str, Any]:
     """As `summary`, plus the chamber-torque error and which side saturated.
 
-    The inertia the bench presents is fitted per side against what drives the model,
-    J·(ω_k − ω_0) = ∫(−(g_L + g_R) + R_L + R_R)/2 dt with g_i = min(b_i, T_φi) of the measured
-    torques, up to the E floor or a pair lock. The chamber error is E of the measured shaft
+    The inertia the bench presents: `_presented_inertia`. The chamber error is E of the shaft
     torque against T_d/i_r while the vehicle rolls, up to its standstill (physics.md §5: E is
     undefined at standstill; a shaft at rest keeps the twist it stopped with while the model's
     brakes, with nothing to oppose, give T_d = 0 or chatter with the spindles); it is None when
@@ -66,15 +64,8 @@ def axle_summary(run: AxleRun) -> dict[str, Any]:
     fs = 1.0 / run.config.bench.period_s
     speed = relative_error(run.omega_bench_rad_s, run.omega_vehicle_rad_s, fs)
     w_v = run.omega_vehicle_rad_s
-    out = (np.abs(w_v) < FLOOR_FRACTION * np.max(np.abs(w_v))) | run.pair_locked
-    window = slice(0, int(np.argmax(out)) if out.any() else w_v.size)
-    left, right = run.target.left, run.target.right
-    w = run.omega_bench_rad_s[window]
-    ground = np.minimum(-run.torque_left_nm[window], left.adhesion_torque_nm) + np.minimum(
-        -run.torque_right_nm[window], right.adhesion_torque_nm
-    )
-    resistance = np.array([left.resistance(x) + right.resistance(x) for x in w])
-    j_sim = equivalent_inertia(run.t_s[window], w, 0.5 * (resistance - ground))
+    left = run.target.left
+    j_sim = _presented_inertia(run)
     saturated = [
         name
         for name, flags in (("left", run.saturated_left), ("right", run.saturated_right))
@@ -120,3 +111,19 @@ def axle_summary(run: AxleRun) -> dict[str, Any]:
         },
         "duration_s": float(run.t_s[-1]) if run.t_s.size else 0.0,
     }
+
+
+def _presented_inertia(run: AxleRun) -> float:
+    """The inertia each side presented, fitted against what drives the model,
+    J·(ω_k − ω_0) = ∫(−(g_L + g_R) + R_L + R_R)/2 dt with g_i = min(b_i, T_φi) of the measured
+    torques, up to the E floor or a pair lock."""
+    w_v = run.omega_vehicle_rad_s
+    out = (np.abs(w_v) < FLOOR_FRACTION * np.max(np.abs(w_v))) | run.pair_locked
+    window = slice(0, int(np.argmax(out)) if out.any() else w_v.size)
+    left, right = run.target.left, run.target.right
+    w = run.omega_bench_rad_s[window]
+    ground = np.minimum(-run.torque_left_nm[window], left.adhesion_torque_nm) + np.minimum(
+        -run.torque_right_nm[window], right.adhesion_torque_nm
+    )
+    resistance = np.array([left.resistance(x) + right.resistance(x) for x in w])
+    return equivalent_inertia(run.t_s[window], w, 0.5 * (resistance - ground))
