@@ -6,7 +6,7 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from trackbench.bench.truth import FIELDS as TRUTH_FIELDS
 from trackbench.loadsim.plant import Motor
@@ -20,6 +20,12 @@ NAME = r"^[A-Za-z0-9][A-Za-z0-9 ._-]{0,63}$"
 
 class Strict(BaseModel):
     model_config = ConfigDict(extra="forbid")
+
+
+class FromRow(BaseModel):
+    """An answer read from a store row's attributes (`Model.model_validate(row)`)."""
+
+    model_config = ConfigDict(from_attributes=True)
 
 
 class LoginIn(Strict):
@@ -54,7 +60,7 @@ class UserPatch(Strict):
     password: str | None = Field(None, min_length=12, max_length=1024)
 
 
-class UserOut(BaseModel):
+class UserOut(FromRow):
     id: int
     username: str
     role: str
@@ -71,7 +77,7 @@ class TokenIn(Strict):
     days: int = Field(TOKEN_DAYS, ge=1, le=3650, description="lifetime; it stops after it")
 
 
-class TokenOut(BaseModel):
+class TokenOut(FromRow):
     id: int
     name: str
     role: str
@@ -114,7 +120,7 @@ class VehicleIn(Strict):
     )
 
 
-class VehicleOut(BaseModel):
+class VehicleOut(FromRow):
     id: int
     name: str
     version: int
@@ -206,7 +212,7 @@ class Progress(BaseModel):
     remaining_s: float | None
 
 
-class RunOut(BaseModel):
+class RunOut(FromRow):
     id: int
     kind: str
     status: str
@@ -224,6 +230,12 @@ class RunOut(BaseModel):
     settings: dict[str, Any]
     progress: Progress | None = None
 
+    @field_validator("roads", mode="before")
+    @classmethod
+    def _roads(cls, value: Any) -> Any:
+        """The store keeps a run's roads as ",horizontal,lateral," (a LIKE filter finds one)."""
+        return [road for road in value.split(",") if road] if isinstance(value, str) else value
+
 
 class RunList(BaseModel):
     items: list[RunOut]
@@ -236,6 +248,14 @@ class RunDetail(RunOut):
     plan: dict[str, Any]
     results: list[Any]
     summary: dict[str, Any]
+
+    @field_validator("results", "summary", mode="before")
+    @classmethod
+    def _none_empty(cls, value: Any, info: Any) -> Any:
+        """A run not yet analysed has none of them stored: [] and {}."""
+        if value is not None:
+            return value
+        return [] if info.field_name == "results" else {}
 
 
 class EventOut(BaseModel):

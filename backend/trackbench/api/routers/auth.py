@@ -90,16 +90,10 @@ def me(who: Anyone) -> Me:
     return Me(username=who.username, role=who.role, via=who.via, rights=sorted(who.rights))
 
 
-def _user_out(u: User) -> UserOut:
-    return UserOut(
-        id=u.id, username=u.username, role=u.role, active=u.active, created_at=u.created_at
-    )
-
-
 @router.get("/users", response_model=list[UserOut])
 def users(_: Admin, db: StoreDep) -> list[UserOut]:
     with db.session() as s:
-        return [_user_out(u) for u in s.scalars(select(User).order_by(User.id))]
+        return [UserOut.model_validate(u) for u in s.scalars(select(User).order_by(User.id))]
 
 
 @router.post(
@@ -116,7 +110,7 @@ def create_user(body: UserIn, who: Admin, db: StoreDep) -> UserOut:
         )
         s.add(user)
         s.flush()
-        out = _user_out(user)
+        out = UserOut.model_validate(user)
     audit(db, who.username, "user_created", body.username, role=body.role)
     return out
 
@@ -150,7 +144,7 @@ def update_user(
             user.active = body.active
         if body.password is not None:
             user.password_hash = accounts.hash_password(body.password)
-        out = _user_out(user)
+        out = UserOut.model_validate(user)
     if body.password is not None:
         accounts.end_sessions(db, user_id, keep=auth.presented_secret(request))
     changed = sorted(body.model_dump(exclude_none=True, exclude={"password"}))
@@ -165,16 +159,8 @@ def update_user(
 
 
 def _token_out(t: ApiToken, secret: str | None = None) -> TokenOut:
-    return TokenOut(
-        id=t.id,
-        name=t.name,
-        role=t.role,
-        created_at=t.created_at,
-        last_used_at=t.last_used_at,
-        revoked=t.revoked,
-        expires_at=t.expires_at,
-        token=secret,
-    )
+    """The token as stored; its secret only in the answer that created it."""
+    return TokenOut.model_validate(t).model_copy(update={"token": secret})
 
 
 @router.get("/tokens", response_model=list[TokenOut])

@@ -35,17 +35,6 @@ def plan_error(exc: PlanError, prefix: str = "") -> Exception:
 
 
 # -- vehicles ---------------------------------------------------------------------------------
-def _vehicle_out(v: VehicleVersion) -> VehicleOut:
-    return VehicleOut(
-        id=v.id,
-        name=v.name,
-        version=v.version,
-        parameters=v.parameters,
-        created_by=v.created_by,
-        created_at=v.created_at,
-    )
-
-
 @router.get("/vehicles", response_model=list[VehicleOut])
 def vehicles(_: Reader, db: StoreDep, name: str | None = None) -> list[VehicleOut]:
     """Every version of every vehicle (or of one name), newest first."""
@@ -53,7 +42,7 @@ def vehicles(_: Reader, db: StoreDep, name: str | None = None) -> list[VehicleOu
     if name is not None:
         query = query.where(VehicleVersion.name == name)
     with db.session() as s:
-        return [_vehicle_out(v) for v in s.scalars(query)]
+        return [VehicleOut.model_validate(v) for v in s.scalars(query)]
 
 
 @router.get("/vehicles/defaults")
@@ -72,7 +61,7 @@ def vehicle(vehicle_id: Id, _: Reader, db: StoreDep) -> VehicleOut:
         row = s.get(VehicleVersion, vehicle_id)
         if row is None:
             raise not_found("vehicle version", vehicle_id)
-        return _vehicle_out(row)
+        return VehicleOut.model_validate(row)
 
 
 @router.post("/vehicles", response_model=VehicleOut, status_code=201)
@@ -94,7 +83,7 @@ def new_vehicle_version(body: VehicleIn, who: Configurer, db: StoreDep) -> Vehic
         )
         s.add(row)
         s.flush()
-        return _vehicle_out(row)
+        return VehicleOut.model_validate(row)
 
 
 # -- roads ------------------------------------------------------------------------------------

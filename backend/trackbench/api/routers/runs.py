@@ -22,7 +22,7 @@ from trackbench.api.deps import (
     not_found,
 )
 from trackbench.api.errors import unprocessable
-from trackbench.api.schemas import RunDetail, RunIn, RunList, RunOut, StopOrder
+from trackbench.api.schemas import Progress, RunDetail, RunIn, RunList, RunOut, StopOrder
 from trackbench.contracts.verdict import Verdict
 from trackbench.service.accounts import Principal
 from trackbench.service.admission import BusyError
@@ -36,27 +36,14 @@ router = APIRouter(prefix="/runs", tags=["runs"])
 Out = TypeVar("Out", bound=RunOut)
 
 
-def _run_out(run: Run, runs: RunManager, cls: type[Out] = RunOut, **extra: Any) -> Out:  # type: ignore[assignment]
+def _run_out(run: Run, runs: RunManager, cls: type[Out] = RunOut) -> Out:  # type: ignore[assignment]
+    """The run as stored, with a running run's samples and progress as its follower has them."""
+    out = cls.model_validate(run)
     active = runs.active(run.id)
-    return cls(
-        id=run.id,
-        kind=run.kind,
-        status=run.status,
-        bench_id=run.bench_id,
-        vehicle_id=run.vehicle_id,
-        plan_name=run.plan_name,
-        roads=[r for r in run.roads.split(",") if r],
-        operator=run.operator,
-        created_at=run.created_at,
-        started_at=run.started_at,
-        ended_at=run.ended_at,
-        samples=active.samples if active else run.samples,
-        verdict=run.verdict,
-        outcome_detail=run.outcome_detail,
-        settings=run.settings,
-        progress=active.progress() if active else None,
-        **extra,
-    )
+    if active is None:
+        return out
+    progress = Progress.model_validate(active.progress())
+    return out.model_copy(update={"samples": active.samples, "progress": progress})
 
 
 @router.post("", response_model=RunDetail, status_code=201)
@@ -65,7 +52,7 @@ def create_run(body: RunIn, who: Launcher, db: StoreDep, runs: ManagerDep) -> Ru
     try:
         with db.session() as s:
             run = new_run(s, RunRequest(**body.model_dump()), who.username, runs)
-            out = _run_out(run, runs, RunDetail, plan=run.plan, results=[], summary={})
+            out = _run_out(run, runs, RunDetail)
     except FieldError as exc:
         raise unprocessable(exc.field, exc.reason) from None
     audit(
@@ -114,15 +101,7 @@ def runs_list(
 @router.get("/{run_id}", response_model=RunDetail)
 def run_detail(run_id: Id, _: Reader, db: StoreDep, runs: ManagerDep) -> RunDetail:
     with db.session() as s:
-        run = get_run(s, run_id)
-        return _run_out(
-            run,
-            runs,
-            RunDetail,
-            plan=run.plan,
-            results=run.results or [],
-            summary=run.summary or {},
-        )
+        return _run_out(get_run(s, run_id), runs, RunDetail)
 
 
 @router.delete("/{run_id}", status_code=204, responses={409: {"description": "launched"}})
