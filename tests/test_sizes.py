@@ -23,7 +23,6 @@ LONG_MODULES = {
     "backend/trackbench/worker/loop.py": 479,
     "frontend/setup.js": 474,
     "tests/api/test_security.py": 404,
-    "tests/worker/test_run.py": 520,
 }
 LONG_FUNCTIONS = {
     # one period of the hard axle's loop: the reference, the observer and the command in order
