@@ -22,7 +22,6 @@ LONG_MODULES = {
     "backend/trackbench/loadsim/coupled.py": 401,
     "backend/trackbench/worker/loop.py": 479,
     "frontend/setup.js": 474,
-    "tests/api/test_security.py": 404,
 }
 LONG_FUNCTIONS = {
     # one period of the hard axle's loop: the reference, the observer and the command in order
