@@ -20,9 +20,9 @@ from trackbench.analysis.stops import simulated_reference
 from trackbench.bench.bus import open_bus
 from trackbench.bench.embedded import embedded_twin
 from trackbench.contracts.channels import BENCH_COLUMNS, COLUMN
-from trackbench.worker.loop import LoopSettings
 from trackbench.worker.plan import paper_plan, parse_plan
 from trackbench.worker.run import BenchRun, RunResult, dry_run
+from trackbench.worker.settings import LoopSettings
 
 STALL_S = 0.005  # five periods without a sample: the process was not run (docs/bench.md)
 REPEATS = 10  # issue 11: the paper plan in lockstep completes 10 of 10 times

@@ -25,9 +25,9 @@ from trackbench.loadsim import Axle, AxleBench, AxleLoop, Bench, Sensors
 from trackbench.loadsim.coupled import SHAFT_MODEL
 from trackbench.loadsim.shaft_identification import identify_offline
 from trackbench.physics import TABLE2_ROADS, Vehicle
-from trackbench.worker.loop import LoopSettings
 from trackbench.worker.plan import paper_plan, select_stops
 from trackbench.worker.run import dry_run
+from trackbench.worker.settings import LoopSettings
 
 SEEDS = 20  # issue 14: robustness over ≥ 20 seeds
 STIFFNESS = (0.5, 1.0, 2.0)  # × the loop's model of the shaft

@@ -33,9 +33,9 @@ from trackbench.analysis.stops import (
 )
 from trackbench.bench.truth import TwinTruth
 from trackbench.physics.brakes import BrakeSystem
-from trackbench.worker.loop import LoopSettings
 from trackbench.worker.plan import paper_plan
 from trackbench.worker.run import RunResult, dry_run
+from trackbench.worker.settings import LoopSettings
 
 TORQUES = ("left_torque", "right_torque")
 

@@ -20,7 +20,7 @@ LONG_MODULES = {
     "backend/trackbench/analysis/stops.py": 454,
     "backend/trackbench/bench/twin.py": 470,
     "backend/trackbench/loadsim/coupled.py": 401,
-    "backend/trackbench/worker/loop.py": 479,
+    "backend/trackbench/worker/loop.py": 429,
     "frontend/setup.js": 474,
 }
 LONG_FUNCTIONS = {

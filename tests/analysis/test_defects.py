@@ -11,9 +11,9 @@ import pytest
 
 from trackbench.analysis.stops import ACCEPTANCE_LIMIT, VERDICT_CHANNELS, StopResult, analyse_run
 from trackbench.bench.truth import TwinTruth
-from trackbench.worker.loop import LoopSettings
 from trackbench.worker.plan import paper_plan, select_stops
 from trackbench.worker.run import dry_run
+from trackbench.worker.settings import LoopSettings
 
 HOR3, LON3 = 3, 6  # the paper plan's 3 MPa stops on the horizontal and the longitudinal road
 HOR1 = 1  # 1 MPa: the retarder brakes alone above 1000 rpm

@@ -9,8 +9,8 @@ from tests.plans import SHORT
 from trackbench.analysis.reference import load_measurement, reference_stop
 from trackbench.analysis.stops import BRAKE_COMMANDS, analyse_run
 from trackbench.contracts.channels import COLUMN
-from trackbench.worker.loop import LoopSettings
 from trackbench.worker.run import dry_run
+from trackbench.worker.settings import LoopSettings
 
 
 def test_an_imported_vehicle_measurement_is_the_reference(tmp_path):

@@ -25,7 +25,7 @@ from trackbench.contracts.channels import CHANNELS, COLUMN
 from trackbench.physics import TABLE2_ROADS
 from trackbench.physics import brakes as brk
 from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S
-from trackbench.worker.loop import LoopSettings
+from trackbench.worker.settings import LoopSettings
 
 SETTINGS = LoopSettings()
 PERIOD_S = SETTINGS.period_s

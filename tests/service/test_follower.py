@@ -23,8 +23,8 @@ from trackbench.service.live import LiveHub
 from trackbench.store.db import Store, sqlite_url, upgrade
 from trackbench.store.models import BenchRow, EventRow, Run, VehicleVersion
 from trackbench.store.reserve import DiskReserve
-from trackbench.worker.loop import LoopSettings
 from trackbench.worker.plan import paper_plan
+from trackbench.worker.settings import LoopSettings
 
 
 class ScriptedWorker:

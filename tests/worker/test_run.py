@@ -25,11 +25,12 @@ from trackbench.bench.twin_model import TwinModel
 from trackbench.contracts.channels import BENCH_COLUMNS, COLUMN
 from trackbench.service.estop import EStopLine
 from trackbench.worker.link import in_process_bench
-from trackbench.worker.loop import BenchLoop, LoopSettings
+from trackbench.worker.loop import BenchLoop
 from trackbench.worker.plan import parse_plan
 from trackbench.worker.recorder import Recorder
 from trackbench.worker.run import BenchRun, RunResult, dry_run
 from trackbench.worker.safety import AlarmMonitor, Limit
+from trackbench.worker.settings import LoopSettings
 
 pytestmark = pytest.mark.system
 

@@ -28,7 +28,7 @@ from trackbench.loadsim.target import VehicleWheel, WheelTarget
 from trackbench.physics import brakes as brk
 from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S
 from trackbench.physics.parameters import Road
-from trackbench.worker.loop import LoopSettings
+from trackbench.worker.settings import LoopSettings
 
 MAX_STOP_S = 120.0
 

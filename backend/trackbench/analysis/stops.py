@@ -37,7 +37,7 @@ from trackbench.contracts.channels import COLUMN
 from trackbench.contracts.plans import Step, StopWindow
 from trackbench.physics import brakes as brk
 from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S, BrakeSystem
-from trackbench.worker.loop import LoopSettings
+from trackbench.worker.settings import LoopSettings
 
 ACCEPTANCE_LIMIT = 0.05  # physics.md §5: E_max < 5 % per channel
 CHANNELS = ("left_torque", "right_torque", "speed", "chamber_torque")

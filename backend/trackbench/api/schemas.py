@@ -11,7 +11,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator
 from trackbench.bench.truth import FIELDS as TRUTH_FIELDS
 from trackbench.loadsim.plant import Motor
 from trackbench.physics.brakes import RPM_PER_RAD_S, BrakeSystem
-from trackbench.worker.loop import LINK_TIMEOUT_RANGE_S
+from trackbench.worker.settings import LINK_TIMEOUT_RANGE_S
 
 ID_MAX = 2**63 - 1  # SQLite's INTEGER
 Role = Literal["technician", "manager", "admin"]

@@ -25,9 +25,9 @@ from trackbench.cli.truth_args import add_truth_arguments, truth_flags, truth_fr
 from trackbench.contracts.plans import Plan, PlanError
 from trackbench.pacing import Clock, pacing_json
 from trackbench.physics.validation import ParameterError
-from trackbench.worker.loop import CLOCKS, PACES, LoopSettings
 from trackbench.worker.plan import load_plan, select_stops
 from trackbench.worker.run import BenchRun, RunResult, dry_run
+from trackbench.worker.settings import CLOCKS, PACES, LoopSettings
 
 EXIT_ABORTED = 1
 

@@ -21,8 +21,9 @@ from trackbench.physics.brakes import with_blending
 from trackbench.physics.contract import parse_vehicle
 from trackbench.service.monitor import Latch
 from trackbench.store.models import BenchRow, Run, VehicleVersion
-from trackbench.worker.loop import LINK_TIMEOUT_S, SAFE_STATE_MAX_S, LoopSettings
+from trackbench.worker.loop import SAFE_STATE_MAX_S
 from trackbench.worker.safety import default_limits, with_overrides
+from trackbench.worker.settings import LINK_TIMEOUT_S, LoopSettings
 
 # one stored sample: every channel as float64, plus ≈ 10 % for SQLite's pages and the WAL
 # (measured: a 60 s run of 26 channels takes 13.7 MB in the file for 12.5 MB of samples)

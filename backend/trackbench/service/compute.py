@@ -23,7 +23,7 @@ from trackbench.analysis.stops import analyse_run, compare_stop, reference_of
 from trackbench.contracts.channels import COLUMN
 from trackbench.contracts.plans import Plan, Step, StopWindow
 from trackbench.service.progress import step_estimates_s
-from trackbench.worker.loop import LoopSettings
+from trackbench.worker.settings import LoopSettings
 
 LIVE_E_EVERY_S = 1.0  # the current stop's E is recomputed this often
 ANALYSIS_NICENESS = 10  # the live E waits for spare CPU: the service and the bench come first

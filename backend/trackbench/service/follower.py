@@ -44,8 +44,8 @@ from trackbench.store.models import EventRow, Run
 from trackbench.store.queries import append_chunk
 from trackbench.store.reserve import DiskReserve
 from trackbench.store.samples import read_rows
-from trackbench.worker.loop import LoopSettings
 from trackbench.worker.run import SAFE_STOP_WAIT_S, BenchRun
+from trackbench.worker.settings import LoopSettings
 
 log = logging.getLogger(__name__)
 

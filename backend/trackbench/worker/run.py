@@ -45,8 +45,9 @@ from trackbench.contracts.messages import (
 from trackbench.contracts.plans import Plan
 from trackbench.pacing import Pacer, PacingReport, StepPacer, prefer_realtime
 from trackbench.worker.link import CanLink, Link, LockstepLink, in_process_bench
-from trackbench.worker.loop import BenchLoop, LoopSettings
+from trackbench.worker.loop import BenchLoop
 from trackbench.worker.recorder import Recorder
+from trackbench.worker.settings import LoopSettings
 
 SPIN_S = 0.0002  # the pacer spins the last 200 µs of each period (sleep alone wakes late)
 WORKER_PRIORITY = 20  # SCHED_FIFO, above the twin's: the loop's deadline matters most
