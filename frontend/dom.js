@@ -36,3 +36,36 @@ export function replace(el, ...children) {
   el.replaceChildren();
   return fill(el, null, children);
 }
+
+/**
+ * A table: a header row and rows of cells (text or elements), under `className`.
+ * @param {string} className
+ * @param {unknown[]} headers
+ * @param {unknown[][]} rows
+ */
+export function table(className, headers, rows) {
+  return h(
+    "table",
+    { class: className },
+    h(
+      "thead",
+      null,
+      h(
+        "tr",
+        null,
+        headers.map((x) => h("th", null, x)),
+      ),
+    ),
+    h(
+      "tbody",
+      null,
+      rows.map((cells) =>
+        h(
+          "tr",
+          null,
+          cells.map((c) => h("td", null, c)),
+        ),
+      ),
+    ),
+  );
+}

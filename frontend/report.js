@@ -3,7 +3,7 @@
 // report); printable.
 
 import { api, apiUrl } from "./api.js";
-import { h, replace } from "./dom.js";
+import { h, replace, table } from "./dom.js";
 import { clockOf, dateTime, text } from "./format.js";
 import { drawnRadius } from "./live-plots.js";
 import { CONFIG, layout, line, loadPlotly } from "./plots.js";
@@ -57,40 +57,14 @@ function pairs(mapping) {
   );
 }
 
-function table(headers, rows, className) {
-  return h(
-    "table",
-    { class: className },
-    h(
-      "thead",
-      null,
-      h(
-        "tr",
-        null,
-        headers.map((t) => h("th", null, t)),
-      ),
-    ),
-    h(
-      "tbody",
-      null,
-      rows.map((cells) =>
-        h(
-          "tr",
-          null,
-          cells.map((c) => h("td", null, text(c))),
-        ),
-      ),
-    ),
-  );
-}
-
 function planTable(plan) {
   const steps = plan.steps || [];
   const keys = [...new Set(steps.flatMap((s) => Object.keys(s)))];
+  const rows = steps.map((s, k) => [k + 1, ...keys.map((key) => s[key])]);
   return table(
-    ["#", ...keys],
-    steps.map((s, k) => [k + 1, ...keys.map((key) => s[key])]),
     "plan-steps",
+    ["#", ...keys],
+    rows.map((cells) => cells.map(text)),
   );
 }
 
@@ -98,9 +72,9 @@ function eventsTable(events) {
   if (!events.length) return h("p", { class: "muted" }, "No alarms or events.");
   const keys = ["t_s", "kind", "cause", "detail", "value"];
   const el = table(
-    keys,
-    events.map((e) => keys.map((k) => e[k])),
     "events-table",
+    keys,
+    events.map((e) => keys.map((k) => text(e[k]))),
   );
   el.querySelectorAll("tbody tr").forEach((tr, k) => tr.classList.add(events[k].kind));
   return el;

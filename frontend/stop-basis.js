@@ -4,7 +4,7 @@
 // model; the sentence saying what E measures where it is not the load simulation.
 
 import { VERDICT_CHANNELS } from "./constants.js";
-import { h } from "./dom.js";
+import { h, table } from "./dom.js";
 import { num, pct, text } from "./format.js";
 
 const SIDES = ["left", "right"];
@@ -15,33 +15,6 @@ function ms(seconds) {
 
 function perChannel(mapping, show = text) {
   return VERDICT_CHANNELS.map((c) => show((mapping || {})[c])).join(" / ");
-}
-
-function table(className, headers, rows) {
-  return h(
-    "table",
-    { class: className },
-    h(
-      "thead",
-      null,
-      h(
-        "tr",
-        null,
-        headers.map((x) => h("th", null, x)),
-      ),
-    ),
-    h(
-      "tbody",
-      null,
-      rows.map((cells) =>
-        h(
-          "tr",
-          null,
-          cells.map((c) => h("td", null, c)),
-        ),
-      ),
-    ),
-  );
 }
 
 /** Per stop: the lag applied (the link's, measured), E without it, the fitted torque lag
