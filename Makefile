@@ -24,6 +24,7 @@ install: $(STAMP)
 # and tsc over the JSDoc types (jsconfig.json); the dashboard itself needs no node: plain ES
 # modules served as they are
 $(NODE_STAMP): package.json package-lock.json
+	@command -v npm >/dev/null || { echo "make: the frontend's checks need Node.js 20+ and npm"; exit 2; }
 	npm ci --no-audit --no-fund --loglevel=error
 	touch $(NODE_STAMP)
 
