@@ -75,22 +75,21 @@ export function selectField({ label, loc, name, options, value, disabled }) {
  * A labelled text input with a hint.
  * @param {FieldSpec} spec
  */
-export function textField({ label, loc, name, hint, disabled }) {
+export function textField({ label, loc, name, value, hint, disabled }) {
   serial += 1;
   const id = `f${serial}`;
   return h(
     "div",
     { class: "field", dataset: { loc } },
     h("label", { for: id }, label),
-    h("input", { id, name, disabled, "aria-describedby": `${id}-hint ${id}-error` }),
+    h("input", {
+      id,
+      name,
+      value: value ?? "",
+      disabled,
+      "aria-describedby": `${id}-hint ${id}-error`,
+    }),
     h("span", { class: "hint", id: `${id}-hint` }, hint),
     h("span", { class: "field-error", id: `${id}-error`, "aria-live": "polite" }),
   );
-}
-
-/** The number in a field, null when empty (the server then says what it expects). */
-export function numberOf(container, name) {
-  /** @type {HTMLInputElement} */
-  const input = container.querySelector(`[name="${name}"]`);
-  return input.value === "" ? null : Number(input.value);
 }

@@ -1,15 +1,45 @@
 // The test setup form: the paper's plan (pick its stops) or custom stops on any road, the bench,
-// the vehicle parameter set, the controller; the body of POST /runs from it.
+// the vehicle parameter set, the controller. Its fields are drawn from a state object
+// (setup-state.js) and write back to it as they change; the body of POST /runs is the state's.
 
 import { BLENDING, STEP_RANGES, roadKind } from "./constants.js";
 import { h, replace } from "./dom.js";
-import { numberField, numberOf, selectField, textField } from "./fields.js";
+import { numberField, selectField, textField } from "./fields.js";
 import { roadDiagram } from "./road-diagram.js";
+import { clockOf, initialState, newStop, runBody, stopLocs } from "./setup-state.js";
 
-const WAIT_S = 0.5; // the pause after each custom stop, as in the paper plan
+const numberIn = (input) => (input.value === "" ? null : Number(input.value));
+/** How each field of the form (by name) writes its value into the state. */
+const BINDINGS = {
+  source: (state, input) => (state.source = input.value),
+  stop: (state, input) => {
+    const n = Number(input.value);
+    const others = state.paperStops.filter((k) => k !== n);
+    state.paperStops = input.checked ? [...others, n] : others;
+  },
+  plan_name: (state, input) => (state.planName = input.value),
+  bench_id: (state, input) => (state.bench_id = Number(input.value)),
+  vehicle_id: (state, input) => (state.vehicle_id = Number(input.value)),
+  variant: (state, input) => (state.variant = input.value),
+  period_s: (state, input) => (state.period_s = numberIn(input)),
+  retarder_only_above_rpm: (state, input) =>
+    (state.blending.retarder_only_above_rpm = numberIn(input)),
+  mechanical_only_below_rpm: (state, input) =>
+    (state.blending.mechanical_only_below_rpm = numberIn(input)),
+  clock: (state, input) => (state.clock = input.value),
+  pace: (state, input) => (state.pace = input.value),
+  seed: (state, input) => (state.seed = numberIn(input)),
+  twin_truth: (state, input) => (state.twin_truth = input.value),
+  twin_set: (state, input) => (state.twin_set = input.value),
+};
+const STOP_FIELDS = ["phi1", "phi2", "alpha", "beta", "speed", "pressure", "until"];
 
-/** The paper plan's stops as [number, label] from its stored body. */
+/**
+ * The paper plan's stops as [number, label] from its stored body.
+ * @returns {Array<[number, string]>}
+ */
 function paperStops(plan) {
+  /** @type {Array<[number, string]>} */
   const stops = [];
   let speed = null;
   for (const step of plan.body.steps) {
@@ -31,10 +61,11 @@ function presetOptions(roads) {
   ];
 }
 
-/** One custom stop's card; its fields carry the locs of its three plan steps. */
-function stopCard(index, stop, roads, onRemove) {
-  const spin = `plan.steps[${3 * index}]`;
-  const brake = `plan.steps[${3 * index + 1}]`;
+/** One custom stop's card; its fields carry the locs of its plan steps (`stopLocs`), and write
+ * into `stops[index]`. */
+function stopCard(stops, index, roads, onRemove) {
+  const stop = stops[index];
+  const { spin, brake } = stopLocs(stops, index);
   const [phiLow, phiHigh] = roads.ranges.phi;
   const diagram = h("div", { class: "diagram" });
   const card = h(
@@ -129,67 +160,53 @@ function stopCard(index, stop, roads, onRemove) {
         )
       : null,
   );
-  const value = (name) => numberOf(card, name);
+  /** @type {(name: string) => HTMLInputElement} */
+  const field = (name) => card.querySelector(`[name="${name}"]`);
   const draw = () =>
     replace(
       diagram,
-      roadDiagram({
-        phi: [value("phi1"), value("phi2")],
-        alpha_deg: value("alpha"),
-        beta_deg: value("beta"),
-      }),
+      roadDiagram({ phi: [stop.phi1, stop.phi2], alpha_deg: stop.alpha, beta_deg: stop.beta }),
     );
   card.addEventListener("input", (event) => {
-    const name = event.target.name;
-    if (name === "preset") {
-      const preset = roads.presets[event.target.value];
+    const input = /** @type {HTMLInputElement} */ (event.target);
+    if (input.name === "preset") {
+      stop.preset = input.value;
+      const preset = roads.presets[input.value];
       if (preset) {
-        card.querySelector('[name="phi1"]').value = preset.phi[0];
-        card.querySelector('[name="phi2"]').value = preset.phi[1];
-        card.querySelector('[name="alpha"]').value = preset.alpha_deg;
-        card.querySelector('[name="beta"]').value = preset.beta_deg;
+        Object.assign(stop, {
+          phi1: preset.phi[0],
+          phi2: preset.phi[1],
+          alpha: preset.alpha_deg,
+          beta: preset.beta_deg,
+        });
+        for (const name of ["phi1", "phi2", "alpha", "beta"]) field(name).value = stop[name];
       }
-    } else if (["phi1", "phi2", "alpha", "beta"].includes(name)) {
-      card.querySelector('[name="preset"]').value = "custom";
+    } else if (STOP_FIELDS.includes(input.name)) {
+      stop[input.name] = numberIn(input);
+      if (["phi1", "phi2", "alpha", "beta"].includes(input.name)) {
+        stop.preset = "custom";
+        field("preset").value = "custom";
+      }
     }
-    Object.assign(stop, {
-      preset: card.querySelector('[name="preset"]').value,
-      ...Object.fromEntries(
-        ["phi1", "phi2", "alpha", "beta", "speed", "pressure", "until"].map((n) => [n, value(n)]),
-      ),
-    });
     draw();
   });
   draw();
   return card;
 }
 
-function newStop(roads) {
-  const road = roads.presets.horizontal;
-  return {
-    preset: "horizontal",
-    phi1: road.phi[0],
-    phi2: road.phi[1],
-    alpha: road.alpha_deg,
-    beta: road.beta_deg,
-    speed: 1500,
-    pressure: 1,
-    until: 0,
-  };
-}
-
 /** The form; `body()` gives the POST /runs body (without dry_run) from what is entered. */
 export function setupForm({ benches, vehicles, plans, roads }) {
   const paper = plans.find((p) => p.name === "paper");
-  const stops = [newStop(roads)];
+  const state = initialState({ benches, vehicles, presets: roads.presets, blending: BLENDING });
+  const stops = state.stops;
   const stopList = h("div", { class: "stops" });
   const drawStops = () =>
     replace(
       stopList,
-      stops.map((stop, k) =>
+      stops.map((_, k) =>
         stopCard(
+          stops,
           k,
-          stop,
           roads,
           stops.length > 1
             ? () => {
@@ -218,7 +235,12 @@ export function setupForm({ benches, vehicles, plans, roads }) {
           h(
             "label",
             { class: "choice" },
-            h("input", { type: "checkbox", name: "stop", value: n, checked: n === 1 }),
+            h("input", {
+              type: "checkbox",
+              name: "stop",
+              value: n,
+              checked: state.paperStops.includes(n),
+            }),
             label,
           ),
         )
@@ -228,7 +250,7 @@ export function setupForm({ benches, vehicles, plans, roads }) {
   const customPanel = h(
     "div",
     { class: "custom", hidden: true, dataset: { loc: "plan" } },
-    planNameField(),
+    planNameField(state.planName),
     stopList,
     h(
       "button",
@@ -236,7 +258,7 @@ export function setupForm({ benches, vehicles, plans, roads }) {
         type: "button",
         class: "secondary",
         onclick: () => {
-          stops.push(newStop(roads));
+          stops.push(newStop(roads.presets));
           drawStops();
         },
       },
@@ -244,7 +266,6 @@ export function setupForm({ benches, vehicles, plans, roads }) {
     ),
     h("span", { class: "field-error", "aria-live": "polite" }),
   );
-  const newest = vehicles.reduce((a, b) => (b.id > a.id ? b : a), vehicles[0] || {});
   const form = h(
     "form",
     { class: "setup", novalidate: true, "aria-label": "Test setup" },
@@ -264,7 +285,7 @@ export function setupForm({ benches, vehicles, plans, roads }) {
         loc: "bench_id",
         name: "bench_id",
         options: benches.map((b) => [b.id, b.name]),
-        value: benches[0] && benches[0].id,
+        value: state.bench_id,
       }),
       selectField({
         label: "Vehicle parameter set",
@@ -274,7 +295,7 @@ export function setupForm({ benches, vehicles, plans, roads }) {
           v.id,
           `${v.name} v${v.version}${Object.keys(v.parameters).length ? "" : " (Table 1)"}`,
         ]),
-        value: newest.id,
+        value: state.vehicle_id,
       }),
       selectField({
         label: "Load-simulation controller",
@@ -286,19 +307,19 @@ export function setupForm({ benches, vehicles, plans, roads }) {
           ["c", "c"],
           ["d", "d (the paper's)"],
         ],
-        value: "d",
+        value: state.variant,
       }),
       numberField({
         label: "Control period",
         loc: "period_s",
         name: "period_s",
-        value: 0.001,
+        value: state.period_s,
         unit: "s",
         range: [0.0001, 0.01],
         step: 0.0001,
       }),
     ),
-    clockFields(benches[0]),
+    clockFields(benches[0], state),
     h(
       "fieldset",
       { class: "row", dataset: { loc: "blending" } },
@@ -312,7 +333,7 @@ export function setupForm({ benches, vehicles, plans, roads }) {
         label: "Retarder alone above",
         loc: "blending.retarder_only_above_rpm",
         name: "retarder_only_above_rpm",
-        value: BLENDING.retarder_only_above_rpm,
+        value: state.blending.retarder_only_above_rpm,
         unit: "rpm (spindle)",
         range: STEP_RANGES.until_rpm,
       }),
@@ -320,73 +341,40 @@ export function setupForm({ benches, vehicles, plans, roads }) {
         label: "Mechanical brake alone below",
         loc: "blending.mechanical_only_below_rpm",
         name: "mechanical_only_below_rpm",
-        value: BLENDING.mechanical_only_below_rpm,
+        value: state.blending.mechanical_only_below_rpm,
         unit: "rpm (spindle)",
         range: STEP_RANGES.until_rpm,
       }),
       h("span", { class: "field-error", "aria-live": "polite" }),
     ),
   );
-  form.addEventListener("change", (event) => {
-    if (event.target.name === "bench_id") {
-      const bench = benches.find((b) => String(b.id) === event.target.value);
-      form.querySelector(".clock").replaceWith(clockFields(bench));
+  const write = (event) => {
+    const input = /** @type {HTMLInputElement} */ (event.target);
+    const bind = BINDINGS[input.name];
+    if (!bind || input.closest(".stop")) return; // a stop's card writes its own stop
+    bind(state, input);
+    if (input.name === "bench_id") {
+      Object.assign(state, clockOf(benches.find((b) => b.id === state.bench_id)));
     }
-    if (event.target.name === "clock") {
-      form.querySelector('[name="pace"]').disabled = event.target.value !== "lockstep";
-      for (const name of ["seed", "twin_truth", "twin_set"]) {
-        form.querySelector(`[name="${name}"]`).disabled = event.target.value !== "lockstep";
-      }
+    if (input.name === "bench_id" || input.name === "clock") {
+      const bench = benches.find((b) => b.id === state.bench_id);
+      form.querySelector(".clock").replaceWith(clockFields(bench, state));
     }
-    if (event.target.name === "source") {
-      const custom = event.target.value === "custom";
-      paperPanel.hidden = custom;
-      customPanel.hidden = !custom;
-    }
-  });
-
-  function body() {
-    const common = {
-      bench_id: Number(form.querySelector('[name="bench_id"]').value),
-      vehicle_id: Number(form.querySelector('[name="vehicle_id"]').value),
-      variant: form.querySelector('[name="variant"]').value,
-      period_s: numberOf(form, "period_s"),
-      blending: {
-        retarder_only_above_rpm: numberOf(form, "retarder_only_above_rpm"),
-        mechanical_only_below_rpm: numberOf(form, "mechanical_only_below_rpm"),
-      },
-      clock: form.querySelector('[name="clock"]').value,
-      pace: form.querySelector('[name="pace"]').value,
-      seed: numberOf(form, "seed"),
-      ...twinOf(form),
-    };
-    if (form.querySelector('[name="source"]:checked').value === "paper") {
-      const chosen = [...form.querySelectorAll('[name="stop"]:checked')].map((c) =>
-        Number(c.value),
-      );
-      return { plan: "paper", stops: chosen, ...common };
-    }
-    const steps = stops.flatMap((s) => [
-      { kind: "spin_up", speed_rpm: s.speed },
-      {
-        kind: "brake",
-        pressure_mpa: s.pressure,
-        until_rpm: s.until,
-        road: { phi: [s.phi1, s.phi2], alpha_deg: s.alpha, beta_deg: s.beta },
-      },
-      { kind: "wait", duration_s: WAIT_S },
-    ]);
-    return { plan: { name: form.querySelector('[name="plan_name"]').value, steps }, ...common };
-  }
+    paperPanel.hidden = state.source === "custom";
+    customPanel.hidden = state.source !== "custom";
+  };
+  form.addEventListener("input", write);
+  form.addEventListener("change", write);
+  const body = () => runBody(state);
   return { form, body };
 }
 
 /** The run's clock (issue 11): lockstep on the twin, so that a stall of this computer pauses
  * the run instead of failing it and the same seed gives the same numbers; a hardware bench
  * offers only its own clock. */
-function clockFields(bench) {
+function clockFields(bench, state) {
   const clocks = (bench && bench.clocks) || ["realtime"];
-  const lockstep = clocks[0] === "lockstep";
+  const lockstep = state.clock === "lockstep";
   const names = {
     lockstep: "lockstep (the twin steps with the loop)",
     realtime: "realtime (the bench's own clock)",
@@ -400,7 +388,7 @@ function clockFields(bench) {
       loc: "clock",
       name: "clock",
       options: clocks.map((c) => [c, names[c]]),
-      value: clocks[0],
+      value: state.clock,
     }),
     selectField({
       label: "Pace",
@@ -411,13 +399,13 @@ function clockFields(bench) {
         ["realtime", "real time"],
         ["max", "as fast as the link allows"],
       ],
-      value: "realtime",
+      value: state.pace,
     }),
     numberField({
       label: "Noise seed",
       loc: "seed",
       name: "seed",
-      value: 0,
+      value: state.seed,
       range: [0, 4294967295],
       step: 1,
       disabled: !lockstep,
@@ -431,43 +419,25 @@ function clockFields(bench) {
         ["default", "as built (within its tolerances)"],
         ["nominal", "nominal (exactly the models)"],
       ],
-      value: "default",
+      value: state.twin_truth,
     }),
     textField({
       label: "Twin deviations",
       loc: "twin_set",
       name: "twin_set",
       disabled: !lockstep,
+      value: state.twin_set,
       hint: "NAME=VALUE, … e.g. brake_mu_scale=1.1 (issue 13's defects)",
     }),
   );
 }
 
-/** The twin's truth for a lockstep run: the base and "NAME=VALUE, …" as {NAME: VALUE} (a value
- * that is no number goes as null: the server names the field). */
-function twinOf(form) {
-  const truth = form.querySelector('[name="twin_truth"]');
-  if (truth.disabled) return {};
-  const entries = form
-    .querySelector('[name="twin_set"]')
-    .value.split(/[\s,]+/)
-    .filter(Boolean);
-  const twinSet = Object.fromEntries(
-    entries.map((entry) => {
-      const [name, value] = entry.split("=");
-      const number = value === undefined || value.trim() === "" ? NaN : Number(value);
-      return [name, Number.isFinite(number) ? number : null];
-    }),
-  );
-  return { twin_truth: truth.value, twin_set: twinSet };
-}
-
-function planNameField() {
+function planNameField(planName) {
   return h(
     "div",
     { class: "field", dataset: { loc: "plan.name" } },
     h("label", { for: "plan-name" }, "Plan name"),
-    h("input", { id: "plan-name", name: "plan_name", value: "custom", maxlength: 64 }),
+    h("input", { id: "plan-name", name: "plan_name", value: planName, maxlength: 64 }),
     h("span", { class: "hint" }, "letters, digits, space . _ -"),
     h("span", { class: "field-error", "aria-live": "polite" }),
   );
