@@ -27,6 +27,18 @@ export function apiUrl(path, query = {}) {
   return url;
 }
 
+let onSessionEnded = () => {};
+
+/** What to do when the service no longer knows the session (app.js: back to the login). */
+export function whenSessionEnds(handler) {
+  onSessionEnded = handler;
+}
+
+/** The session is gone (a 401, or the live socket closed as unauthorized). */
+export function sessionEnded() {
+  onSessionEnded();
+}
+
 /**
  * Call the API; resolves to the JSON answer (null for 204), rejects with an ApiError.
  * @param {string} path
@@ -48,9 +60,7 @@ export async function api(path, { method = "GET", body, query } = {}) {
   if (response.status === 204) return null;
   const data = await response.json().catch(() => null);
   if (!response.ok) {
-    if (response.status === 401 && path !== "/auth/login") {
-      window.dispatchEvent(new Event("trackbench:logged-out"));
-    }
+    if (response.status === 401 && path !== "/auth/login") sessionEnded();
     throw new ApiError(response.status, sentence(data, response), data && data.detail);
   }
   return data;

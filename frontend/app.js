@@ -1,7 +1,7 @@
 // The dashboard's shell: who is logged in (GET /auth/me decides what is shown), the top bar with
 // the e-stop, the banner, and the hash routes.
 
-import { api } from "./api.js";
+import { api, whenSessionEnds } from "./api.js";
 import { clearProblems } from "./banner.js";
 import { startPolling, stopPolling } from "./benches.js";
 import { compareView } from "./compare.js";
@@ -111,7 +111,7 @@ async function start() {
 }
 
 window.addEventListener("hashchange", render);
-window.addEventListener("trackbench:logged-out", () => me && loggedOut());
+whenSessionEnds(() => me && loggedOut());
 document.getElementById("logout").addEventListener("click", async () => {
   await api("/auth/logout", { method: "POST" }).catch(() => null);
   loggedOut();

@@ -4,7 +4,7 @@
 // are ({t_s, receivedAt, wallS}: the newest sample drawn, performance.now() when it arrived,
 // and the frame's wall_s: the UNIX time the worker handed that sample on).
 
-import { api } from "./api.js";
+import { api, sessionEnded } from "./api.js";
 import { problem } from "./banner.js";
 import { E_CHANNELS, roadKind } from "./constants.js";
 import { h, replace } from "./dom.js";
@@ -175,7 +175,7 @@ export async function liveView(root, { params, onLeave, alive }) {
 
   const session = new LiveSession(socketUrl(id), {
     onMessage: take,
-    onUnauthorized: () => window.dispatchEvent(new Event("trackbench:logged-out")),
+    onUnauthorized: sessionEnded,
     onGone: (reason) => {
       problem("live", null);
       replace(endPanel, h("p", { class: "bad" }, reason));

@@ -18,7 +18,7 @@ from tests.browser.pages import (
     screenshot,
     wait_for_js,
 )
-from tests.server import Service
+from tests.server import PASSWORDS, Service
 
 pytestmark = pytest.mark.browser
 
@@ -38,6 +38,24 @@ def test_wrong_password_is_refused_on_the_login_page(browser: Browser, service: 
         expect(page.locator(".login .form-message")).to_have_text("Wrong user name or password.")
         expect(page.get_by_role("button", name="E-STOP")).to_be_hidden()
         screenshot(page, "login")
+    finally:
+        context.close()
+
+
+def test_a_session_ended_elsewhere_takes_the_page_back_to_the_login(
+    browser: Browser, service: Service
+) -> None:
+    """A password set by an admin ends the user's sessions: the next request of the open page
+    gets 401 and the page shows the login again (api.js `sessionEnded`)."""
+    context, page = log_in(browser, service, "tech")
+    try:
+        with service.client("admin") as admin:
+            tech = next(u for u in admin.get("/api/v1/users").json() if u["username"] == "tech")
+            same = {"password": PASSWORDS["tech"]}  # the same password: only the sessions end
+            assert admin.patch(f"/api/v1/users/{tech['id']}", json=same).status_code == 200
+        page.goto(f"{service.url}/#/runs")
+        expect(page.get_by_label("User name")).to_be_visible(timeout=15_000)
+        expect(page.get_by_role("button", name="E-STOP")).to_be_hidden()
     finally:
         context.close()
 
