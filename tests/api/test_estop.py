@@ -74,6 +74,7 @@ def test_a_bench_estop_latches_blocks_launches_and_only_an_audited_reset_clears_
         assert "bench e-stop" in reset["detail"]["latched_by"]
 
 
+@pytest.mark.realtime
 def test_an_estop_10_ms_after_an_abort_overrides_it_and_latches(service):
     with service.client("tech") as tech:
         run_id = launch(tech, plan="paper", stops=[1])

@@ -119,6 +119,7 @@ def test_a_delete_racing_a_launch_50_times_leaves_one_consistent_outcome(service
     assert len(outcomes) >= 1
 
 
+@pytest.mark.realtime
 def test_a_bench_estop_goes_out_while_other_clients_create_heavy_plans(service):
     """Four clients create 297-step plans of distinct stops (each simulated for its estimate:
     about 2 s of the service's CPU in all); the e-stop waits for none of it: it is answered,
@@ -171,6 +172,7 @@ def _worker_pid(service, since: float) -> int:
     return max(found)[1]
 
 
+@pytest.mark.realtime
 def test_a_worker_stopped_mid_brake_has_the_bench_estopped_and_the_run_failed(service):
     with service.client("tech") as tech:
         since = time.time()

@@ -50,6 +50,7 @@ def test_wrong_passwords_back_off_and_even_the_right_one_waits(service):
     assert [r["detail"]["failures"] for r in reversed(rows)] == [1, 2, 4, 1]
 
 
+@pytest.mark.realtime
 def test_an_unknown_user_costs_the_same_argon2_work_as_a_known_one(service):
     def seconds(user: str) -> float:
         started = time.perf_counter()

@@ -151,6 +151,7 @@ def test_a_cross_origin_socket_is_refused_and_a_same_origin_one_opens(service):
         assert json.loads(ws.recv(timeout=10))["type"] == "window"
 
 
+@pytest.mark.realtime
 def test_an_open_socket_closes_within_seconds_of_its_session_ending(service):
     with cookie_client(service) as browser, service.client("tech") as tech:
         cookie = f"{COOKIE}={browser.cookies[COOKIE]}"
