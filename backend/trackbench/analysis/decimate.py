@@ -31,15 +31,8 @@ def minmax(data: np.ndarray, columns: list[int], points: int) -> np.ndarray:
         source, picks = data, wanted
     else:
         source, picks = np.take(data, wanted, axis=1), list(range(len(wanted)))
-    buckets = points // 2
-    size, longer = divmod(n, buckets)  # the first `longer` buckets hold one sample more
-    split = longer * (size + 1)
-    width = source.shape[1]
-    halves = [
-        source[:split].reshape(longer, size + 1, width),
-        source[split:].reshape(buckets - longer, size, width),
-    ]
-    return np.concatenate([_bucket_rows(half, picks) for half in halves if half.shape[0]])
+    sizes = np.diff(_bucket_edges(n, points // 2))
+    return np.concatenate(_complete_buckets(source, sizes, picks))
 
 
 def minmax_blocks(
@@ -57,13 +50,13 @@ def minmax_blocks(
         rows = np.concatenate([np.empty((0, len(wanted))), *picked])
         _check_total(len(rows), total)
         return rows
-    edges = _bucket_edges(total, points // 2)
+    edges, picks = _bucket_edges(total, points // 2), list(range(len(wanted)))
     out, carry, start, bucket = [], np.empty((0, len(wanted))), 0, 0
     for block in picked:
         buffer = np.concatenate([carry, block])
         done = int(np.searchsorted(edges, start + len(buffer), side="right")) - 1
         cut = int(edges[done]) - start
-        out.extend(_complete_buckets(buffer[:cut], np.diff(edges[bucket : done + 1])))
+        out.extend(_complete_buckets(buffer[:cut], np.diff(edges[bucket : done + 1]), picks))
         carry, start, bucket = buffer[cut:], int(edges[done]), done
     _check_total(start + len(carry), total)
     return np.concatenate(out)
@@ -87,14 +80,14 @@ def _bucket_edges(n: int, buckets: int) -> np.ndarray:
     return np.concatenate([[0], np.cumsum(sizes)])
 
 
-def _complete_buckets(source: np.ndarray, sizes: np.ndarray) -> list[np.ndarray]:
-    """Two rows per bucket of `source`, cut into buckets of `sizes` (at most two sizes, the
-    longer first, as _bucket_edges makes them)."""
+def _complete_buckets(source: np.ndarray, sizes: np.ndarray, picks: list[int]) -> list[np.ndarray]:
+    """Two rows per bucket of `source`'s columns `picks` (time first), cut into buckets of
+    `sizes` (at most two sizes, the longer first, as _bucket_edges makes them)."""
     out, first = [], 0
     for size in np.unique(sizes)[::-1]:
         count = int(np.count_nonzero(sizes == size))
         part = source[first : first + count * size]
-        out.append(_bucket_rows(part.reshape(count, size, -1), list(range(source.shape[1]))))
+        out.append(_bucket_rows(part.reshape(count, size, -1), picks))
         first += count * size
     return out
 
