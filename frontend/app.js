@@ -28,6 +28,8 @@ const PAGES = [
 ];
 
 let me = null;
+/** @type {import("./constants.js").Constants | null} */
+let constants = null;
 const leaving = [];
 let serial = 0;
 let unwatchLatches = null;
@@ -73,6 +75,7 @@ async function render() {
   }
   const context = {
     me,
+    constants,
     params: found.params,
     query,
     alive: () => token === serial,
@@ -87,6 +90,7 @@ async function render() {
 
 function loggedOut() {
   me = null;
+  constants = null;
   if (unwatchLatches) unwatchLatches();
   hideLatches();
   stopPolling();
@@ -98,9 +102,10 @@ function loggedOut() {
 async function start() {
   try {
     me = await api("/auth/me");
-    await loadConstants();
+    constants = await loadConstants();
   } catch {
     me = null;
+    constants = null;
   }
   shell(Boolean(me));
   if (me) {

@@ -2,7 +2,6 @@
 // (GET /runs/compare), with each run's verdict and Table 3 side by side.
 
 import { api } from "./api.js";
-import { CHANNELS } from "./constants.js";
 import { h, replace } from "./dom.js";
 import { drawnRadius } from "./live-plots.js";
 import { CONFIG, layout, line, loadPlotly } from "./plots.js";
@@ -12,7 +11,7 @@ import { table3 } from "./table3.js";
 const POINTS = 1000;
 const DEFAULT = ["speed_rpm_left", "brake_torque_nm_left", "brake_torque_nm_right"];
 
-function picker(ids, chosen) {
+function picker(ids, chosen, channels) {
   const form = h(
     "form",
     { class: "channel-picker no-print", "aria-label": "Channels" },
@@ -20,7 +19,7 @@ function picker(ids, chosen) {
       "fieldset",
       null,
       h("legend", null, "Channels"),
-      Object.keys(CHANNELS).map((name) =>
+      Object.keys(channels).map((name) =>
         h(
           "label",
           { class: "choice" },
@@ -44,14 +43,15 @@ function picker(ids, chosen) {
   return form;
 }
 
-export async function compareView(root, { query }) {
+export async function compareView(root, { query, constants }) {
+  const { channels } = constants;
   const ids = (query.get("ids") || "")
     .split(",")
     .map(Number)
     .filter((n) => Number.isInteger(n) && n > 0);
   const chosen = (query.get("channels") || DEFAULT.join(","))
     .split(",")
-    .filter((c) => c in CHANNELS);
+    .filter((c) => c in channels);
   if (ids.length < 2) {
     replace(
       root,
@@ -73,7 +73,7 @@ export async function compareView(root, { query }) {
   replace(
     root,
     h("h1", null, `Compare runs ${ids.join(", ")}`),
-    picker(ids, chosen),
+    picker(ids, chosen, channels),
     h("div", { class: "compare-plots" }, plots),
     h(
       "div",
@@ -88,7 +88,7 @@ export async function compareView(root, { query }) {
             h("a", { href: `#/runs/${report.run.run_id}` }, `Run ${report.run.run_id}`),
             `: ${report.run.plan_name} — ${report.run.status}, ${report.verdict}`,
           ),
-          table3(report.results),
+          table3(report.results, constants),
         ),
       ),
     ),
@@ -104,7 +104,7 @@ export async function compareView(root, { query }) {
             name === "radius_m" ? data.channels[name].map(drawnRadius) : data.channels[name],
           ),
         ),
-        layout(name, CHANNELS[name], { xaxis: { title: { text: "t / s since the run began" } } }),
+        layout(name, channels[name], { xaxis: { title: { text: "t / s since the run began" } } }),
         CONFIG,
       ),
     ),

@@ -27,8 +27,8 @@ async function launch(form, body) {
   go(`/live/${run.id}`);
 }
 
-function setupSection(catalog, alive) {
-  const { form, body } = setupForm(catalog);
+function setupSection(catalog, { alive, constants }) {
+  const { form, body } = setupForm(catalog, constants);
   const result = h("section", { class: "card dry-run", "aria-live": "polite" });
   result.hidden = true;
   const act = (what) => async () => {
@@ -37,7 +37,7 @@ function setupSection(catalog, alive) {
     try {
       if (what === "dry") {
         result.hidden = false;
-        await dryRun(body(), result, alive);
+        await dryRun(body(), result, { alive, constants });
       } else {
         await launch(form, body());
       }
@@ -61,7 +61,8 @@ function setupSection(catalog, alive) {
   return [h("section", { class: "card setup-card" }, h("h2", null, "Test setup"), form), result];
 }
 
-export async function consoleView(root, { me, onLeave, alive }) {
+export async function consoleView(root, context) {
+  const { me, onLeave } = context;
   const [status, stopStatus] = benchStatus();
   onLeave(stopStatus);
   const main = h(
@@ -79,7 +80,7 @@ export async function consoleView(root, { me, onLeave, alive }) {
   );
   side.append(...benches.map((b) => limitsSection(b, may("admin"))));
   if (may("launch")) {
-    replace(main, ...setupSection({ benches, vehicles, plans, roads }, alive));
+    replace(main, ...setupSection({ benches, vehicles, plans, roads }, context));
   } else {
     replace(
       main,

@@ -1,6 +1,6 @@
-// Figures the dashboard draws and checks forms against, as the server has them: GET /constants
-// fills these bindings once after login (analysis/stops.py, worker/plan.py, physics/brakes.py
-// and the recorder own them), so no figure is copied here. Labels are the dashboard's own.
+// Figures the dashboard draws and checks forms against, as the server has them: GET /constants,
+// read once after login (analysis/stops.py, worker/plan.py, physics/brakes.py and the recorder
+// own them), so no figure is copied here. Labels are the dashboard's own.
 
 import { api } from "./api.js";
 
@@ -11,30 +11,38 @@ const E_LABELS = {
   chamber_torque: "Chamber torque",
 };
 
-/** physics.md §5: a stop passes when E_max < this on every verdict channel (a fraction). */
-export let ACCEPTANCE_LIMIT = null;
-/** The paper's Table 3: E_max its bench reached, per road and channel (fractions). */
-export let TABLE3 = {};
-/** The error channels of a stop, [key, label]; chamber torque is reported, not in the verdict. */
-export let E_CHANNELS = [];
-export let VERDICT_CHANNELS = [];
-/** The default blending (paper Section 5.3, Fig. 27): {retarder_only_above_rpm, mechanical_only_below_rpm}. */
-export let BLENDING = {};
-/** Plan step ranges: {speed_rpm: [low, high], …}. */
-export let STEP_RANGES = {};
-/** Recorded channels and their units, without t_s (the time axis). */
-export let CHANNELS = {};
+/**
+ * The server's figures as the views use them, one frozen object handed to each view in its
+ * context (app.js), never a module binding that changes after login.
+ * @typedef {object} Constants
+ * @property {number} acceptanceLimit physics.md §5: a stop passes when E_max < this on every verdict channel (a fraction)
+ * @property {Record<string, Record<string, number>>} table3 the paper's Table 3: E_max its bench reached, per road and channel (fractions)
+ * @property {[string, string][]} eChannels the error channels of a stop, [key, label]; chamber torque is reported, not in the verdict
+ * @property {string[]} verdictChannels the channels a stop's verdict rests on
+ * @property {{retarder_only_above_rpm: number, mechanical_only_below_rpm: number}} blending the default blending (paper Section 5.3, Fig. 27)
+ * @property {Record<string, [number, number]>} stepRanges plan step ranges: {speed_rpm: [low, high], …}
+ * @property {Record<string, string>} channels recorded channels and their units, without t_s (the time axis)
+ */
 
-/** Fetch the server's constants; call once after login, before any view is drawn. */
+/**
+ * The dashboard's Constants from the body of GET /constants.
+ * @returns {Constants}
+ */
+export function fromServer(c) {
+  return Object.freeze({
+    acceptanceLimit: c.acceptance_limit,
+    table3: c.table3,
+    eChannels: c.error_channels.map((key) => [key, E_LABELS[key] || key]),
+    verdictChannels: c.verdict_channels,
+    blending: c.blending,
+    stepRanges: c.step_ranges,
+    channels: Object.fromEntries(Object.entries(c.channels).filter(([name]) => name !== "t_s")),
+  });
+}
+
+/** Fetch the server's constants; once after login, before any view is drawn. */
 export async function loadConstants() {
-  const c = await api("/constants");
-  ACCEPTANCE_LIMIT = c.acceptance_limit;
-  TABLE3 = c.table3;
-  E_CHANNELS = c.error_channels.map((key) => [key, E_LABELS[key] || key]);
-  VERDICT_CHANNELS = c.verdict_channels;
-  BLENDING = c.blending;
-  STEP_RANGES = c.step_ranges;
-  CHANNELS = Object.fromEntries(Object.entries(c.channels).filter(([name]) => name !== "t_s"));
+  return fromServer(await api("/constants"));
 }
 
 /** A turning radius above this (or none) is drawn as straight: R = ∞ has no place on a plot. */

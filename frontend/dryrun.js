@@ -65,7 +65,7 @@ function limitHits(alarms) {
 }
 
 /** Run the dry run of `body` into `panel`; `alive()` false stops following it (page left). */
-export async function dryRun(body, panel, alive) {
+export async function dryRun(body, panel, { alive, constants }) {
   replace(panel, h("p", { class: "muted" }, "Dry run: creating…"));
   const created = await api("/runs", { method: "POST", body: { ...body, dry_run: true } });
   await api(`/runs/${created.id}/launch`, { method: "POST" });
@@ -85,7 +85,7 @@ export async function dryRun(body, panel, alive) {
     limitHits(alarms),
     plot,
     h("h4", null, "Predicted Table 3"),
-    table3(run.results),
+    table3(run.results, constants),
     h("p", null, h("a", { href: `#/runs/${run.id}` }, `Full report of dry run ${run.id}`)),
   );
   await torquePlot(run.id, plot);

@@ -4,6 +4,9 @@ import { h } from "./dom.js";
 
 let serial = 0;
 
+/** A number input's value, or null when it is empty (the server then names the field). */
+export const numberIn = (input) => (input.value === "" ? null : Number(input.value));
+
 /**
  * @typedef {object} FieldSpec
  * @property {string} label

@@ -14,7 +14,7 @@
 // Five plots instead of one cost more (~54 against ~47 ms per react, ~26 against ~23 ms per
 // data update), and scattergl draws in software here (--disable-gpu): about eight times slower.
 
-import { ACCEPTANCE_LIMIT, E_CHANNELS, STRAIGHT_ABOVE_M, TABLE3 } from "./constants.js";
+import { STRAIGHT_ABOVE_M } from "./constants.js";
 import { MAX_POINTS, STEP_S, WINDOW_S } from "./live-buffer.js";
 import { CONFIG } from "./plots.js";
 
@@ -178,8 +178,8 @@ function channelTraces(view) {
   );
 }
 
-function errorTraces(eView) {
-  return E_CHANNELS.map(([key, label]) => ({
+function errorTraces(eView, eChannels) {
+  return eChannels.map(([key, label]) => ({
     type: "scatter",
     mode: "lines",
     name: `E ${label.toLowerCase()}`,
@@ -191,18 +191,17 @@ function errorTraces(eView) {
   }));
 }
 
-/** The figure's layout for the current stop's road and the axis ranges ({x, y: [per subplot]}). */
-function figureLayout(road, ranges) {
+/**
+ * The figure's layout for the current stop's road and the axis ranges ({x, y: [per subplot]}),
+ * with the acceptance limit and the paper's Table 3 figures for that road as levels.
+ * @param {import("./constants.js").Constants} constants
+ */
+function figureLayout(road, ranges, constants) {
+  const { acceptanceLimit, table3 } = constants;
   const levels = [
-    level(
-      100 * ACCEPTANCE_LIMIT,
-      `acceptance limit ${100 * ACCEPTANCE_LIMIT} %`,
-      "#c00",
-      "dash",
-      1,
-    ),
+    level(100 * acceptanceLimit, `acceptance limit ${100 * acceptanceLimit} %`, "#c00", "dash", 1),
   ];
-  Object.entries(TABLE3[road] || {}).forEach(([key, paper], k) => {
+  Object.entries(table3[road] || {}).forEach(([key, paper], k) => {
     levels.push(
       level(
         100 * paper,
@@ -245,8 +244,10 @@ function figureLayout(road, ranges) {
 
 /** The live figure, drawn from the windows of the channels and of E. */
 export class LivePlots {
-  constructor(Plotly, channels, errors) {
+  /** @param {import("./constants.js").Constants} constants */
+  constructor(Plotly, channels, errors, constants) {
     this.Plotly = Plotly;
+    this.constants = constants;
     /** @type {import("./live-buffer.js").ChannelWindow} */
     this.channels = channels;
     /** @type {import("./live-buffer.js").ChannelWindow} */
@@ -271,14 +272,14 @@ export class LivePlots {
   async draw(road) {
     const traces = [
       ...channelTraces(this.channels.view(this.points)),
-      ...errorTraces(this.errors.view()),
+      ...errorTraces(this.errors.view(), this.constants.eChannels),
     ];
     const ranges = this.ranges(traces);
     if (!this.shown || this.shown.road !== road) {
       // the config once: given again, plotly compares it with the plot's on every redraw
       const config = this.shown ? undefined : LIVE_CONFIG;
       this.shown = { road, ranges };
-      return this.Plotly.react(FIGURE, traces, figureLayout(road, ranges), config);
+      return this.Plotly.react(FIGURE, traces, figureLayout(road, ranges, this.constants), config);
     }
     const moved = rangeChanges(this.shown.ranges, ranges);
     this.shown.ranges = ranges;

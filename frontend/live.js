@@ -6,7 +6,7 @@
 
 import { api, sessionEnded } from "./api.js";
 import { problem } from "./banner.js";
-import { E_CHANNELS, roadKind } from "./constants.js";
+import { roadKind } from "./constants.js";
 import { h, replace } from "./dom.js";
 import { watchRun } from "./estop.js";
 import { num, pct, seconds } from "./format.js";
@@ -29,7 +29,8 @@ function stopRoad(plan, progress) {
   return brake ? roadKind(brake.road) : null;
 }
 
-export async function liveView(root, { params, onLeave, alive }) {
+export async function liveView(root, { params, onLeave, alive, constants }) {
+  const { eChannels } = constants;
   const id = Number(params.id);
   watchRun(id);
   onLeave(() => {
@@ -38,7 +39,7 @@ export async function liveView(root, { params, onLeave, alive }) {
   });
   const run = await api(`/runs/${id}`);
   const channels = new ChannelWindow(CHANNEL_NAMES);
-  const errors = new ChannelWindow(E_CHANNELS.map(([key]) => key));
+  const errors = new ChannelWindow(eChannels.map(([key]) => key));
   const windows = { channels, errors };
   let state = initialState(run);
   let receivedAt = 0;
@@ -79,7 +80,7 @@ export async function liveView(root, { params, onLeave, alive }) {
       ),
     ),
   );
-  const livePlots = new LivePlots(await loadPlotly(), channels, errors);
+  const livePlots = new LivePlots(await loadPlotly(), channels, errors, constants);
 
   function addEvents(list) {
     for (const e of list) {
@@ -125,7 +126,7 @@ export async function liveView(root, { params, onLeave, alive }) {
     radius.textContent =
       r === undefined ? "R —" : drawnRadius(r) === null ? "R: straight" : `R: ${num(r, 0)} m`;
     const last = (key) => errors.values[key][errors.values[key].length - 1];
-    eNow.textContent = `E now: ${E_CHANNELS.map(([key, label]) => `${label.toLowerCase()} ${pct(last(key) ?? null)}`).join(" · ")}`;
+    eNow.textContent = `E now: ${eChannels.map(([key, label]) => `${label.toLowerCase()} ${pct(last(key) ?? null)}`).join(" · ")}`;
   }
 
   async function draw() {
@@ -168,7 +169,7 @@ export async function liveView(root, { params, onLeave, alive }) {
           ? `Run ${id} has not been launched`
           : `Run ${id} ended: ${message.status}`,
       ),
-      message.results ? table3(message.results) : null,
+      message.results ? table3(message.results, constants) : null,
       h("p", null, link),
     );
   }

@@ -186,7 +186,7 @@ function launchButton(id) {
   );
 }
 
-export async function reportView(root, { params, me }) {
+export async function reportView(root, { params, me, constants }) {
   const id = Number(params.id);
   const run = await api(`/runs/${id}`);
   const heading = h("h1", null, `Run ${id}: ${run.plan_name} — ${run.status}`);
@@ -248,10 +248,10 @@ export async function reportView(root, { params, me }) {
     downloads(id),
     pairs(info),
     h("h2", { id: "results" }, "Vehicle equivalence (the verdict): Table 3, error per stop"),
-    table3(report.results),
+    table3(report.results, constants),
     attributions(report.results),
     h("h2", { id: "basis" }, "What E rests on"),
-    basisTable(report.results),
+    basisTable(report.results, constants.verdictChannels),
     h("h2", { id: "fidelity" }, "Load-simulation fidelity"),
     fidelityTable(report.results),
     h("h2", { id: "plots" }, "Plots"),

@@ -2,13 +2,13 @@
 // the vehicle parameter set, the controller. Its fields are drawn from a state object
 // (setup-state.js) and write back to it as they change; the body of POST /runs is the state's.
 
-import { BLENDING, STEP_RANGES, roadKind } from "./constants.js";
+import { roadKind } from "./constants.js";
 import { h, replace } from "./dom.js";
-import { numberField, selectField, textField } from "./fields.js";
-import { roadDiagram } from "./road-diagram.js";
-import { clockOf, initialState, newStop, runBody, stopLocs } from "./setup-state.js";
+import { numberField, numberIn, selectField } from "./fields.js";
+import { blendingFields, clockFields, planNameField } from "./setup-sections.js";
+import { clockOf, initialState, newStop, runBody } from "./setup-state.js";
+import { stopCard } from "./setup-stop.js";
 
-const numberIn = (input) => (input.value === "" ? null : Number(input.value));
 /** How each field of the form (by name) writes its value into the state. */
 const BINDINGS = {
   source: (state, input) => (state.source = input.value),
@@ -32,7 +32,6 @@ const BINDINGS = {
   twin_truth: (state, input) => (state.twin_truth = input.value),
   twin_set: (state, input) => (state.twin_set = input.value),
 };
-const STOP_FIELDS = ["phi1", "phi2", "alpha", "beta", "speed", "pressure", "until"];
 
 /**
  * The paper plan's stops as [number, label] from its stored body.
@@ -54,150 +53,20 @@ function paperStops(plan) {
   return stops;
 }
 
-function presetOptions(roads) {
-  return [
-    ...Object.keys(roads.presets).map((name) => [name, `${name} (Table 2)`]),
-    ["custom", "custom road"],
-  ];
-}
-
-/** One custom stop's card; its fields carry the locs of its plan steps (`stopLocs`), and write
- * into `stops[index]`. */
-function stopCard(stops, index, roads, onRemove) {
-  const stop = stops[index];
-  const { spin, brake } = stopLocs(stops, index);
-  const [phiLow, phiHigh] = roads.ranges.phi;
-  const diagram = h("div", { class: "diagram" });
-  const card = h(
-    "fieldset",
-    { class: "stop", dataset: { stop: index + 1 } },
-    h("legend", null, `Stop ${index + 1}`),
-    h(
-      "div",
-      { class: "row" },
-      selectField({
-        label: "Road",
-        loc: `${brake}.road`,
-        name: "preset",
-        options: presetOptions(roads),
-        value: stop.preset,
-      }),
-    ),
-    h(
-      "div",
-      { class: "row", dataset: { loc: `${brake}.road.phi` } },
-      numberField({
-        label: "φ1 (left, low)",
-        name: "phi1",
-        value: stop.phi1,
-        range: [phiLow, phiHigh],
-        step: 0.01,
-      }),
-      numberField({
-        label: "φ2 (right, high)",
-        name: "phi2",
-        value: stop.phi2,
-        range: [phiLow, phiHigh],
-        step: 0.01,
-      }),
-      h("span", { class: "field-error pair-error", "aria-live": "polite" }),
-    ),
-    h(
-      "div",
-      { class: "row" },
-      numberField({
-        label: "α longitudinal slope",
-        loc: `${brake}.road.alpha_deg`,
-        name: "alpha",
-        value: stop.alpha,
-        unit: "°, > 0 uphill",
-        range: roads.ranges.alpha_deg,
-      }),
-      numberField({
-        label: "β lateral slope",
-        loc: `${brake}.road.beta_deg`,
-        name: "beta",
-        value: stop.beta,
-        unit: "°, > 0 left side lower",
-        range: roads.ranges.beta_deg,
-      }),
-    ),
-    h(
-      "div",
-      { class: "row" },
-      numberField({
-        label: "Initial speed",
-        loc: `${spin}.speed_rpm`,
-        name: "speed",
-        value: stop.speed,
-        unit: "rpm (spindle)",
-        range: STEP_RANGES.speed_rpm,
-      }),
-      numberField({
-        label: "Brake pressure",
-        loc: `${brake}.pressure_mpa`,
-        name: "pressure",
-        value: stop.pressure,
-        unit: "MPa",
-        range: STEP_RANGES.pressure_mpa,
-        step: 0.1,
-      }),
-      numberField({
-        label: "Brake until",
-        loc: `${brake}.until_rpm`,
-        name: "until",
-        value: stop.until,
-        unit: "rpm",
-        range: STEP_RANGES.until_rpm,
-      }),
-    ),
-    diagram,
-    onRemove
-      ? h(
-          "button",
-          { type: "button", class: "secondary", onclick: onRemove },
-          `Remove stop ${index + 1}`,
-        )
-      : null,
-  );
-  /** @type {(name: string) => HTMLInputElement} */
-  const field = (name) => card.querySelector(`[name="${name}"]`);
-  const draw = () =>
-    replace(
-      diagram,
-      roadDiagram({ phi: [stop.phi1, stop.phi2], alpha_deg: stop.alpha, beta_deg: stop.beta }),
-    );
-  card.addEventListener("input", (event) => {
-    const input = /** @type {HTMLInputElement} */ (event.target);
-    if (input.name === "preset") {
-      stop.preset = input.value;
-      const preset = roads.presets[input.value];
-      if (preset) {
-        Object.assign(stop, {
-          phi1: preset.phi[0],
-          phi2: preset.phi[1],
-          alpha: preset.alpha_deg,
-          beta: preset.beta_deg,
-        });
-        for (const name of ["phi1", "phi2", "alpha", "beta"]) field(name).value = stop[name];
-      }
-    } else if (STOP_FIELDS.includes(input.name)) {
-      stop[input.name] = numberIn(input);
-      if (["phi1", "phi2", "alpha", "beta"].includes(input.name)) {
-        stop.preset = "custom";
-        field("preset").value = "custom";
-      }
-    }
-    draw();
-  });
-  draw();
-  return card;
-}
-
-/** The form; `body()` gives the POST /runs body (without dry_run) from what is entered. */
-export function setupForm({ benches, vehicles, plans, roads }) {
+/**
+ * The form; `body()` gives the POST /runs body (without dry_run) from what is entered.
+ * @param {any} catalog the server's lists: {benches, vehicles, plans, roads}
+ * @param {import("./constants.js").Constants} constants
+ */
+export function setupForm({ benches, vehicles, plans, roads }, constants) {
   const paper = plans.find((p) => p.name === "paper");
-  const state = initialState({ benches, vehicles, presets: roads.presets, blending: BLENDING });
+  const state = initialState({
+    benches,
+    vehicles,
+    presets: roads.presets,
+    blending: constants.blending,
+  });
+  const { stepRanges } = constants;
   const stops = state.stops;
   const stopList = h("div", { class: "stops" });
   const drawStops = () =>
@@ -208,6 +77,7 @@ export function setupForm({ benches, vehicles, plans, roads }) {
           stops,
           k,
           roads,
+          stepRanges,
           stops.length > 1
             ? () => {
                 stops.splice(k, 1);
@@ -320,33 +190,7 @@ export function setupForm({ benches, vehicles, plans, roads }) {
       }),
     ),
     clockFields(benches[0], state),
-    h(
-      "fieldset",
-      { class: "row", dataset: { loc: "blending" } },
-      h(
-        "legend",
-        null,
-        "Blending by the emulated wheel's speed (paper Section 5.3, Fig. 27): the retarder alone above the upper speed, both brakes between, the mechanical brake alone below the lower",
-      ),
-      // a spindle speed, 0 to the loading motor's limit: the range of a brake step's until_rpm
-      numberField({
-        label: "Retarder alone above",
-        loc: "blending.retarder_only_above_rpm",
-        name: "retarder_only_above_rpm",
-        value: state.blending.retarder_only_above_rpm,
-        unit: "rpm (spindle)",
-        range: STEP_RANGES.until_rpm,
-      }),
-      numberField({
-        label: "Mechanical brake alone below",
-        loc: "blending.mechanical_only_below_rpm",
-        name: "mechanical_only_below_rpm",
-        value: state.blending.mechanical_only_below_rpm,
-        unit: "rpm (spindle)",
-        range: STEP_RANGES.until_rpm,
-      }),
-      h("span", { class: "field-error", "aria-live": "polite" }),
-    ),
+    blendingFields(state, stepRanges.until_rpm),
   );
   const write = (event) => {
     const input = /** @type {HTMLInputElement} */ (event.target);
@@ -367,78 +211,4 @@ export function setupForm({ benches, vehicles, plans, roads }) {
   form.addEventListener("change", write);
   const body = () => runBody(state);
   return { form, body };
-}
-
-/** The run's clock (issue 11): lockstep on the twin, so that a stall of this computer pauses
- * the run instead of failing it and the same seed gives the same numbers; a hardware bench
- * offers only its own clock. */
-function clockFields(bench, state) {
-  const clocks = (bench && bench.clocks) || ["realtime"];
-  const lockstep = state.clock === "lockstep";
-  const names = {
-    lockstep: "lockstep (the twin steps with the loop)",
-    realtime: "realtime (the bench's own clock)",
-  };
-  return h(
-    "fieldset",
-    { class: "row clock" },
-    h("legend", null, "Clock"),
-    selectField({
-      label: "Clock",
-      loc: "clock",
-      name: "clock",
-      options: clocks.map((c) => [c, names[c]]),
-      value: state.clock,
-    }),
-    selectField({
-      label: "Pace",
-      loc: "pace",
-      name: "pace",
-      disabled: !lockstep,
-      options: [
-        ["realtime", "real time"],
-        ["max", "as fast as the link allows"],
-      ],
-      value: state.pace,
-    }),
-    numberField({
-      label: "Noise seed",
-      loc: "seed",
-      name: "seed",
-      value: state.seed,
-      range: [0, 4294967295],
-      step: 1,
-      disabled: !lockstep,
-    }),
-    selectField({
-      label: "Twin's hardware",
-      loc: "twin_truth",
-      name: "twin_truth",
-      disabled: !lockstep,
-      options: [
-        ["default", "as built (within its tolerances)"],
-        ["nominal", "nominal (exactly the models)"],
-      ],
-      value: state.twin_truth,
-    }),
-    textField({
-      label: "Twin deviations",
-      loc: "twin_set",
-      name: "twin_set",
-      disabled: !lockstep,
-      value: state.twin_set,
-      hint: "NAME=VALUE, … e.g. brake_mu_scale=1.1 (issue 13's defects)",
-    }),
-  );
-}
-
-function planNameField(planName) {
-  return h(
-    "div",
-    { class: "field", dataset: { loc: "plan.name" } },
-    h("label", { for: "plan-name" }, "Plan name"),
-    h("input", { id: "plan-name", name: "plan_name", value: planName, maxlength: 64 }),
-    h("span", { class: "hint" }, "letters, digits, space . _ -"),
-    h("span", { class: "field-error", "aria-live": "polite" }),
-  );
 }

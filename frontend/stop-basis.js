@@ -3,7 +3,6 @@
 // spike filter took; the load simulation against its own vehicle and the brakes against their
 // model; the sentence saying what E measures where it is not the load simulation.
 
-import { VERDICT_CHANNELS } from "./constants.js";
 import { h, table } from "./dom.js";
 import { num, pct, text } from "./format.js";
 
@@ -13,13 +12,13 @@ function ms(seconds) {
   return seconds === null || seconds === undefined ? "—" : `${num(seconds * 1e3, 1)} ms`;
 }
 
-function perChannel(mapping, show = text) {
-  return VERDICT_CHANNELS.map((c) => show((mapping || {})[c])).join(" / ");
+function perChannel(mapping, channels, show = text) {
+  return channels.map((c) => show((mapping || {})[c])).join(" / ");
 }
 
 /** Per stop: the lag applied (the link's, measured), E without it, the fitted torque lag
  * (flagged at its bound), masked samples and removed spikes. */
-export function basisTable(results) {
+export function basisTable(results, verdictChannels) {
   if (!results || results.length === 0) return h("p", { class: "muted" }, "No stop was compared.");
   return table(
     "basis",
@@ -36,15 +35,15 @@ export function basisTable(results) {
       String(k + 1),
       text(r.reference || "nominal models"),
       ms((r.lag_s || {}).left_torque),
-      perChannel(r.e_max_unaligned, pct),
+      perChannel(r.e_max_unaligned, verdictChannels, pct),
       ["left_torque", "right_torque"]
         .map(
           (c) =>
             ms((r.fitted_lag_s || {})[c]) + ((r.fit_at_bound || {})[c] ? " (at its bound)" : ""),
         )
         .join(" / "),
-      perChannel(r.masked),
-      perChannel(r.removed),
+      perChannel(r.masked, verdictChannels),
+      perChannel(r.removed, verdictChannels),
     ]),
   );
 }

@@ -1,15 +1,16 @@
 // The Table 3 style table: E_max per channel per stop against the stop's limit, pass or fail per
 // cell, the paper's figure for that road beside it (as report.py draws it).
 
-import { ACCEPTANCE_LIMIT, E_CHANNELS, TABLE3, VERDICT_CHANNELS } from "./constants.js";
 import { h } from "./dom.js";
 import { num, pct, text } from "./format.js";
 
-function cell(result, channel) {
+/** @param {import("./constants.js").Constants} constants */
+function cell(result, channel, constants) {
+  const verdict = constants.verdictChannels.includes(channel);
   const e = (result.e_max || {})[channel];
-  const limit = result.limit || ACCEPTANCE_LIMIT;
+  const limit = result.limit || constants.acceptanceLimit;
   const within = e !== null && e !== undefined && e < limit;
-  const paper = (result.table3 || TABLE3[result.road] || {})[channel];
+  const paper = (result.table3 || constants.table3[result.road] || {})[channel];
   const note = (result.notes || {})[channel];
   const rms = (result.difference_rms || {})[channel];
   const peak = (result.difference_peak || {})[channel];
@@ -23,14 +24,13 @@ function cell(result, channel) {
       ? h("span", { class: "difference" }, `RMS ${num(rms, 1)} N·m, peak ${num(peak, 0)} N·m`)
       : null;
   let mark = null;
-  if (VERDICT_CHANNELS.includes(channel))
-    mark = h("span", { class: within ? "pass" : "fail" }, within ? "pass" : "fail");
+  if (verdict) mark = h("span", { class: within ? "pass" : "fail" }, within ? "pass" : "fail");
   else if (e !== null && e !== undefined)
     mark = h("span", { class: "reported" }, within ? "within limit" : "over limit");
   return h(
     "td",
     {
-      class: VERDICT_CHANNELS.includes(channel) ? (within ? "cell-pass" : "cell-fail") : "",
+      class: verdict ? (within ? "cell-pass" : "cell-fail") : "",
       dataset: { channel },
     },
     pct(e),
@@ -42,9 +42,13 @@ function cell(result, channel) {
   );
 }
 
-/** The table of a run's results (the run's `results`, or the report's). */
+/**
+ * The table of a run's results (the run's `results`, or the report's).
+ * @param {import("./constants.js").Constants} constants
+ */
 export function table3(
   results,
+  constants,
   caption = "E_max per channel and stop against the stop's limit; beside it the paper's Table 3 figure for that road",
 ) {
   if (!results || results.length === 0) return h("p", { class: "muted" }, "No stop was compared.");
@@ -62,11 +66,13 @@ export function table3(
         h("th", null, "Road"),
         h("th", null, "p / MPa"),
         h("th", null, "Limit"),
-        E_CHANNELS.map(([key, label]) =>
+        constants.eChannels.map(([key, label]) =>
           h(
             "th",
             null,
-            VERDICT_CHANNELS.includes(key) ? label : `${label} (reported, not in the verdict)`,
+            constants.verdictChannels.includes(key)
+              ? label
+              : `${label} (reported, not in the verdict)`,
           ),
         ),
         h("th", null, "Verdict"),
@@ -82,8 +88,8 @@ export function table3(
           h("td", null, String(k + 1)),
           h("td", null, text(r.road)),
           h("td", null, text(r.pressure_mpa)),
-          h("td", null, pct(r.limit || ACCEPTANCE_LIMIT, 1)),
-          E_CHANNELS.map(([key]) => cell(r, key)),
+          h("td", null, pct(r.limit || constants.acceptanceLimit, 1)),
+          constants.eChannels.map(([key]) => cell(r, key, constants)),
           h(
             "td",
             null,

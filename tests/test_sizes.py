@@ -21,7 +21,6 @@ LONG_MODULES = {
     "backend/trackbench/bench/twin.py": 470,
     "backend/trackbench/loadsim/coupled.py": 401,
     "backend/trackbench/worker/loop.py": 429,
-    "frontend/setup.js": 444,
 }
 LONG_FUNCTIONS = {
     # one period of the hard axle's loop: the reference, the observer and the command in order
