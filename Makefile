@@ -40,14 +40,18 @@ lint: $(STAMP) $(NODE_STAMP)
 
 # Debian's packages the tests use: Chromium for the browser tests (Playwright never downloads a
 # browser here), openssl for the TLS test's certificate
+# Debian's packages the tests use: chromium (browser tier), openssl (the TLS test's
+# certificate), postgresql (the server binaries: tests/postgres.py starts a throwaway cluster)
+POSTGRES_SERVER := $(firstword $(wildcard /usr/lib/postgresql/*/bin/initdb))
 debian:
-	@test -x $(CHROMIUM) -a -x $(OPENSSL) || ($(SUDO) apt-get update -qq && \
-		$(SUDO) apt-get install -y -qq chromium openssl)
+	@test -x $(CHROMIUM) -a -x $(OPENSSL) -a -n "$(POSTGRES_SERVER)" || \
+		($(SUDO) apt-get update -qq && \
+		$(SUDO) apt-get install -y -qq chromium openssl postgresql)
 
 # every tier (pyproject.toml's markers): unit, api, system, browser (realtime within system)
 test: lint debian
 	node --test tests/frontend/
-	$(BIN)/python -m pytest
+	TRACKBENCH_TEST_POSTGRES=required $(BIN)/python -m pytest
 
 # the tiers without processes or a browser, for the edit-test loop (issue 16: ≤ 2 min)
 test-fast: $(STAMP)

@@ -1,16 +1,19 @@
-"""The store (issue 5): sample ingest into SQLite, and run-list latency at 10 000 runs."""
+"""The store (issues 5 and 17): sample ingest and run-list latency at 10 000 runs, on SQLite (the
+embedded default) and on PostgreSQL (a lab's; a throwaway cluster, tests/postgres.py)."""
 
 from __future__ import annotations
 
 import statistics
 import tempfile
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
+from contextlib import AbstractContextManager, contextmanager
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
 
 import numpy as np
-from sqlalchemy import insert
+from sqlalchemy import insert, text
+from tests.postgres import Cluster, server_bin
 
 from benchmarks.report import Figure
 from trackbench.contracts.channels import CHANNELS, COLUMN
@@ -79,9 +82,8 @@ def stored_run(data_dir: Path, seconds: int, seed: int) -> int:
     return run_id
 
 
-def _seeded(directory: Path) -> Store:
-    """A migrated database file in `directory` with four benches and one vehicle."""
-    url = sqlite_url(directory)
+def _seeded(url: str) -> Store:
+    """The empty database at `url` migrated, with four benches and one vehicle."""
     upgrade(url)
     store = Store(url)
     with store.session() as session:
@@ -90,11 +92,20 @@ def _seeded(directory: Path) -> Store:
     return store
 
 
-def ingest(directory: Path) -> Figure:
+def _size_mb(store: Store) -> float:
+    """What the database takes on disk: SQLite's file and its WAL, or PostgreSQL's database."""
+    if store.engine.dialect.name == "sqlite":
+        path = Path(store.engine.url.database or "")
+        return sum(p.stat().st_size for p in path.parent.glob(f"{path.name}*")) / 1e6
+    with store.session() as session:
+        return float(session.scalar(text("SELECT pg_database_size(current_database())"))) / 1e6
+
+
+def ingest(url: str, backend: str) -> Figure:
     """One transaction per 1000-sample chunk, as the live run writes them."""
     rng = np.random.default_rng(5)
     chunks = [_recorded_second(k, rng) for k in range(INGEST_S)]
-    store = _seeded(directory)
+    store = _seeded(url)
     try:
         with store.session() as session:
             run = Run(bench_id=1, vehicle_id=1, plan_name="paper", plan={}, status="running")
@@ -104,19 +115,19 @@ def ingest(directory: Path) -> Figure:
             with store.session() as session:
                 append_chunk(session, run.id, seq, rows)
         seconds = time.perf_counter() - start
+        disk_mb = _size_mb(store)
     finally:
         store.close()
     rate = INGEST_S * CHUNK / seconds
     raw_mb = INGEST_S * CHUNK * len(CHANNELS) * 8 / 1e6
-    file_mb = sum(p.stat().st_size for p in directory.glob("trackbench.db*")) / 1e6
     return Figure(
-        "ingest: 1000-sample chunks, one commit each",
+        f"ingest on {backend}: 1000-sample chunks, one commit each",
         rate / RATE_HZ,
         "×",
         10,
         better="higher",
         note=f"{rate:,.0f} samples/s of {len(CHANNELS)} channels, {INGEST_S} s of a 1 kHz run;"
-        f" {raw_mb:.0f} MB raw → {file_mb:.0f} MB on disk",
+        f" {raw_mb:.0f} MB raw → {disk_mb:.0f} MB on disk",
     )
 
 
@@ -156,11 +167,16 @@ def _run_rows(rng: np.random.Generator) -> list[dict[str, object]]:
     return rows
 
 
-def run_list(directory: Path) -> Iterator[Figure]:
-    store = _seeded(directory)
+def run_list(url: str, backend: str) -> Iterator[Figure]:
+    store = _seeded(url)
     try:
         with store.session() as session:
             session.execute(insert(Run), _run_rows(np.random.default_rng(7)))
+        if store.engine.dialect.name == "postgresql":
+            # two years of runs have been vacuumed and analysed by autovacuum many times; a bulk
+            # load just now has neither statistics nor a visibility map (count(*) reads the heap)
+            with store.engine.connect().execution_options(isolation_level="AUTOCOMMIT") as c:
+                c.execute(text("VACUUM ANALYZE runs"))
         for label, filters in (
             ("unfiltered", {}),
             ("one bench", {"bench_id": 2}),
@@ -177,7 +193,7 @@ def run_list(directory: Path) -> Iterator[Figure]:
             assert len(page) == 50 and total > 50
             ms = 1e3 * np.array(times)
             yield Figure(
-                f"list_runs p99, 10^4 runs: {label}",
+                f"list_runs p99 on {backend}, 10^4 runs: {label}",
                 float(np.percentile(ms, 99)),
                 "ms",
                 50,
@@ -187,8 +203,26 @@ def run_list(directory: Path) -> Iterator[Figure]:
         store.close()
 
 
+@contextmanager
+def _sqlite() -> Iterator[str]:
+    with tempfile.TemporaryDirectory(prefix="trackbench-bench-") as directory:
+        yield sqlite_url(Path(directory))
+
+
 def figures() -> Iterator[Figure]:
-    with tempfile.TemporaryDirectory(prefix="trackbench-bench-") as directory:
-        yield ingest(Path(directory))
-    with tempfile.TemporaryDirectory(prefix="trackbench-bench-") as directory:
-        yield from run_list(Path(directory))
+    bin_dir = server_bin()
+    if bin_dir is None:
+        raise RuntimeError("PostgreSQL's server is not installed: `make bench` installs it")
+    cluster = Cluster(bin_dir)
+    databases: tuple[tuple[str, Callable[[], AbstractContextManager[str]]], ...] = (
+        ("SQLite", _sqlite),
+        ("PostgreSQL", cluster.database),
+    )
+    try:
+        for backend, database in databases:
+            with database() as url:
+                yield ingest(url, backend)
+            with database() as url:
+                yield from run_list(url, backend)
+    finally:
+        cluster.stop()

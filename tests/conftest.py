@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import multiprocessing
+import os
 import subprocess
 import sys
 import threading
@@ -13,8 +14,10 @@ from pathlib import Path
 import can
 import pytest
 
+from tests.postgres import Cluster, server_bin
 from tests.server import Service
 from trackbench.bench.bus import BusConfig, open_bus
+from trackbench.store.db import sqlite_url
 
 TRACKBENCH = Path(sys.executable).with_name("trackbench")
 TIERS = ("unit", "api", "system", "browser")
@@ -31,6 +34,34 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
             item.add_marker(pytest.mark.unit)
         elif len(tiers) > 1:
             raise pytest.UsageError(f"{item.nodeid}: in more than one tier: {sorted(tiers)}")
+
+
+@pytest.fixture(scope="session")
+def postgres() -> Iterator[Cluster]:
+    """One throwaway PostgreSQL cluster for the session (tests/postgres.py). `make test` installs
+    Debian's server and requires it (TRACKBENCH_TEST_POSTGRES=required); elsewhere, without
+    the server, the PostgreSQL half of the store and API tiers is skipped, saying why."""
+    bin_dir = server_bin()
+    if bin_dir is None:
+        reason = "PostgreSQL's server (initdb, pg_ctl) is not installed: apt-get install postgresql"
+        if os.environ.get("TRACKBENCH_TEST_POSTGRES") == "required":
+            pytest.fail(reason)
+        pytest.skip(reason)
+    cluster = Cluster(bin_dir)
+    yield cluster
+    cluster.stop()
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def database_url(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[str]:
+    """An empty database on each backend the service supports (issue 17): a SQLite file, the
+    embedded default, and a PostgreSQL database, a lab's. Not migrated."""
+    if request.param == "sqlite":
+        yield sqlite_url(tmp_path)
+        return
+    cluster: Cluster = request.getfixturevalue("postgres")
+    with cluster.database() as url:
+        yield url
 
 
 @pytest.fixture

@@ -1,7 +1,8 @@
-"""The API in process (issue 16's `api` tier): the real app and routers on a migrated SQLite
-file, called through Starlette's TestClient, without the service's lifespan (no twin, no
-worker process, no hub): what each route answers is tested in milliseconds. The bench's
-behaviour behind a launch is the system tier's (tests/api, against a real server)."""
+"""The API in process (issue 16's `api` tier): the real app and routers on a migrated database
+(each test on SQLite and on PostgreSQL, `database_url`), called through Starlette's TestClient,
+without the service's lifespan (no twin, no worker process, no hub): what each route answers is
+tested in milliseconds. The bench's behaviour behind a launch is the system tier's (tests/api,
+against a real server)."""
 
 from __future__ import annotations
 
@@ -64,8 +65,8 @@ def _users(store: Store) -> None:
             )
 
 
-def build(tmp_path: Path, twin: bool = True, **settings: object) -> Iterator[Api]:
-    config = Settings(data_dir=tmp_path, **settings)  # type: ignore[arg-type]
+def build(tmp_path: Path, url: str, twin: bool = True, **settings: object) -> Iterator[Api]:
+    config = Settings(data_dir=tmp_path, database_url=url, **settings)  # type: ignore[arg-type]
     upgrade(config.url)
     store = Store(config.url)
     _users(store)
@@ -81,12 +82,12 @@ def build(tmp_path: Path, twin: bool = True, **settings: object) -> Iterator[Api
 
 
 @pytest.fixture
-def api(tmp_path: Path) -> Iterator[Api]:
+def api(tmp_path: Path, database_url: str) -> Iterator[Api]:
     """The app of an embedded-twin bench."""
-    yield from build(tmp_path)
+    yield from build(tmp_path, database_url)
 
 
 @pytest.fixture
-def hardware(tmp_path: Path) -> Iterator[Api]:
+def hardware(tmp_path: Path, database_url: str) -> Iterator[Api]:
     """The app of a hardware bench (no twin: realtime only, its truth its own)."""
-    yield from build(tmp_path, twin=False)
+    yield from build(tmp_path, database_url, twin=False)

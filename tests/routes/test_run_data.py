@@ -54,8 +54,8 @@ def test_a_window_at_full_resolution_is_the_samples_themselves(api: Api):
     assert body["channels"]["radius_m"] == rows[inside, COLUMN["radius_m"]].tolist()
 
 
-def test_full_resolution_over_the_cap_is_refused_naming_points(tmp_path):
-    for api in build(tmp_path, max_full_values=10_000):
+def test_full_resolution_over_the_cap_is_refused_naming_points(tmp_path, database_url):
+    for api in build(tmp_path, database_url, max_full_values=10_000):
         run_id, _ = recorded(api)
         r = api.get("boss", f"/runs/{run_id}/data")
         assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["query", "points"]

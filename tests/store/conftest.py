@@ -1,4 +1,5 @@
-"""A migrated SQLite file per test, and the rows a run needs (a bench and a vehicle)."""
+"""A migrated database per test on each backend (SQLite and PostgreSQL, `database_url`), a
+SQLite file for what only SQLite has (its pragmas, its file), and the rows a run needs."""
 
 from __future__ import annotations
 
@@ -14,7 +15,14 @@ from trackbench.store.models import BenchRow, Run, VehicleVersion
 
 
 @pytest.fixture
-def url(tmp_path: Path) -> str:
+def url(database_url: str) -> str:
+    upgrade(database_url)
+    return database_url
+
+
+@pytest.fixture
+def sqlite_file(tmp_path: Path) -> str:
+    """The URL of a migrated SQLite file, `tmp_path / "trackbench.db"`."""
     url = sqlite_url(tmp_path)
     upgrade(url)
     return url
@@ -28,7 +36,18 @@ def store(url: str) -> Iterator[Store]:
 
 
 @pytest.fixture
+def sqlite_store(sqlite_file: str) -> Iterator[Store]:
+    store = Store(sqlite_file)
+    yield store
+    store.close()
+
+
+@pytest.fixture
 def bench_ids(store: Store) -> list[int]:
+    return add_benches(store)
+
+
+def add_benches(store: Store) -> list[int]:
     """Three benches and one vehicle version."""
     with store.session() as session:
         benches = [BenchRow(name=f"bench-{k}", bus="interface=virtual") for k in range(3)]

@@ -24,7 +24,8 @@ def _pragmas(connection) -> tuple[str, int, int]:
     )
 
 
-def test_every_connection_has_wal_and_foreign_keys(store):
+def test_every_connection_has_wal_and_foreign_keys(sqlite_store):
+    store = sqlite_store
     connections = [store.engine.connect() for _ in range(3)]  # held at once: three DBAPI ones
     try:
         raw = {id(c.connection.dbapi_connection) for c in connections}
@@ -39,7 +40,7 @@ def test_every_connection_has_wal_and_foreign_keys(store):
 
 
 def test_foreign_keys_are_enforced(store, bench_ids):
-    with pytest.raises(IntegrityError, match="FOREIGN KEY"), store.session() as session:
+    with pytest.raises(IntegrityError, match=r"(?i)foreign key"), store.session() as session:
         append_chunk(session, 999, 0, chunk(0.0))
         session.flush()
 
@@ -98,7 +99,8 @@ def test_a_process_killed_mid_write_leaves_the_committed_chunks(store, url, benc
     assert crashed.returncode == 3, crashed.stderr
     store.engine.dispose()
     with store.session() as session:
-        assert session.execute(text("PRAGMA integrity_check")).scalar() == "ok"
+        if store.engine.dialect.name == "sqlite":
+            assert session.execute(text("PRAGMA integrity_check")).scalar() == "ok"
         assert [c.seq for c in session.scalars(select(ChunkRow))] == [0]
         assert session.get(Run, run_id).samples == 100
         # and the file takes the next chunk as usual
@@ -122,4 +124,5 @@ def test_datetimes_come_back_aware_in_utc(store):
         reloaded = session.scalar(select(BenchRow).where(BenchRow.name == "c"))
         assert reloaded.created_at == fresh.created_at  # aware both: comparable
         raw = session.execute(text("SELECT created_at FROM benches WHERE name = 'b'")).scalar()
-        assert raw == "2025-03-01 10:00:00.000000"
+        # SQLite keeps the UTC wall clock as text; PostgreSQL a timestamptz, the same instant
+        assert raw == ("2025-03-01 10:00:00.000000" if store.url.startswith("sqlite") else local)

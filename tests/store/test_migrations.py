@@ -10,6 +10,7 @@ from alembic import command
 from alembic.autogenerate import compare_metadata
 from alembic.migration import MigrationContext
 from alembic.script import ScriptDirectory
+from sqlalchemy import inspect
 from sqlalchemy.exc import OperationalError
 
 from tests.store.conftest import new_run
@@ -107,18 +108,19 @@ def test_the_migrated_schema_is_models_py(url):
     assert _diff(url) == []
 
 
-def test_the_comparison_would_see_a_difference(url, tmp_path):
+def test_the_comparison_would_see_a_difference(sqlite_file, tmp_path):
     """Guards the test above: a missing index does show up."""
     with sqlite3.connect(tmp_path / "trackbench.db") as db:
         db.execute("DROP INDEX ix_runs_bench_created")
-    diff = _diff(url)
+    diff = _diff(sqlite_file)
     assert [(op, index.name) for op, index in diff] == [("add_index", "ix_runs_bench_created")]
 
 
-def test_downgrade_to_base_and_up_again(url, tmp_path):
+def test_downgrade_to_base_and_up_again(url):
     command.downgrade(alembic_config(url), "base")
-    tables = {name for kind, name, _ in _schema(tmp_path / "trackbench.db") if kind == "table"}
-    assert tables == {"alembic_version"}
+    engine = make_engine(url)
+    assert set(inspect(engine).get_table_names()) == {"alembic_version"}
+    engine.dispose()
     upgrade(url)
     assert _diff(url) == []
 
@@ -133,6 +135,6 @@ def test_a_failing_migration_leaves_the_file_as_it_was(tmp_path):
     assert [name for _, name, _ in _schema(path)] == ["events"]
 
 
-def test_the_file_is_left_in_wal_mode(url, tmp_path):
+def test_the_file_is_left_in_wal_mode(sqlite_file, tmp_path):
     with sqlite3.connect(tmp_path / "trackbench.db") as db:  # a plain connection, no pragmas
         assert db.execute("PRAGMA journal_mode").fetchone() == ("wal",)

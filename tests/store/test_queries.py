@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from sqlalchemy import event, insert, select
 
-from tests.store.conftest import chunk, new_run
+from tests.store.conftest import add_benches, chunk, new_run
 from trackbench.store.models import ChunkRow, EventRow, Run, utcnow
 from trackbench.store.queries import append_chunk, list_runs, mark_interrupted
 from trackbench.store.samples import read_samples
@@ -175,7 +175,10 @@ def _plans(store, **filters: object) -> list[list[str]]:
         ]
 
 
-def test_the_list_reads_an_index_in_order_at_10000_runs(store, bench_ids):
+def test_the_list_reads_an_index_in_order_at_10000_runs(sqlite_store):
+    """SQLite's query plans; PostgreSQL's planner has its own (its latency: make bench)."""
+    store = sqlite_store
+    bench_ids = add_benches(store)
     rows = [
         {
             "bench_id": bench_ids[k % 3],
