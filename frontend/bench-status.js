@@ -2,6 +2,7 @@
 
 import { linkProblem, subscribe } from "./benches.js";
 import { h, replace } from "./dom.js";
+import { estopBench } from "./estop.js";
 import { num } from "./format.js";
 
 function card(bench) {
@@ -11,7 +12,21 @@ function card(bench) {
   return h(
     "section",
     { class: `card bench ${lost ? "lost" : "ok"}`, dataset: { benchId: bench.id } },
-    h("h2", null, `Bench ${bench.name}`),
+    h(
+      "div",
+      { class: "bench-head" },
+      h("h2", null, `Bench ${bench.name}`),
+      h(
+        "button",
+        {
+          type: "button",
+          class: "estop-bench",
+          onclick: () => estopBench(bench),
+          "aria-label": `E-stop ${bench.name}`,
+        },
+        "E-STOP this bench",
+      ),
+    ),
     h(
       "dl",
       { class: "pairs" },

@@ -50,7 +50,7 @@ def test_manager_sees_no_launch_control(browser: Browser, service: Service) -> N
         expect(role_note).to_be_visible()
         for name in ("Launch", "Dry run", "Save limits"):
             expect(page.get_by_role("button", name=name)).to_have_count(0)
-        expect(page.get_by_role("button", name="E-STOP")).to_be_visible()
+        expect(page.get_by_role("button", name="E-STOP", exact=True)).to_be_visible()
         screenshot(page, "console-manager")
         answer = page.request.post(
             f"{service.url}/api/v1/runs", data={"plan": "paper"}, headers={"Origin": service.url}
@@ -128,7 +128,7 @@ def test_report_has_table3_and_downloads_mdf4(
             assert mf4.read(8) == MDF_MAGIC
         screenshot(page, "report")
         page.emulate_media(media="print")
-        expect(page.get_by_role("button", name="E-STOP")).to_be_hidden()  # not on paper
+        expect(page.get_by_role("button", name="E-STOP", exact=True)).to_be_hidden()  # not on paper
         expect(page.get_by_role("link", name="Download MDF4")).to_be_hidden()
         expect(table).to_be_visible()
         screenshot(page, "report-print")

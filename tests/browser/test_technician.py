@@ -36,7 +36,7 @@ def test_wrong_password_is_refused_on_the_login_page(browser: Browser, service: 
         page.get_by_label("Password").fill("not the password")
         page.get_by_role("button", name="Log in").click()
         expect(page.locator(".login .form-message")).to_have_text("Wrong user name or password.")
-        expect(page.get_by_role("button", name="E-STOP")).to_be_hidden()
+        expect(page.get_by_role("button", name="E-STOP", exact=True)).to_be_hidden()
         screenshot(page, "login")
     finally:
         context.close()
@@ -55,7 +55,7 @@ def test_a_session_ended_elsewhere_takes_the_page_back_to_the_login(
             assert admin.patch(f"/api/v1/users/{tech['id']}", json=same).status_code == 200
         page.goto(f"{service.url}/#/runs")
         expect(page.get_by_label("User name")).to_be_visible(timeout=15_000)
-        expect(page.get_by_role("button", name="E-STOP")).to_be_hidden()
+        expect(page.get_by_role("button", name="E-STOP", exact=True)).to_be_hidden()
     finally:
         context.close()
 
@@ -270,13 +270,25 @@ def test_a_late_joiner_sees_the_recent_e_at_once(browser: Browser, service: Serv
 def test_estop_button_without_a_run_tells_the_bench(browser: Browser, service: Service) -> None:
     context, page = log_in(browser, service, "tech")
     try:
-        button = page.get_by_role("button", name="E-STOP")
+        button = page.get_by_role("button", name="E-STOP", exact=True)
         button.focus()
         page.keyboard.press("Enter")  # reachable from the keyboard: a focusable button
         expect(page.locator("#estop-status")).to_contain_text("bench-1: e-stop sent to the bench")
         page.goto(f"{service.url}/#/runs")
         expect(button).to_be_visible()  # on every page
         screenshot(page, "estop-without-run")
+        reset_from_the_panel(page, "tech: bench e-stop")
+    finally:
+        context.close()
+
+
+def test_a_bench_cards_own_estop_stops_that_bench(browser: Browser, service: Service) -> None:
+    """In a lab of benches each card has its e-stop: the bench named on it, latched until reset."""
+    context, page = log_in(browser, service, "tech")
+    try:
+        card = page.locator('.bench[data-bench-id="1"]')
+        card.get_by_role("button", name="E-stop bench-1").click()
+        expect(page.locator("#estop-status")).to_contain_text("bench-1: e-stop sent to the bench")
         reset_from_the_panel(page, "tech: bench e-stop")
     finally:
         context.close()

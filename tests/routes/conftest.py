@@ -17,7 +17,7 @@ from fastapi.testclient import TestClient
 from trackbench.api.app import create_app
 from trackbench.api.settings import Settings
 from trackbench.service import accounts
-from trackbench.service.bootstrap import ensure_catalog
+from trackbench.service.bootstrap import bench_name, ensure_bench, ensure_catalog
 from trackbench.service.compute import ComputePool
 from trackbench.service.live import LiveHub
 from trackbench.service.manager import RunManager
@@ -70,7 +70,8 @@ def build(tmp_path: Path, url: str, twin: bool = True, **settings: object) -> It
     upgrade(config.url)
     store = Store(config.url)
     _users(store)
-    bench_id = ensure_catalog(store, "interface=virtual", "rigid", twin)
+    ensure_catalog(store)
+    bench_id = ensure_bench(store, bench_name(1), "interface=virtual", "rigid", twin)
     app = create_app(config)
     with ThreadPoolExecutor(1) as executor:
         app.state.store, app.state.live, app.state.monitors = store, LiveHub(), {}

@@ -28,7 +28,7 @@ from trackbench.api.settings import Settings
 from trackbench.bench.bus import HUB_SECRET_ENV, BusConfig
 from trackbench.bench.embedded import embedded_twin
 from trackbench.service import accounts
-from trackbench.service.bootstrap import ensure_admin, ensure_catalog
+from trackbench.service.bootstrap import bench_name, ensure_admin, ensure_bench, ensure_catalog
 from trackbench.service.compute import ComputePool
 from trackbench.service.live import LiveHub
 from trackbench.service.logins import LoginThrottle
@@ -58,27 +58,21 @@ def lifespan(
         password = settings.admin_password.get_secret_value() if settings.admin_password else None
         app.state.first_admin_password_file = ensure_admin(store, password, settings.data_dir)
         await asyncio.to_thread(accounts.unknown_user_hash)  # not in the first unknown login's time
+        ensure_catalog(store)
         with contextlib.ExitStack() as stack:
-            if settings.bus:
-                config = BusConfig.parse(settings.bus)
-            else:  # the twin's hub admits only the processes that inherit this secret
-                os.environ.setdefault(HUB_SECRET_ENV, secrets.token_hex(16))
-                config = stack.enter_context(embedded_twin(settings.axle))
-            bench_id = ensure_catalog(store, config.describe(), settings.axle, not settings.bus)
-            monitor = BenchMonitor(bench_id, config).start()
-            stack.callback(monitor.stop)
+            monitors = _benches(settings, store, stack)
             live_hub = LiveHub()
             live_hub.bind(asyncio.get_running_loop())
             manager = RunManager(
                 store,
                 live_hub,
-                {bench_id: monitor},
+                monitors,
                 ComputePool(),
                 settings.data_dir,
                 settings.caps,
             )
             app.state.store, app.state.live, app.state.manager = store, live_hub, manager
-            app.state.monitors = {bench_id: monitor}
+            app.state.monitors = monitors
             if on_ready is not None:
                 on_ready(app)
             try:
@@ -88,6 +82,27 @@ def lifespan(
                 store.close()
 
     return run
+
+
+def _benches(
+    settings: Settings, store: Store, stack: contextlib.ExitStack
+) -> dict[int, BenchMonitor]:
+    """The configured bus as bench-1, or `settings.benches` embedded twins as bench-1 … N, each
+    with its monitor; `stack` stops them all."""
+    if settings.bus:
+        configs = [BusConfig.parse(settings.bus)]
+    else:  # the twins' hubs admit only the processes that inherit this secret
+        os.environ.setdefault(HUB_SECRET_ENV, secrets.token_hex(16))
+        configs = [
+            stack.enter_context(embedded_twin(settings.axle)) for _ in range(settings.benches)
+        ]
+    monitors = {}
+    for number, config in enumerate(configs, start=1):
+        name = bench_name(number)
+        bench_id = ensure_bench(store, name, config.describe(), settings.axle, not settings.bus)
+        monitors[bench_id] = BenchMonitor(bench_id, config).start()
+        stack.callback(monitors[bench_id].stop)
+    return monitors
 
 
 def create_app(

@@ -29,6 +29,10 @@ class Settings(BaseSettings):
         None, description="the bench's bus (key=value,… or JSON); unset: start the embedded twin"
     )
     axle: Literal["rigid", "independent"] = "rigid"
+    # issue 17: a lab's benches on one service; 8 twins already share 2 cores in lockstep
+    benches: int = Field(
+        1, ge=1, le=8, description="embedded twins, one bench each (bench-1 … bench-N)"
+    )
     database_url: str | None = Field(None, description="SQLAlchemy URL; default SQLite in data_dir")
     admin_password: SecretStr | None = Field(
         None, description="the first admin's password; generated and printed once if unset"
@@ -69,6 +73,8 @@ class Settings(BaseSettings):
             raise ValueError(f"admin_password: at least {MIN_PASSWORD_LENGTH} characters")
         if (self.tls_certfile is None) != (self.tls_keyfile is None):
             raise ValueError("tls_certfile, tls_keyfile: give both or neither")
+        if self.bus and self.benches != 1:
+            raise ValueError("benches: one bench per bus; more benches are embedded twins")
         if self.behind_proxy and not self.proxy_address:
             raise ValueError("proxy_address: behind_proxy needs the proxy's address")
         if self.environment != "development":

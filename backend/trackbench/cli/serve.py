@@ -1,5 +1,6 @@
-"""`trackbench serve [--host H] [--port P] [--data-dir D] [--certfile C --keyfile K]`: the service,
-twin included (HTTPS with a certificate).
+"""`trackbench serve [--host H] [--port P] [--data-dir D] [--benches N | --bus B] [--certfile C
+--keyfile K]`: the service, its embedded twins included (one bench each, N of them), or the bench
+on bus B; HTTPS with a certificate.
 
 Settings come from TRACKBENCH_* environment variables (api/settings.py); the options here
 override them. Prints where to go and, on the very first start, where the admin's generated
@@ -31,6 +32,9 @@ def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
     serve.add_argument("--port", type=int, help="port (default 8000)")
     serve.add_argument("--data-dir", type=Path, help="database and files (default ./data)")
     serve.add_argument("--bus", help="the bench's bus instead of the embedded twin")
+    serve.add_argument(
+        "--benches", type=int, help="embedded twins, one bench each (default 1; not with --bus)"
+    )
     serve.add_argument("--certfile", type=Path, help="PEM certificate: serve HTTPS")
     serve.add_argument("--keyfile", type=Path, help="the certificate's PEM private key")
     serve.set_defaults(func=run_serve, prog=serve.prog)
@@ -44,6 +48,7 @@ def settings_from(args: argparse.Namespace) -> Settings:
             ("port", args.port),
             ("data_dir", args.data_dir),
             ("bus", args.bus),
+            ("benches", args.benches),
             ("tls_certfile", args.certfile),
             ("tls_keyfile", args.keyfile),
         )

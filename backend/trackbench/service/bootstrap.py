@@ -1,4 +1,4 @@
-"""What a first start creates: the admin, the built-in plans, the default vehicle and bench."""
+"""What a first start creates: the admin, the built-in plans, the default vehicle, the benches."""
 
 from __future__ import annotations
 
@@ -14,7 +14,6 @@ from trackbench.store.models import AuditEntry, BenchRow, PlanRow, User, Vehicle
 from trackbench.worker.plan import BUILT_IN, plan_body
 
 DEFAULT_VEHICLE = "paper-30t"  # physics.parameters.Vehicle's defaults: the paper's Table 1
-DEFAULT_BENCH = "bench-1"
 
 
 PASSWORD_FILE = "first-admin-password"  # in the data directory, mode 0600
@@ -41,9 +40,13 @@ def ensure_admin(store: Store, password: str | None, data_dir: Path) -> Path | N
     return path
 
 
-def ensure_catalog(store: Store, bus: str, axle: str, twin: bool) -> int:
-    """Built-in plans, the default vehicle, and the bench (its bus as configured this start,
-    and whether it is the embedded twin); returns the bench id."""
+def bench_name(number: int) -> str:
+    """The name of the service's `number`-th bench (from 1): bench-1, bench-2, …"""
+    return f"bench-{number}"
+
+
+def ensure_catalog(store: Store) -> None:
+    """The built-in plans and the default vehicle."""
     with store.session() as s:
         for name, make in BUILT_IN.items():
             row = s.scalar(select(PlanRow).where(PlanRow.name == name))
@@ -58,9 +61,15 @@ def ensure_catalog(store: Store, bus: str, axle: str, twin: bool) -> int:
             s.add(
                 VehicleVersion(name=DEFAULT_VEHICLE, version=1, parameters={}, created_by="service")
             )
-        bench = s.scalar(select(BenchRow).where(BenchRow.name == DEFAULT_BENCH))
+
+
+def ensure_bench(store: Store, name: str, bus: str, axle: str, twin: bool) -> int:
+    """The bench `name`, with its bus as configured this start and whether it is an embedded
+    twin (its limits kept from before); returns its id."""
+    with store.session() as s:
+        bench = s.scalar(select(BenchRow).where(BenchRow.name == name))
         if bench is None:
-            bench = BenchRow(name=DEFAULT_BENCH, bus=bus, axle=axle, limits={})
+            bench = BenchRow(name=name, bus=bus, axle=axle, limits={})
             s.add(bench)
         bench.bus, bench.axle, bench.twin = bus, axle, twin
         s.flush()
