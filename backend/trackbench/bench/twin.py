@@ -6,25 +6,26 @@ HEARTBEAT_WORKER has arrived for 50 ms it removes motor torque (safe torque off)
 until the worker disables and re-enables the motors. An e-stop (its own button, or the worker's
 ESTOP_WORKER frame) also applies the brakes at `estop_pressure_pa`.
 
-Faults for tests are scheduled in seconds after the first command frame: drop or delay frames,
-freeze or spike a sensor signal, stop answering, press the e-stop button.
+The frames' signals are read off the model by bench/twin_frames.py and go out through
+bench/twin_send.py (their schedule, alive counters and the faults on the wire); the faults
+injected for tests are bench/twin_faults.py.
 """
 
 from __future__ import annotations
 
-import collections
 import dataclasses
 import gc
-import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal
 
 from trackbench.bench.port import Port
 from trackbench.bench.protocol import Decoded
 from trackbench.bench.truth import FIELDS as TRUTH_FIELDS
+from trackbench.bench.twin_faults import Fault, FaultKind, active_fault
+from trackbench.bench.twin_frames import fast_signals, slow_signals, status_signals
 from trackbench.bench.twin_model import TwinModel
+from trackbench.bench.twin_send import Transmitter
 from trackbench.pacing import Pacer, prefer_realtime
 from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S
 
@@ -35,47 +36,10 @@ ESTOP_PRESSURE_PA = 3e6  # assumption: the bench's emergency brake pressure, top
 
 GC_EVERY_TICKS = 1000  # one young-generation collection a second
 TWIN_PRIORITY = 10  # SCHED_FIFO where allowed, below the hub's and the worker's
-ON_CHANGE = ("BENCH_STATUS", "ESTOP_BENCH")  # cyclic, and at once when a value changes
 # issue 11: a lockstep twin whose worker sent no MOTOR_CMD for 1 s of wall time has lost it
 LOCKSTEP_IDLE_S = 1.0
 LOCKSTEP_POLL_S = 0.05  # a waiting lockstep twin looks at its stop flag this often
 REST_RPM = 1.0  # the twin restarts only with both spindles below this (10× the speed noise)
-FaultKind = Literal["drop", "delay", "freeze", "spike", "silence", "estop"]
-FAULT_KINDS: tuple[FaultKind, ...] = ("drop", "delay", "freeze", "spike", "silence", "estop")
-STATE = {"init": 0, "ready": 1, "running": 2, "safe_torque_off": 3, "fault": 4}
-
-
-@dataclass(frozen=True)
-class Fault:
-    """One injected fault: from `at_s` for `duration_s` (inf: for good) after the first command.
-
-    `target` is a frame name (drop, delay; "*" for all frames) or a DBC signal name (freeze,
-    spike); `value` is the delay in seconds or the spike added to the signal.
-    """
-
-    kind: FaultKind
-    at_s: float = 0.0
-    duration_s: float = float("inf")
-    target: str = "*"
-    value: float = 0.0
-
-    @classmethod
-    def parse(cls, text: str) -> Fault:
-        """From `kind=drop,target=MEAS_FAST_LEFT,at=1.0,duration=0.5` (ValueError if bad)."""
-        fields_ = dict(part.split("=", 1) for part in text.split(",") if "=" in part)
-        kind = fields_.pop("kind", "")
-        if kind not in FAULT_KINDS:
-            raise ValueError(f"fault kind: expected one of {', '.join(FAULT_KINDS)}, got {kind!r}")
-        names = {"at": "at_s", "duration": "duration_s", "target": "target", "value": "value"}
-        values: dict[str, object] = {}
-        for key, raw in fields_.items():
-            if key not in names:
-                raise ValueError(f"fault key: expected one of {', '.join(names)}, got {key!r}")
-            values[names[key]] = raw if key == "target" else float(raw)
-        return cls(kind, **values)  # type: ignore[arg-type]
-
-    def active(self, t_s: float) -> bool:
-        return self.at_s <= t_s < self.at_s + self.duration_s
 
 
 @dataclass
@@ -113,11 +77,7 @@ class TwinNode:
         self.stats = NodeStats()
         self.lockstep = False
         self._lockstep_allowed = lockstep
-        sent = [m for m in self.protocol.database.messages if m.senders == ["BENCH"]]
-        self.answers = frozenset(self.protocol.lockstep_answers())
-        # the status leads a period's frames: a restarted twin's Lockstep bit before its values
-        self._names = sorted((m.name for m in sent), key=lambda name: name != "BENCH_STATUS")
-        self._alive = {name: self.protocol.alive_counter(name) for name in self._names}
+        self._transmitter = Transmitter(self.protocol, faults, self._send)
         self._last_command_wall = 0.0
         self._truth: dict[str, float] = {}  # TWIN_TRUTH fields for the next lockstep restart
         self.estop_latched = False  # outlives clocks, restarts and runs: only ESTOP_RESET
@@ -127,30 +87,13 @@ class TwinNode:
     def _start_clock(self) -> None:
         """Period count, counters and the time bases from zero (at start, on each switch)."""
         self.period_s = self.model.period_s
-        every = {
-            name: max(1, round(self.protocol.cycle_time_s(name) / self.period_s))
-            for name in self._names
-        }
-        #: the frames due in period k are schedule[k % len(schedule)]; in lockstep the answers
-        #: to a MOTOR_CMD are due in every period whatever the period
-        self._schedule = [
-            tuple(
-                name
-                for name in self._names
-                if k % every[name] == 0 or (self.lockstep and name in self.answers)
-            )
-            for k in range(math.lcm(*every.values()))
-        ]
+        self._transmitter.restart(self.period_s, self.lockstep)
         self._tick = 0
-        self._counters: collections.Counter[str] = collections.Counter()
         self._first_command: float | None = None
         self._last_command = 0.0
         self._sto = self.estop_latched
         self._estop_worker = False
         self._previous_period = 0.0
-        self._frozen: dict[str, float] = {}
-        self._delayed: collections.deque[tuple[float, Decoded]] = collections.deque()
-        self._last_sent: dict[str, tuple[object, ...]] = {}  # ON_CHANGE frames: their key
 
     @property
     def now(self) -> float:
@@ -270,11 +213,7 @@ class TwinNode:
         return -1.0 if self._first_command is None else now - self._first_command
 
     def _fault(self, kind: FaultKind, now: float, target: str = "*") -> Fault | None:
-        t = self._elapsed(now)
-        for fault in self.faults:
-            if fault.kind == kind and fault.target in ("*", target) and fault.active(t):
-                return fault
-        return None
+        return active_fault(self.faults, kind, self._elapsed(now), target)
 
     def _estop_active(self, now: float) -> bool:
         return self.estop_latched or self._estop_worker or self._button(now)
@@ -307,48 +246,17 @@ class TwinNode:
             return "init"
         return "running" if self.model.commands.motor_enable else "ready"
 
-    def _fast(self, side: bool) -> dict[str, float]:
-        spindle, suffix = self.model.sides[side], ("Left", "Right")[side]
-        return {
-            "SpindleSpeed" + suffix: spindle.plant.measured_speed * RPM_PER_RAD_S,
-            "BrakeTorque" + suffix: -spindle.measured_torque,
-        }
-
-    def _slow(self, side: bool) -> dict[str, float]:
-        s, suffix = self.model.sides[side], ("Left", "Right")[side]
-        return {
-            "LinePressure" + suffix: s.actuators.pressure_pa / PA_PER_MPA,
-            "RetarderTorque" + suffix: s.retarder_nm,
-            "MotorTorqueFb" + suffix: s.plant.motor_torque,
-            "DiscTemp" + suffix: s.disc_c,
-        }
-
-    def _status(self, now: float) -> dict[str, float]:
-        cmd = self.model.commands
-        return {
-            "BenchState": STATE[self._state()],
-            "FaultWatchdog": self._sto,
-            "FaultEStop": self._estop_active(now),
-            "FaultDriveLeft": 0,
-            "FaultDriveRight": 0,
-            "FaultSensor": 0,
-            "FaultOverTemp": 0,
-            "AxleCoupled": self.model.params.axle.mode == "rigid",
-            "Lockstep": self.lockstep,
-            "FlywheelsLeft": cmd.flywheels[0],
-            "FlywheelsRight": cmd.flywheels[1],
-        }
-
     def _values(self, name: str, now: float) -> dict[str, float]:
         """Frame `name`'s signals as the bench reads them now (its counter not yet filled)."""
         if name in ("MEAS_FAST_LEFT", "MEAS_FAST_RIGHT"):
-            return self._fast(name == "MEAS_FAST_RIGHT")
+            return fast_signals(self.model, name == "MEAS_FAST_RIGHT")
         if name in ("MEAS_SLOW_LEFT", "MEAS_SLOW_RIGHT"):
-            return self._slow(name == "MEAS_SLOW_RIGHT")
+            return slow_signals(self.model, name == "MEAS_SLOW_RIGHT")
         if name == "CHAMBER":
             return {"ChamberTorque": self.model.measured_axle_nm}
         if name == "BENCH_STATUS":
-            return self._status(now)
+            state, estop = self._state(), self._estop_active(now)
+            return status_signals(self.model, state, self._sto, estop, self.lockstep)
         if name == "ESTOP_BENCH":
             return {"EStopPressed": self._button(now)}
         return {}  # HEARTBEAT_BENCH: its alive counter only
@@ -360,65 +268,24 @@ class TwinNode:
         cmd = self.model.commands
         return (self._state(), self._estop_active(now), self.lockstep, *cmd.flywheels)
 
-    def _with_faults(self, values: dict[str, float], now: float) -> None:
-        """Freeze or spike the signals a fault names, in place."""
-        for signal in list(values):
-            if self._fault("freeze", now, signal):
-                values[signal] = self._frozen.setdefault(signal, values[signal])
-            else:
-                self._frozen.pop(signal, None)
-            spike = self._fault("spike", now, signal)
-            if spike:
-                values[signal] += spike.value
-
     def _send_due(self, now: float, echo: int | None = None, everything: bool = False) -> None:
         """The frames due this period, and an ON_CHANGE frame whose values changed; in
         lockstep (`echo`: the command's counter) the fast frames answer it; `everything`:
         every frame at once (a restarted bench's state)."""
         if self.faults and self._fault("silence", now):
             return
-        due = self._names if everything else self._schedule[self._tick % len(self._schedule)]
-        due = (*self._changed(now, due), *due)
+        out, t = self._transmitter, self._elapsed(now)
+        due = out.due(self._tick, everything)
+        due = (*out.changed(lambda name: self._key(name, now), due), *due)
         for name in due:
-            answer = echo if echo is not None and name in self.answers else None
-            self._emit(name, self._values(name, now), now, answer)
-        while self._delayed and self._delayed[0][0] <= now:
-            frame = self._delayed.popleft()[1]
-            self._send(frame.name, frame.signals)
-
-    def _changed(self, now: float, due: tuple[str, ...] | list[str] = ()) -> tuple[str, ...]:
-        """The ON_CHANGE frames whose values changed since sent, and not due anyway."""
-        changed = []
-        for name in ON_CHANGE:
-            key = self._key(name, now)
-            if key != self._last_sent.get(name):
-                self._last_sent[name] = key
-                if name not in due:
-                    changed.append(name)
-        return tuple(changed)
+            out.emit(name, self._values(name, now), now, t, echo)
+        out.release(now)
 
     def _send_changes(self, now: float) -> None:
         """The ON_CHANGE frames that changed, out of the schedule (a lockstep e-stop)."""
-        for name in self._changed(now):
-            self._emit(name, self._values(name, now), now, None)
-
-    def _emit(self, name: str, values: dict[str, float], now: float, echo: int | None) -> None:
-        """One frame out, with its faults and its alive counter (`echo`, if it answers)."""
-        if self.faults:
-            if self._fault("drop", now, name):
-                return
-            self._with_faults(values, now)
-        counter = self._alive[name]
-        if counter is not None:
-            if echo is None:
-                self._counters[name] += 1
-                echo = self._counters[name] % counter[1]
-            values[counter[0]] = echo
-        delay = self._fault("delay", now, name) if self.faults else None
-        if delay:
-            self._delayed.append((now + delay.value, Decoded(name, values, now)))
-        else:
-            self._send(name, values)
+        out, t = self._transmitter, self._elapsed(now)
+        for name in out.changed(lambda name: self._key(name, now)):
+            out.emit(name, self._values(name, now), now, t, None)
 
     def _send(self, name: str, values: dict[str, float]) -> None:
         self.port.send(name, values, saturate=True)

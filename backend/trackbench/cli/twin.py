@@ -14,7 +14,8 @@ from typing import Any
 from trackbench.bench.bus import DEFAULT_HUB_PORT, BusConfig, open_bus
 from trackbench.bench.errors import BenchError, BusConfigError
 from trackbench.bench.port import CanPort
-from trackbench.bench.twin import Fault, TwinNode
+from trackbench.bench.twin import TwinNode
+from trackbench.bench.twin_faults import Fault
 from trackbench.bench.twin_model import Axle, TwinModel, TwinParameters
 from trackbench.cli.bench_args import add_axle
 from trackbench.cli.errors import UsageError
