@@ -19,7 +19,6 @@ MAX_FUNCTION_LINES = 60
 LONG_MODULES = {
     "backend/trackbench/analysis/stops.py": 454,
     "backend/trackbench/loadsim/coupled.py": 401,
-    "backend/trackbench/worker/loop.py": 429,
     "frontend/setup.js": 444,
 }
 LONG_FUNCTIONS = {

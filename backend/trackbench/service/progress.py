@@ -2,10 +2,10 @@
 
 Brake steps: the vehicle model's own stop (physics.simulation.simulate_stop) from the step's entry
 speed, the best estimate available before the bench turns. Spin-up: the speed loop
-(worker/loop.py, bandwidth ω_c = 5 rad/s) first runs at the motor's torque limit, accelerating the
-bench's inertia J until the error is e_s = T_max / (J·ω_c); then the error decays as e^(−ω_c·t)
-down to the tolerance; then the settle time, and on a hard axle the first spin-up's shaft
-identification (loadsim.shaft_identification). Wait: its duration.
+(worker/spin_up.py, bandwidth ω_c = 5 rad/s) first runs at the motor's torque limit, accelerating
+the bench's inertia J until the error is e_s = T_max / (J·ω_c); then the error decays as
+e^(−ω_c·t) down to the tolerance; then the settle time, and on a hard axle the first spin-up's
+shaft identification (loadsim.shaft_identification). Wait: its duration.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from trackbench.physics.brakes import RPM_PER_RAD_S, BrakeSystem
 from trackbench.physics.parameters import Road, Vehicle
 from trackbench.physics.simulation import PressureProfile, simulate_stop
 from trackbench.physics.validation import ParameterError
-from trackbench.worker.loop import SPEED_LOOP_BANDWIDTH_RAD_S
+from trackbench.worker.spin_up import SPEED_LOOP_BANDWIDTH_RAD_S
 
 
 def step_estimates_s(

@@ -7,15 +7,16 @@ limit, a stuck sensor, the bench's e-stop or the operator's, an exception in a s
 bus — all lead to the one safe-state teardown (motor torque off, the brakes applied until both
 spindles stand still), which also ends every normal run. Every event is kept with its time and
 cause.
+
+The spin-up step, with the shaft's identification, is worker/spin_up.py; a period's recorded row
+worker/sample_row.py.
 """
 
 from __future__ import annotations
 
-import math
 import time
 
 from trackbench.bench.errors import BenchError
-from trackbench.contracts.channels import Sample
 from trackbench.contracts.events import (
     CONTROLLED,
     ESTOP_CAUSES,
@@ -27,36 +28,20 @@ from trackbench.contracts.events import (
 )
 from trackbench.contracts.plans import STANDSTILL_RPM, Plan, Step, StopWindow
 from trackbench.loadsim.axle import Axle
-from trackbench.loadsim.coupled import SHAFT_MODEL, Pair, make_pair, prepare_axle
-from trackbench.loadsim.shaft_identification import ShaftIdentification
+from trackbench.loadsim.coupled import Pair, make_pair, prepare_axle
 from trackbench.pacing import BIN_US, Histogram
 from trackbench.physics import brakes as brk
 from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S
 from trackbench.worker.link import Commands, Link, Measurements
 from trackbench.worker.recorder import Recorder
 from trackbench.worker.safety import CRITICAL, AlarmMonitor, StuckSensor, default_limits
+from trackbench.worker.sample_row import sample_row
 from trackbench.worker.settings import LoopSettings
+from trackbench.worker.spin_up import SpinUp
 
 SAFE_PRESSURE_MPA = 2.0  # assumption: brakes the spindles to rest in seconds without locking
 SAFE_REST_S = 0.5  # both spindles below STANDSTILL_RPM this long: the safe state is reached
 SAFE_STATE_MAX_S = 30.0  # assumption: 2 MPa stops 3000 rpm in < 15 s; beyond, rest is unconfirmed
-SPEED_LOOP_BANDWIDTH_RAD_S = 5.0  # assumption: spin-up speed loop, slow against the motor lag
-
-
-class _SpeedLoop:
-    """PI speed control of one spindle for spin-up: Kp = J·ω_c, Ti = 4/ω_c (a slow, safe loop)."""
-
-    def __init__(self, inertia: float, limit: float, period_s: float) -> None:
-        self.kp = inertia * SPEED_LOOP_BANDWIDTH_RAD_S
-        self.ki = self.kp * SPEED_LOOP_BANDWIDTH_RAD_S / 4.0
-        self.limit, self.period_s, self.integral = limit, period_s, 0.0
-
-    def step(self, error_rad_s: float) -> float:
-        wanted = self.kp * error_rad_s + self.integral
-        command = min(max(wanted, -self.limit), self.limit)
-        if command == wanted:  # integrate only while not limited: anti-windup
-            self.integral += self.ki * error_rad_s * self.period_s
-        return command
 
 
 class BenchLoop:
@@ -78,9 +63,10 @@ class BenchLoop:
                 "brake_torque_nm_right",
             )
         ]
-        self._steps = {"spin_up": self._spin_up, "brake": self._brake, "wait": self._wait}
         self._stuck_names: set[str] = set()
         self.events: list[Event] = []
+        self._spin_up = SpinUp(settings, self.commands, self.events)
+        self._steps = {"spin_up": self._spin_up.step, "brake": self._brake, "wait": self._wait}
         self.stops: list[StopWindow] = []
         self.frame_age = Histogram()  # the fast frames' age when read: the link's latency
         self.step_index = -1
@@ -90,13 +76,7 @@ class BenchLoop:
         self._safe_cause: StopCause | None = None
         self._rest_since: float | None = None
         self._step_started = 0.0
-        self._settled_since: float | None = None
         self._pair: Pair | None = None
-        # the hard axle as the loop knows it: configured, until the first spin-up identifies it
-        self._shaft: Axle = SHAFT_MODEL
-        self._identification: ShaftIdentification | None = None
-        self._identified = settings.axle != "rigid"  # independent sides: no shaft to identify
-        self._speed_loops: list[_SpeedLoop] = []
         self._operator_stop: tuple[StopCause, str] | None = None
         self._t0: float | None = None
         self._tick_started = 0.0
@@ -114,7 +94,7 @@ class BenchLoop:
     @property
     def shaft(self) -> Axle:
         """The hard axle as the loop knows it: configured, or as the first spin-up found it."""
-        return self._shaft
+        return self._spin_up.shaft
 
     # -- control from outside (the API, signals) ----------------------------------------------
     def estop(
@@ -247,7 +227,7 @@ class BenchLoop:
             self._go_safe(t, StopCause.END, "plan complete")
             return
         step = self.plan.steps[index]
-        self._step_started, self._settled_since, self._pair = t, None, None
+        self._step_started, self._pair = t, None
         self.events.append(
             Event(
                 t,
@@ -269,57 +249,6 @@ class BenchLoop:
         finished = self._steps[step.kind](step, m, t)
         if finished:
             self._enter_step(self.step_index + 1, t)
-
-    def _spin_up(self, step: Step, m: Measurements, t: float) -> bool:
-        c = self.commands
-        if not self._speed_loops:
-            bench, period = self.settings.bench, self.settings.period_s
-            inertia = bench.inertia((True,) * len(bench.flywheels_kgm2))
-            self._speed_loops = [
-                _SpeedLoop(inertia, bench.motor.torque_limit_nm, period) for _ in range(2)
-            ]
-        target = step.speed_rpm / RPM_PER_RAD_S
-        speeds = (m.speed_rpm_left / RPM_PER_RAD_S, m.speed_rpm_right / RPM_PER_RAD_S)
-        c.motor_enable = True
-        c.pressure_pa[:], c.retarder_excitation[:] = [0.0, 0.0], [0.0, 0.0]
-        c.motor_torque_nm[:] = [
-            loop.step(target - w) for loop, w in zip(self._speed_loops, speeds, strict=True)
-        ]
-        settled = all(abs(w * RPM_PER_RAD_S - step.speed_rpm) <= step.tolerance_rpm for w in speeds)
-        self._settled_since = (self._settled_since or t) if settled else None
-        at_speed = self._settled_since is not None and t - self._settled_since >= step.settle_s
-        if (at_speed or self._identification is not None) and self._identify_shaft(m, t):
-            self._speed_loops = []
-            return True
-        return False
-
-    def _identify_shaft(self, m: Measurements, t: float) -> bool:
-        """The hard axle's stiffness and damping from a differential multisine on top of the
-        speed loops, once per run at the first spin-up's speed (loadsim.shaft_identification);
-        True when done, or when there is nothing to identify. The fit and the filter's solve
-        (≈ 2 ms, once) fall in a period where the brakes are off and the speed loops slow."""
-        if self._identified:
-            return True
-        s, c = self.settings, self.commands
-        ident = self._identification
-        if ident is None:
-            j = s.bench.inertia((True,) * len(s.bench.flywheels_kgm2))
-            ident = self._identification = ShaftIdentification(s.period_s, 0.5 * j, SHAFT_MODEL)
-        difference = (m.speed_rpm_left - m.speed_rpm_right) / RPM_PER_RAD_S
-        ident.record(m.chamber_torque_nm, difference)
-        if not ident.done:
-            x, cap = ident.torque(), s.bench.motor.torque_limit_nm
-            left, right = c.motor_torque_nm
-            c.motor_torque_nm[:] = [min(max(left + x, -cap), cap), min(max(right - x, -cap), cap)]
-            return False
-        fit = ident.fit()
-        self._shaft = fit.axle(SHAFT_MODEL)
-        prepare_axle(s.bench, s.period_s, self._shaft)
-        self.events.append(
-            Event(t, EventKind.IDENTIFIED, "shaft", fit.describe(SHAFT_MODEL), fit.stiffness_nm_rad)
-        )
-        self._identification, self._identified = None, True
-        return True
 
     def _brake(self, step: Step, m: Measurements, t: float) -> bool:
         s, c = self.settings, self.commands
@@ -343,7 +272,7 @@ class BenchLoop:
                 s.variant,
                 initial,
                 s.period_s,
-                shaft=self._shaft,
+                shaft=self._spin_up.shaft,
             )
             self.stops.append(
                 StopWindow(
@@ -387,43 +316,5 @@ class BenchLoop:
 
     # -- recording ----------------------------------------------------------------------------
     def _record(self, m: Measurements, t: float, loop_us: float) -> None:
-        pair, c = self._pair, self.commands
-        rpm = RPM_PER_RAD_S
-        model = (math.nan,) * 4  # target speeds, T_d, R: only while the load simulation runs
-        if pair is not None and self._safe_since is None:
-            model = (
-                pair.target_speed_left * rpm,
-                pair.target_speed_right * rpm,
-                pair.transfer_torque_nm,
-                pair.radius_m,
-            )
-        self.recorder.record(
-            Sample(
-                t_s=t,
-                step=self.step_index,
-                speed_rpm_left=m.speed_rpm_left,
-                speed_rpm_right=m.speed_rpm_right,
-                target_rpm_left=model[0],
-                target_rpm_right=model[1],
-                brake_torque_nm_left=m.brake_torque_nm_left,
-                brake_torque_nm_right=m.brake_torque_nm_right,
-                chamber_torque_nm=m.chamber_torque_nm,
-                transfer_torque_nm=model[2],
-                radius_m=model[3],
-                motor_cmd_nm_left=c.motor_torque_nm[0],
-                motor_cmd_nm_right=c.motor_torque_nm[1],
-                motor_torque_nm_left=m.motor_torque_nm_left,
-                motor_torque_nm_right=m.motor_torque_nm_right,
-                pressure_cmd_mpa_left=c.pressure_pa[0] / PA_PER_MPA,
-                pressure_cmd_mpa_right=c.pressure_pa[1] / PA_PER_MPA,
-                line_pressure_mpa_left=m.line_pressure_mpa_left,
-                line_pressure_mpa_right=m.line_pressure_mpa_right,
-                retarder_cmd_pct_left=100.0 * c.retarder_excitation[0],
-                retarder_cmd_pct_right=100.0 * c.retarder_excitation[1],
-                retarder_torque_nm_left=m.retarder_torque_nm_left,
-                retarder_torque_nm_right=m.retarder_torque_nm_right,
-                disc_temp_c_left=m.disc_temp_c_left,
-                disc_temp_c_right=m.disc_temp_c_right,
-                loop_us=loop_us,
-            )
-        )
+        pair = self._pair if self._safe_since is None else None
+        self.recorder.record(sample_row(t, self.step_index, m, self.commands, pair, loop_us))
