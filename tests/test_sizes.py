@@ -18,9 +18,7 @@ MAX_MODULE_LINES = 400
 MAX_FUNCTION_LINES = 60
 LONG_MODULES = {
     "backend/trackbench/analysis/stops.py": 454,
-    "backend/trackbench/bench/twin.py": 470,
     "backend/trackbench/loadsim/coupled.py": 401,
-    "backend/trackbench/worker/loop.py": 429,
 }
 LONG_FUNCTIONS = {
     # one period of the hard axle's loop: the reference, the observer and the command in order
