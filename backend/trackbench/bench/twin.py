@@ -4,7 +4,7 @@ Every period it drains the commands received, steps the model and sends the meas
 at the DBC's cycle times. Like a real drive it has its own watchdog: when neither MOTOR_CMD nor
 HEARTBEAT_WORKER has arrived for 50 ms it removes motor torque (safe torque off) and keeps it off
 until the worker disables and re-enables the motors. An e-stop (its own button, or the worker's
-ESTOP_WORKER frame) also applies the brakes at `estop_pressure_pa`.
+ESTOP_WORKER frame) also applies the brakes at `ESTOP_PRESSURE_PA`.
 
 The frames' signals are read off the model by bench/twin_frames.py and go out through
 bench/twin_send.py (their schedule, alive counters and the faults on the wire); the faults

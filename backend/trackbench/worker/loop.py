@@ -45,7 +45,7 @@ SAFE_STATE_MAX_S = 30.0  # assumption: 2 MPa stops 3000 rpm in < 15 s; beyond, r
 
 
 class BenchLoop:
-    """Runs `plan` over `link`; `period(now)` is the loop body, `run()` paces it."""
+    """Runs `plan` over `link`; `period(now)` is the loop body; worker/run.py `execute` paces it."""
 
     def __init__(self, plan: Plan, link: Link, recorder: Recorder, settings: LoopSettings) -> None:
         self.plan, self.link, self.recorder, self.settings = plan, link, recorder, settings
@@ -79,7 +79,6 @@ class BenchLoop:
         self._pair: Pair | None = None
         self._operator_stop: tuple[StopCause, str] | None = None
         self._t0: float | None = None
-        self._tick_started = 0.0
 
     @property
     def link_lag_s(self) -> float:
