@@ -16,7 +16,7 @@ from tests.watchdog import kill_mid_spin_up
 
 from benchmarks.report import Figure, cpu_hog, host_steal_s
 from trackbench.analysis.error import relative_error
-from trackbench.analysis.stops import simulated_reference
+from trackbench.analysis.reference import simulated_reference
 from trackbench.bench.bus import open_bus
 from trackbench.bench.embedded import embedded_twin
 from trackbench.contracts.channels import BENCH_COLUMNS, COLUMN

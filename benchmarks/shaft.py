@@ -19,7 +19,8 @@ from collections.abc import Iterator
 import numpy as np
 
 from benchmarks.report import Figure
-from trackbench.analysis.stops import StopResult, analyse_run
+from trackbench.analysis.stop_result import StopResult
+from trackbench.analysis.stops import analyse_run
 from trackbench.bench.truth import TwinTruth
 from trackbench.loadsim import Axle, AxleBench, AxleLoop, Bench, Sensors
 from trackbench.loadsim.coupled import SHAFT_MODEL

@@ -23,14 +23,9 @@ import numpy as np
 
 from benchmarks.report import Figure
 from trackbench.analysis.error import relative_error
-from trackbench.analysis.stops import (
-    ACCEPTANCE_LIMIT,
-    TABLE3,
-    VERDICT_CHANNELS,
-    StopResult,
-    analyse_run,
-    simulated_reference,
-)
+from trackbench.analysis.reference import simulated_reference
+from trackbench.analysis.stop_result import ACCEPTANCE_LIMIT, TABLE3, VERDICT_CHANNELS, StopResult
+from trackbench.analysis.stops import analyse_run
 from trackbench.bench.truth import TwinTruth
 from trackbench.physics.brakes import BrakeSystem
 from trackbench.worker.plan import paper_plan

@@ -17,7 +17,6 @@ SOURCES = ("backend", "frontend", "tests", "benchmarks")
 MAX_MODULE_LINES = 400
 MAX_FUNCTION_LINES = 60
 LONG_MODULES = {
-    "backend/trackbench/analysis/stops.py": 454,
     "backend/trackbench/bench/twin.py": 470,
     "backend/trackbench/loadsim/coupled.py": 401,
     "backend/trackbench/worker/loop.py": 429,

@@ -9,7 +9,8 @@ import functools
 
 import pytest
 
-from trackbench.analysis.stops import ACCEPTANCE_LIMIT, VERDICT_CHANNELS, StopResult, analyse_run
+from trackbench.analysis.stop_result import ACCEPTANCE_LIMIT, VERDICT_CHANNELS, StopResult
+from trackbench.analysis.stops import analyse_run
 from trackbench.bench.truth import TwinTruth
 from trackbench.worker.plan import paper_plan, select_stops
 from trackbench.worker.run import dry_run

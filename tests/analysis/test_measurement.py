@@ -6,8 +6,8 @@ from __future__ import annotations
 import pytest
 
 from tests.plans import SHORT
-from trackbench.analysis.reference import load_measurement, reference_stop
-from trackbench.analysis.stops import BRAKE_COMMANDS, analyse_run
+from trackbench.analysis.reference import BRAKE_COMMANDS, load_measurement, reference_stop
+from trackbench.analysis.stops import analyse_run
 from trackbench.contracts.channels import COLUMN
 from trackbench.worker.run import dry_run
 from trackbench.worker.settings import LoopSettings

@@ -13,7 +13,7 @@ from plotly.offline import get_plotlyjs
 from trackbench.analysis.figures import PLOT_POINTS
 from trackbench.analysis.record import RunRecord, raw_sha256
 from trackbench.analysis.report import report_html, report_json, verdict
-from trackbench.analysis.stops import TABLE3
+from trackbench.analysis.stop_result import TABLE3
 from trackbench.contracts.channels import CHANNELS, COLUMN
 
 HOSTILE = "</script><script>alert('x')</script> & <b>"

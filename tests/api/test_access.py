@@ -6,7 +6,7 @@ import httpx
 import pytest
 
 from tests.api.helpers import FIRST_STOP, create
-from trackbench.analysis.stops import ACCEPTANCE_LIMIT, CHANNELS, TABLE3, VERDICT_CHANNELS
+from trackbench.analysis.stop_result import ACCEPTANCE_LIMIT, CHANNELS, TABLE3, VERDICT_CHANNELS
 from trackbench.contracts.channels import CHANNELS as RECORDED
 
 pytestmark = pytest.mark.system

@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from trackbench.analysis.stops import ACCEPTANCE_LIMIT
+from trackbench.analysis.stop_result import ACCEPTANCE_LIMIT
 from trackbench.bench.truth import TwinTruth
 
 pytestmark = pytest.mark.system

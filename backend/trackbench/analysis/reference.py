@@ -11,6 +11,8 @@ measures what the load simulation fails to reproduce, and where the bench's brak
 their nominal model, that too (stops.py tells which). The series are then "measured" by sensors
 with the bench's noise and resolution, so that both sides of E are measured signals (physics.md
 §5). After the bench's stop the last commands are held until the reference vehicle stops too.
+`simulated_reference` / `reference_of` build it from a recorded stop's rows: its brake commands
+and its discs' temperatures at the brake's start.
 """
 
 from __future__ import annotations
@@ -22,7 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from trackbench.arrays import Array
-from trackbench.contracts.plans import STANDSTILL_RPM
+from trackbench.contracts.channels import COLUMN
+from trackbench.contracts.plans import STANDSTILL_RPM, Step, StopWindow
 from trackbench.loadsim.coupled_vehicle import CoupledVehicle, Turning
 from trackbench.loadsim.target import VehicleWheel, WheelTarget
 from trackbench.physics import brakes as brk
@@ -147,6 +150,47 @@ def reference_stop(
         brake_torque_nm_right=_measured(list(cols[3]), *torque_args, rng),
         transfer_torque_nm=_measured(list(cols[4]), sensors.torque_noise_nm, 0.0, rng),
     )
+
+
+BRAKE_COMMANDS = (  # the recorded brake commands that drive the reference
+    "pressure_cmd_mpa_left",
+    "pressure_cmd_mpa_right",
+    "retarder_cmd_pct_left",
+    "retarder_cmd_pct_right",
+)
+
+
+def brake_commands(rows: np.ndarray) -> np.ndarray:
+    """The recorded brake commands of `rows`, columns in BRAKE_COMMANDS order."""
+    return rows[:, [COLUMN[name] for name in BRAKE_COMMANDS]]
+
+
+def simulated_reference(
+    data: np.ndarray, window: StopWindow, settings: LoopSettings
+) -> ReferenceStop:
+    """The reference of one recorded stop: the true vehicle driven by the stop's own commands."""
+    rows = data[window.first_sample : window.last_sample]
+    return reference_of(rows, window.step, window.initial_speed_rpm, settings)
+
+
+def reference_of(
+    rows: np.ndarray, step: Step, initial_speed_rpm: float, settings: LoopSettings
+) -> ReferenceStop:
+    """The reference of a stop's recorded `rows` (its first the brake's start), from
+    `initial_speed_rpm`, its discs as hot as the bench's were."""
+    return reference_stop(
+        settings,
+        step.road,
+        step.pressure_mpa,
+        initial_speed_rpm,
+        brake_commands(rows),
+        disc_temperatures(rows[0]),
+    )
+
+
+def disc_temperatures(row: np.ndarray) -> tuple[float, float]:
+    """The discs' temperatures (°C) in a recorded row: where a stop's reference starts."""
+    return float(row[COLUMN["disc_temp_c_left"]]), float(row[COLUMN["disc_temp_c_right"]])
 
 
 #: Columns of an imported vehicle measurement: one row per sample, `stop` numbers the plan's

@@ -22,7 +22,7 @@ from trackbench.analysis.figures import (
 from trackbench.analysis.html_parts import esc, html_table, pairs_table, readable
 from trackbench.analysis.jsonable import jsonable
 from trackbench.analysis.record import RunRecord, SampleDigest, bench_sha256, raw_sha256
-from trackbench.analysis.stops import ACCEPTANCE_LIMIT, CHANNELS, TABLE3, VERDICT_CHANNELS
+from trackbench.analysis.stop_result import ACCEPTANCE_LIMIT, CHANNELS, TABLE3, VERDICT_CHANNELS
 from trackbench.contracts.verdict import run_verdict
 
 LABELS = {

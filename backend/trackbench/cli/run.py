@@ -14,7 +14,8 @@ import sys
 from typing import Any
 
 from trackbench.analysis.reference import MeasurementError, load_measurement
-from trackbench.analysis.stops import ACCEPTANCE_LIMIT, StopResult, analyse_run
+from trackbench.analysis.stop_result import ACCEPTANCE_LIMIT, StopResult
+from trackbench.analysis.stops import analyse_run
 from trackbench.bench.bus import BusConfig
 from trackbench.bench.embedded import embedded_twin
 from trackbench.bench.errors import BenchError, BusConfigError

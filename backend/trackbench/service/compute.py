@@ -19,7 +19,8 @@ from concurrent.futures import Executor, Future, ProcessPoolExecutor
 
 import numpy as np
 
-from trackbench.analysis.stops import analyse_run, compare_stop, reference_of
+from trackbench.analysis.reference import reference_of
+from trackbench.analysis.stops import analyse_run, compare_stop
 from trackbench.contracts.channels import COLUMN
 from trackbench.contracts.plans import Plan, Step, StopWindow
 from trackbench.service.progress import step_estimates_s

@@ -10,7 +10,7 @@ from fastapi import APIRouter, Body, HTTPException, Request
 from sqlalchemy import func, select, text
 
 from trackbench.analysis.export import unit_of
-from trackbench.analysis.stops import ACCEPTANCE_LIMIT, CHANNELS, TABLE3, VERDICT_CHANNELS
+from trackbench.analysis.stop_result import ACCEPTANCE_LIMIT, CHANNELS, TABLE3, VERDICT_CHANNELS
 from trackbench.api.deps import Configurer, Id, Reader, StoreDep, audit, not_found
 from trackbench.api.errors import unprocessable
 from trackbench.api.schemas import BlendingIn, PlanIn, PlanOut, VehicleIn, VehicleOut
