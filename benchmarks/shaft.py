@@ -23,7 +23,7 @@ from trackbench.analysis.stop_result import StopResult
 from trackbench.analysis.stops import analyse_run
 from trackbench.bench.truth import TwinTruth
 from trackbench.loadsim import Axle, AxleBench, AxleLoop, Bench, Sensors
-from trackbench.loadsim.coupled import SHAFT_MODEL
+from trackbench.loadsim.axle_loop import SHAFT_MODEL
 from trackbench.loadsim.shaft_identification import identify_offline
 from trackbench.physics import TABLE2_ROADS, Vehicle
 from trackbench.worker.plan import paper_plan, select_stops

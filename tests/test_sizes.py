@@ -18,13 +18,12 @@ MAX_MODULE_LINES = 400
 MAX_FUNCTION_LINES = 60
 LONG_MODULES = {
     "backend/trackbench/bench/twin.py": 470,
-    "backend/trackbench/loadsim/coupled.py": 401,
     "backend/trackbench/worker/loop.py": 429,
     "frontend/setup.js": 444,
 }
 LONG_FUNCTIONS = {
     # one period of the hard axle's loop: the reference, the observer and the command in order
-    "backend/trackbench/loadsim/coupled.py:AxleLoop.step": 63,
+    "backend/trackbench/loadsim/axle_loop.py:AxleLoop.step": 63,
     # the stop's integration loop: each state equation of physics.md §3 once per step
     "backend/trackbench/physics/simulation.py:simulate_stop": 114,
     # the quasi-static balance of a block of states, vectorised: physics.md §2 in its order

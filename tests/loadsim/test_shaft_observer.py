@@ -10,7 +10,7 @@ import pytest
 
 from trackbench.analysis.error import relative_error
 from trackbench.loadsim import Axle, AxleBench, AxleLoop, Bench, RunConfig, simulate_axle
-from trackbench.loadsim.coupled import prepare_axle
+from trackbench.loadsim.axle_loop import prepare_axle
 from trackbench.loadsim.shaft_observer import ObserverModel, ShaftObserver, steady_gain
 from trackbench.physics import TABLE2_ROADS, Vehicle
 

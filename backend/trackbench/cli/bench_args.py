@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 
 from trackbench.loadsim import VARIANTS
-from trackbench.loadsim.coupled import AXLE_LAYOUTS
+from trackbench.loadsim.pairs import AXLE_LAYOUTS
 
 
 def add_variant(parser: argparse.ArgumentParser) -> None:

@@ -14,11 +14,12 @@ docs/load-simulation.md gives each controller's diagram, transfer function and t
 """
 
 from trackbench.loadsim.axle import Axle, AxleBench, Shaft
+from trackbench.loadsim.axle_loop import AxleLoop
 from trackbench.loadsim.controllers import VARIANTS, Controller, Variant, make_controller
-from trackbench.loadsim.coupled import AxleLoop, IndependentPair, Pair, make_pair
 from trackbench.loadsim.coupled_vehicle import CoupledVehicle
 from trackbench.loadsim.inertia import FlywheelChoice, mixed_inertia_torque, select_flywheels
 from trackbench.loadsim.loop import SideLoop
+from trackbench.loadsim.pairs import IndependentPair, Pair, make_pair
 from trackbench.loadsim.plant import Bench, BenchPlant, Friction, Motor, Sensors
 from trackbench.loadsim.runner import (
     AxleRun,

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 import random
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from trackbench.physics.brakes import RPM_PER_RAD_S
 from trackbench.physics.validation import ParameterError, finite, non_negative, positive
@@ -145,6 +145,18 @@ class Bench:
         return self.base_inertia_kgm2 + sum(
             j for j, on in zip(self.flywheels_kgm2, engaged, strict=True) if on
         )
+
+
+def engaged(bench: Bench, period_s: float, inertia_kgm2: float | None) -> tuple[Bench, float]:
+    """The bench at a loop body's `period_s` and each side's inertia, J0 + engaged flywheels
+    (None: all engaged), both checked: what the two-spindle loop bodies are designed for."""
+    positive("period_s", period_s)
+    if period_s != bench.period_s:
+        bench = replace(bench, period_s=period_s)
+    if inertia_kgm2 is None:  # the twin's default: every flywheel engaged (Commands.flywheels)
+        inertia_kgm2 = bench.inertia((True,) * len(bench.flywheels_kgm2))
+    positive("inertia_kgm2", inertia_kgm2)
+    return bench, inertia_kgm2
 
 
 class BenchPlant:

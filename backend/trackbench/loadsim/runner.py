@@ -20,8 +20,8 @@ import numpy as np
 
 from trackbench.arrays import Array, BoolArray
 from trackbench.loadsim.axle import Axle, AxleBench
+from trackbench.loadsim.axle_loop import AxleLoop
 from trackbench.loadsim.controllers import Variant, make_controller
-from trackbench.loadsim.coupled import AxleLoop
 from trackbench.loadsim.coupled_vehicle import CoupledVehicle
 from trackbench.loadsim.inertia import FlywheelChoice, select_flywheels
 from trackbench.loadsim.loop import SideLoop

@@ -1,6 +1,6 @@
 """The hard axle's differential mode, estimated: a steady-state Kalman filter (issue 14).
 
-The shaft controller of `coupled.AxleLoop` damped the shaft on the measured speed difference
+The shaft controller of `axle_loop.AxleLoop` damped the shaft on the measured speed difference
 ω_L − ω_R. The speed sensors' noise (0.1 rpm RMS each, physics.md §5) times its damping gain
 (≈ 8 kN·m·s/rad) put ≈ 125 N·m RMS on each motor command and 12 N·m RMS on the chamber torque.
 This filter fuses the chamber torque meter (5 N·m RMS) with the speed difference through the
@@ -34,7 +34,7 @@ from trackbench.physics.validation import positive
 
 # assumption: the disturbance's random walk per period (N·m). Larger follows a model error
 # sooner, smaller keeps more of the meters' noise out. Measured with the loop's model (its
-# model-error noise of 500 N·m, coupled.MODEL_TORQUE_NM), open loop on the noisy two-spindle
+# model-error noise of 500 N·m, axle_loop.MODEL_TORQUE_NM), open loop on the noisy two-spindle
 # plant: d̂ carries 0.5 N·m RMS of noise and reaches 63 % of an unknown 50 N·m friction step on
 # one spindle in 0.25 s (the servo's own feedback holds the shaft meanwhile)
 DISTURBANCE_WALK_NM = 2.0
@@ -93,7 +93,7 @@ class ObserverModel:
 @functools.cache
 def steady_gain(model: ObserverModel) -> tuple[tuple[float, float], ...]:
     """`model.gain()` as rows of floats, solved once per model: a run's stops share one, and
-    the solve must not fall into a control period (`coupled.prepare_axle`)."""
+    the solve must not fall into a control period (`axle_loop.prepare_axle`)."""
     return tuple((float(row[0]), float(row[1])) for row in model.gain())
 
 

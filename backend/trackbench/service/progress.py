@@ -14,7 +14,7 @@ import functools
 import math
 
 from trackbench.contracts.plans import Plan, Step
-from trackbench.loadsim.coupled import AxleLayout
+from trackbench.loadsim.pairs import AxleLayout
 from trackbench.loadsim.plant import Bench
 from trackbench.loadsim.shaft_identification import duration_s
 from trackbench.physics.brakes import RPM_PER_RAD_S, BrakeSystem

@@ -26,8 +26,8 @@ from trackbench.contracts.events import (
     StopCause,
 )
 from trackbench.contracts.plans import STANDSTILL_RPM, Plan, Step, StopWindow
-from trackbench.loadsim.axle import Axle
-from trackbench.loadsim.coupled import SHAFT_MODEL, Pair, make_pair, prepare_axle
+from trackbench.loadsim import Axle, Pair, make_pair
+from trackbench.loadsim.axle_loop import SHAFT_MODEL, prepare_axle
 from trackbench.loadsim.shaft_identification import ShaftIdentification
 from trackbench.pacing import BIN_US, Histogram
 from trackbench.physics import brakes as brk

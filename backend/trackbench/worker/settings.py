@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 from trackbench.bench.truth import TwinTruth
 from trackbench.loadsim.controllers import Variant
-from trackbench.loadsim.coupled import AxleLayout
+from trackbench.loadsim.pairs import AxleLayout
 from trackbench.loadsim.plant import Bench
 from trackbench.pacing import Clock, Pace
 from trackbench.physics.brakes import BrakeSystem

@@ -1,4 +1,7 @@
-"""The loop bodies of a two-spindle bench, following the coupled vehicle (coupled_vehicle.py).
+"""The hard-axle bench's loop body `AxleLoop`, following the coupled vehicle (coupled_vehicle.py),
+with what it is designed from: the shaft model, the differential mode's placement, the shaft
+filter's model. A module of its own (issue 16) because its design and measured assumptions are
+most of it; the `Pair` interface, the independent sides' body and `make_pair` are pairs.py's.
 
 **Controller `AxleLoop`** (hard-axle bench). Common mode: one of the four variants, designed for
 the summed bench (J_L + J_R, both frictions, both motors), makes the mean spindle speed
@@ -36,31 +39,21 @@ configured one (`SHAFT_MODEL`, the datasheet's) when the fit is refused; c = 2·
 the filter is told the differential command that was actually sent. Speed has priority over the
 chamber torque: when a side's drive limits its command, Δ is cut so that u_L + u_R = u still
 holds where the other side can take it.
-
-**`IndependentPair`**: the same interface around two `SideLoop`s, for a bench whose sides turn
-on their own (the twin's `--axle independent`): each side is a `VehicleWheel` (locks on its own)
-and the transfer torque is only reported (no shaft carries it).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import replace
-from typing import Literal, Protocol
 
 from trackbench.loadsim.axle import Axle
 from trackbench.loadsim.controllers import Controller, Variant, make_controller
 from trackbench.loadsim.coupled_vehicle import CoupledVehicle, Turning
-from trackbench.loadsim.loop import SideLoop
-from trackbench.loadsim.plant import Bench, Motor
+from trackbench.loadsim.plant import Bench, Motor, engaged
 from trackbench.loadsim.shaft_observer import ObserverModel, ShaftObserver, steady_gain
-from trackbench.loadsim.target import VehicleWheel, WheelTarget
 from trackbench.loadsim.tuning import design
 from trackbench.physics.parameters import Road, Vehicle
-from trackbench.physics.validation import ParameterError, positive
 
-AxleLayout = Literal["rigid", "independent"]
-AXLE_LAYOUTS: tuple[AxleLayout, ...] = ("rigid", "independent")
 # the loop's model of the shaft: the bench's configured axle (k = 200 kN·m/rad, ζ = 0.3, its
 # datasheet); the twin as built differs from it (bench/truth.py: k ×0.9, ζ ×1.2)
 SHAFT_MODEL = Axle()
@@ -112,28 +105,8 @@ def prepare_axle(
 ) -> None:
     """Solve the shaft filter's gain for a run's hard axle now (1–5 ms), so that no brake
     step's first period pays for it (a real bench's clock does not wait)."""
-    bench, j = _engaged(bench, period_s, inertia_kgm2)
+    bench, j = engaged(bench, period_s, inertia_kgm2)
     steady_gain(observer_model(bench, shaft, j, period_s))
-
-
-class Pair(Protocol):
-    """The loop body of a two-spindle bench, called once per period by the worker."""
-
-    target_speed_left: float
-    target_speed_right: float
-    transfer_torque_nm: float
-    radius_m: float
-    locked_left: bool
-    locked_right: bool
-
-    def step(
-        self,
-        torque_left_nm: float,
-        torque_right_nm: float,
-        speed_left_rad_s: float,
-        speed_right_rad_s: float,
-        chamber_torque_nm: float,
-    ) -> tuple[float, float]: ...
 
 
 def pair_bench(bench: Bench) -> Bench:
@@ -146,16 +119,6 @@ def pair_bench(bench: Bench) -> Bench:
         friction=bench.friction.scaled(2.0),
         motor=Motor(m.lag_s, 2.0 * m.torque_limit_nm, 2.0 * m.power_limit_w, m.speed_limit_rad_s),
     )
-
-
-def _engaged(bench: Bench, period_s: float, inertia_kgm2: float | None) -> tuple[Bench, float]:
-    positive("period_s", period_s)
-    if period_s != bench.period_s:
-        bench = replace(bench, period_s=period_s)
-    if inertia_kgm2 is None:  # the twin's default: every flywheel engaged (Commands.flywheels)
-        inertia_kgm2 = bench.inertia((True,) * len(bench.flywheels_kgm2))
-    positive("inertia_kgm2", inertia_kgm2)
-    return bench, inertia_kgm2
 
 
 class AxleLoop:
@@ -206,7 +169,7 @@ class AxleLoop:
     ) -> None:
         """`inertia_kgm2`: J0 + engaged flywheels of each side (nominal; None: all engaged);
         `shaft`: the bench's axle as configured or identified (not the twin's own)."""
-        bench, j = _engaged(bench, period_s, inertia_kgm2)
+        bench, j = engaged(bench, period_s, inertia_kgm2)
         self.target = CoupledVehicle(vehicle, road, speed_rad_s, period_s)
         self.controller: Controller = make_controller(
             variant, design(pair_bench(bench), 2.0 * j), speed_rad_s
@@ -312,90 +275,3 @@ class AxleLoop:
             limit_r if right > limit_r else right,
             target.wheel.track_speed,
         )
-
-
-class IndependentPair:
-    """Loop body of a bench whose sides turn independently: two `SideLoop`s, one interface."""
-
-    __slots__ = (
-        "left",
-        "locked_left",
-        "locked_right",
-        "radius_m",
-        "right",
-        "target_speed_left",
-        "target_speed_right",
-        "transfer_torque_nm",
-        "turning",
-    )
-
-    def __init__(
-        self,
-        vehicle: Vehicle,
-        road: Road,
-        bench: Bench,
-        variant: Variant,
-        speed_rad_s: float,
-        period_s: float,
-        inertia_kgm2: float | None = None,
-    ) -> None:
-        """As `AxleLoop`; each side is designed for its own engaged inertia."""
-        bench, j = _engaged(bench, period_s, inertia_kgm2)
-        loops = [
-            SideLoop(
-                VehicleWheel(WheelTarget.of(vehicle, road, side), speed_rad_s, period_s),
-                make_controller(variant, design(bench, j), speed_rad_s),
-            )
-            for side in (1, 2)
-        ]
-        self.left, self.right = loops
-        self.turning = Turning(vehicle, road)
-        self.target_speed_left = self.target_speed_right = speed_rad_s
-        self.transfer_torque_nm = 0.0
-        self.radius_m = math.inf
-        self.locked_left = self.locked_right = False
-
-    def step(
-        self,
-        torque_left_nm: float,
-        torque_right_nm: float,
-        speed_left_rad_s: float,
-        speed_right_rad_s: float,
-        chamber_torque_nm: float,
-    ) -> tuple[float, float]:
-        """One period of each side's SideLoop; the chamber torque is not used (no shaft)."""
-        left, right = self.left, self.right
-        u_l = left.step(torque_left_nm, speed_left_rad_s)
-        u_r = right.step(torque_right_nm, speed_right_rad_s)
-        self.target_speed_left, self.target_speed_right = left.vehicle_speed, right.vehicle_speed
-        wheel_l, wheel_r = left.target, right.target
-        self.locked_left, self.locked_right = wheel_l.locked, wheel_r.locked
-        limit_l = wheel_l.params.adhesion_torque_nm
-        limit_r = wheel_r.params.adhesion_torque_nm
-        self.transfer_torque_nm = self.turning.update(
-            min(-torque_left_nm, limit_l),
-            min(-torque_right_nm, limit_r),
-            0.5 * (wheel_l.track_speed + wheel_r.track_speed),
-        )
-        self.radius_m = self.turning.radius_m
-        return u_l, u_r
-
-
-def make_pair(
-    axle: AxleLayout,
-    vehicle: Vehicle,
-    road: Road,
-    bench: Bench,
-    variant: Variant,
-    speed_rad_s: float,
-    period_s: float,
-    inertia_kgm2: float | None = None,
-    shaft: Axle = SHAFT_MODEL,
-) -> Pair:
-    """The loop body for the bench's axle: `AxleLoop` (rigid, on `shaft` as configured or
-    identified) or `IndependentPair`."""
-    if axle == "rigid":
-        return AxleLoop(vehicle, road, bench, variant, speed_rad_s, period_s, inertia_kgm2, shaft)
-    if axle == "independent":
-        return IndependentPair(vehicle, road, bench, variant, speed_rad_s, period_s, inertia_kgm2)
-    raise ParameterError("axle", f"one of {', '.join(AXLE_LAYOUTS)}", axle)
