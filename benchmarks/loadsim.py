@@ -81,6 +81,18 @@ def _axle_loop_times_us() -> list[float]:
 
 
 def figures() -> Iterator[Figure]:
+    yield from _loop_body_figures()
+    twenty = RunConfig(input="stop", duration_s=20.0)
+    wall = median_seconds(lambda: simulate(twenty), repeats=3)
+    yield Figure("offline 20 s stop, faster than real time", 20.0 / wall, "×", 200.0, "higher")
+    yield from _variant_figures()
+    yield from _bandwidth_figures()
+    yield from _single_side_stop_figures()
+    yield from _axle_stop_figures()
+
+
+def _loop_body_figures() -> Iterator[Figure]:
+    """Median and p99 of each loop body's time per period: both SideLoops, the AxleLoop."""
     times = sorted(_loop_body_times_us())
     yield Figure("loop body, both sides: median", statistics.median(times), "µs", 25.0)
     yield Figure("loop body, both sides: p99", times[int(0.99 * len(times))], "µs", 100.0)
@@ -88,10 +100,9 @@ def figures() -> Iterator[Figure]:
     yield Figure("loop body, hard axle (AxleLoop): median", statistics.median(times), "µs", 25.0)
     yield Figure("loop body, hard axle (AxleLoop): p99", times[int(0.99 * len(times))], "µs", 100.0)
 
-    twenty = RunConfig(input="stop", duration_s=20.0)
-    wall = median_seconds(lambda: simulate(twenty), repeats=3)
-    yield Figure("offline 20 s stop, faster than real time", 20.0 / wall, "×", 200.0, "higher")
 
+def _variant_figures() -> Iterator[Figure]:
+    """Speed E_max of each input under each variant."""
     for name in INPUTS:
         for variant in VARIANTS:
             s = summary(simulate(RunConfig(input=name, variant=variant)))
@@ -102,6 +113,10 @@ def figures() -> Iterator[Figure]:
                 ACCEPTANCE,
                 note=f"J = {s['bench_inertia_kgm2']:g} kg·m², masked {s['masked_samples']}",
             )
+
+
+def _bandwidth_figures() -> Iterator[Figure]:
+    """Each variant's bandwidth at the stop's flywheels."""
     stop = RunConfig(input="stop")
     target = WheelTarget.of(stop.vehicle, stop.road, stop.side)
     j = choose_flywheels(stop, target).inertia_kgm2
@@ -118,6 +133,9 @@ def figures() -> Iterator[Figure]:
             note=f"J = {j:g} kg·m²" + ("" if chosen else "; for comparison, no target"),
         )
 
+
+def _single_side_stop_figures() -> Iterator[Figure]:
+    """Variant (d)'s speed E_max and inertia error on the stops of a single spindle."""
     for pressure in (1.0, 2.0, 3.0):  # side 2 on a single spindle: it never saturates
         s = summary(simulate(RunConfig(input="stop", pressure_mpa=pressure, side=2)))
         yield Figure(
@@ -133,6 +151,10 @@ def figures() -> Iterator[Figure]:
             "",
             HEADLINE_INERTIA,
         )
+
+
+def _axle_stop_figures() -> Iterator[Figure]:
+    """Variant (d)'s speed E_max, inertia error and chamber torque E_max on the hard axle."""
     for pressure in (1.0, 2.0, 3.0):  # both sides on the hard-axle bench (the paper's)
         s = axle_summary(simulate_axle(RunConfig(pressure_mpa=pressure, layout="axle")))
         sides = ", ".join(s["saturated_sides"]) or "none"

@@ -28,7 +28,6 @@ LONG_FUNCTIONS = {
     "backend/trackbench/physics/simulation.py:simulate_stop": 114,
     # the quasi-static balance of a block of states, vectorised: physics.md §2 in its order
     "backend/trackbench/physics/quasistatic.py:_evaluate_block": 73,
-    "benchmarks/loadsim.py:figures": 79,
 }
 
 
