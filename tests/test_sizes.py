@@ -2,9 +2,8 @@
 backend, the frontend, the tests and the benchmarks.
 
 The exceptions below are today's, each at most its present size: a ratchet that lets them only
-shrink (a new long module or function, or one of these growing, fails here). The functions
-among them are loop bodies and integrators whose steps read best in one place; the modules are
-issue 16's open work.
+shrink (a new long module or function, or one of these growing, fails here). They are loop
+bodies and integrators whose steps read best in one place, each with its reason beside it.
 """
 
 from __future__ import annotations
@@ -16,18 +15,14 @@ ROOT = Path(__file__).resolve().parents[1]
 SOURCES = ("backend", "frontend", "tests", "benchmarks")
 MAX_MODULE_LINES = 400
 MAX_FUNCTION_LINES = 60
-LONG_MODULES = {
-    "backend/trackbench/analysis/stops.py": 454,
-    "backend/trackbench/loadsim/coupled.py": 401,
-}
+LONG_MODULES: dict[str, int] = {}  # every module is within the limit
 LONG_FUNCTIONS = {
     # one period of the hard axle's loop: the reference, the observer and the command in order
-    "backend/trackbench/loadsim/coupled.py:AxleLoop.step": 63,
+    "backend/trackbench/loadsim/axle_loop.py:AxleLoop.step": 63,
     # the stop's integration loop: each state equation of physics.md §3 once per step
     "backend/trackbench/physics/simulation.py:simulate_stop": 114,
     # the quasi-static balance of a block of states, vectorised: physics.md §2 in its order
     "backend/trackbench/physics/quasistatic.py:_evaluate_block": 73,
-    "benchmarks/loadsim.py:figures": 79,
 }
 
 

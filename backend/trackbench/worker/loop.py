@@ -28,7 +28,8 @@ from trackbench.contracts.events import (
 )
 from trackbench.contracts.plans import STANDSTILL_RPM, Plan, Step, StopWindow
 from trackbench.loadsim.axle import Axle
-from trackbench.loadsim.coupled import Pair, make_pair, prepare_axle
+from trackbench.loadsim.axle_loop import prepare_axle
+from trackbench.loadsim.pairs import Pair, make_pair
 from trackbench.pacing import BIN_US, Histogram
 from trackbench.physics import brakes as brk
 from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S

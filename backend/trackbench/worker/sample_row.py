@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 
 from trackbench.contracts.channels import Sample
-from trackbench.loadsim.coupled import Pair
+from trackbench.loadsim.pairs import Pair
 from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S
 from trackbench.worker.link import Commands, Measurements
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 from trackbench.contracts.events import Event, EventKind
 from trackbench.contracts.plans import Step
 from trackbench.loadsim.axle import Axle
-from trackbench.loadsim.coupled import SHAFT_MODEL, prepare_axle
+from trackbench.loadsim.axle_loop import SHAFT_MODEL, prepare_axle
 from trackbench.loadsim.shaft_identification import ShaftIdentification
 from trackbench.physics.brakes import RPM_PER_RAD_S
 from trackbench.worker.link import Commands, Measurements
