@@ -1,5 +1,6 @@
 """Following a run, in-process: a scripted worker, a real store, a bench monitor that records what
-it is told. A hung worker, a failing store, a worker that never began, a normal end."""
+it is told. A hung worker, a failing store, a worker that never began, a normal end, a bench
+agent out of reach for a while."""
 
 from __future__ import annotations
 
@@ -15,20 +16,31 @@ from sqlalchemy import select
 
 from trackbench.contracts.channels import CHANNELS, COLUMN
 from trackbench.contracts.events import Event, EventKind, StopCause
-from trackbench.contracts.messages import ChunkMessage, Failed, Finished, RunSummary, Started
+from trackbench.contracts.messages import (
+    ChunkMessage,
+    Failed,
+    Finished,
+    RunSummary,
+    Started,
+    Unreachable,
+)
 from trackbench.service import follower as following
+from trackbench.service.active import Active
 from trackbench.service.compute import ComputePool
-from trackbench.service.follower import HUNG_STOP_WAIT_S, Active, Follower
+from trackbench.service.follower import HUNG_STOP_WAIT_S, Follower
 from trackbench.service.live import LiveHub
 from trackbench.store.db import Store, sqlite_url, upgrade
 from trackbench.store.models import BenchRow, EventRow, Run, VehicleVersion
 from trackbench.store.reserve import DiskReserve
 from trackbench.worker.plan import paper_plan
+from trackbench.worker.run import HUNG_S
 from trackbench.worker.settings import LoopSettings
 
 
 class ScriptedWorker:
     """What BenchRun gives the follower: its messages in order, then silence."""
+
+    hung_s = HUNG_S
 
     def __init__(self, *messages: object, after_stop: tuple[object, ...] = ()) -> None:
         self.messages = collections.deque(messages)
@@ -37,7 +49,10 @@ class ScriptedWorker:
 
     def next(self, timeout_s: float = 1.0):
         if self.messages:
-            return self.messages.popleft()
+            message = self.messages.popleft()
+            if isinstance(message, Unreachable):
+                time.sleep(timeout_s)  # as RemoteRun: a wait on its empty queue
+            return message
         time.sleep(timeout_s)
         return None
 
@@ -153,3 +168,19 @@ def test_a_run_that_ends_is_stored_with_its_verdict_and_an_estop_end_latches(sto
     assert (run.status, run.verdict, run.samples) == ("aborted", "incomplete", 80)
     assert monitor.latches == [f"run {run.id} ended in an e-stop (operator)"]
     assert [e.cause for e in events] == ["operator", "operator"]
+
+
+@pytest.mark.realtime
+def test_an_agent_out_of_reach_is_an_outage_with_its_length_not_a_hang(store, tmp_path):
+    """Unreachable for 2 s (4× hung_s): the run goes on once the agent is back, and the outage
+    is two events at the run time last heard, the second with its length."""
+    lost = time.monotonic()
+    away = [Unreachable(lost)] * 20  # one per POLL_S: 2 s
+    end = RunSummary("completed", [Event(0.2, EventKind.END, StopCause.END, "plan done")], [])
+    worker = ScriptedWorker(Started(time.time()), chunk(0.0), *away, chunk(0.04), Finished(end))
+    run, monitor, events = follow(store, tmp_path, worker)
+    assert run.status == "completed" and monitor.presses == []
+    outage = [(e.cause, e.t_s) for e in events if e.kind == "service"]
+    assert outage == [("agent_link_lost", 0.039), ("agent_link_restored", 0.039)]
+    restored = next(e for e in events if e.cause == "agent_link_restored")
+    assert restored.value >= 1.5 and "connected again after" in restored.detail

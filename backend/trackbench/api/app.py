@@ -22,7 +22,7 @@ from fastapi.staticfiles import StaticFiles
 
 from trackbench import __version__
 from trackbench.api import errors
-from trackbench.api.routers import auth, benches, catalog, live, run_data, runs
+from trackbench.api.routers import agents, auth, benches, catalog, live, run_data, runs
 from trackbench.api.security import BodyLimit, OriginCheck, SecurityHeaders
 from trackbench.api.settings import Settings
 from trackbench.bench.bus import HUB_SECRET_ENV, BusConfig
@@ -33,7 +33,7 @@ from trackbench.service.compute import ComputePool
 from trackbench.service.live import LiveHub
 from trackbench.service.logins import LoginThrottle
 from trackbench.service.manager import RunManager
-from trackbench.service.monitor import BenchMonitor
+from trackbench.service.monitor import BenchHandle, BenchMonitor
 from trackbench.store.db import Store, upgrade
 from trackbench.store.queries import mark_interrupted
 
@@ -86,7 +86,7 @@ def lifespan(
 
 def _benches(
     settings: Settings, store: Store, stack: contextlib.ExitStack
-) -> dict[int, BenchMonitor]:
+) -> dict[int, BenchHandle]:
     """The configured bus as bench-1, or `settings.benches` embedded twins as bench-1 … N, each
     with its monitor; `stack` stops them all."""
     if settings.bus:
@@ -96,12 +96,12 @@ def _benches(
         configs = [
             stack.enter_context(embedded_twin(settings.axle)) for _ in range(settings.benches)
         ]
-    monitors = {}
+    monitors: dict[int, BenchHandle] = {}  # agents' benches join as they connect
     for number, config in enumerate(configs, start=1):
         name = bench_name(number)
         bench_id = ensure_bench(store, name, config.describe(), settings.axle, not settings.bus)
-        monitors[bench_id] = BenchMonitor(bench_id, config).start()
-        stack.callback(monitors[bench_id].stop)
+        monitor = monitors[bench_id] = BenchMonitor(bench_id, config).start()
+        stack.callback(monitor.stop)
     return monitors
 
 
@@ -124,7 +124,7 @@ def create_app(
     app.add_middleware(BodyLimit)
     app.add_middleware(OriginCheck, origins=settings.origins)
     app.add_middleware(SecurityHeaders)
-    for module in (auth, benches, catalog, run_data, runs, live):
+    for module in (auth, benches, catalog, run_data, runs, live, agents):
         app.include_router(module.router, prefix=API)
 
     _pages(app)

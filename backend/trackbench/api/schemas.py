@@ -15,6 +15,7 @@ from trackbench.worker.settings import LINK_TIMEOUT_RANGE_S
 
 ID_MAX = 2**63 - 1  # SQLite's INTEGER
 Role = Literal["technician", "manager", "admin"]
+TokenRole = Literal["technician", "manager", "admin", "bench"]  # bench: a bench agent's (issue 17)
 NAME = r"^[A-Za-z0-9][A-Za-z0-9 ._-]{0,63}$"
 
 
@@ -72,8 +73,8 @@ TOKEN_DAYS = 90  # issue 15: an API token's default lifetime
 
 
 class TokenIn(Strict):
-    name: str = Field(pattern=NAME)
-    role: Role
+    name: str = Field(pattern=NAME)  # a bench token's name is its bench's
+    role: TokenRole
     days: int = Field(TOKEN_DAYS, ge=1, le=3650, description="lifetime; it stops after it")
 
 

@@ -11,7 +11,7 @@ from collections.abc import Sequence
 from typing import NoReturn
 
 from trackbench import __version__
-from trackbench.cli import hub, loadsim, model, run, serve, twin
+from trackbench.cli import agent, hub, loadsim, model, run, serve, twin
 from trackbench.cli.errors import EXIT_USAGE, UsageError
 
 
@@ -30,6 +30,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_subparser(commands)
     hub.add_subparser(commands)
     serve.add_subparser(commands)
+    agent.add_subparser(commands)
     return parser
 
 

@@ -1,6 +1,8 @@
 """What a worker process tells the service that started it, in order: `Started` once the bench
 has answered, a `ChunkMessage` per 40 samples (25 Hz at 1 kHz: also the worker's heartbeat),
-then `Finished` with the run's summary, or `Failed` with a sentence if no loop could run."""
+then `Finished` with the run's summary, or `Failed` with a sentence if no loop could run. A
+worker on a bench agent's PC may be out of reach for a while (`Unreachable`, issue 17): its
+agent keeps the bench safe and sends everything once the link is back."""
 
 from __future__ import annotations
 
@@ -53,6 +55,14 @@ class Failed:
     """No loop ran (the bus would not open, the bench did not answer or is e-stopped)."""
 
     reason: str
+
+
+@dataclass(frozen=True)
+class Unreachable:
+    """The worker's bench agent is not connected (since `since_s`, time.monotonic()): silence
+    is no hang; the agent watches the worker and keeps what it sends until the link returns."""
+
+    since_s: float
 
 
 WorkerMessage = Started | ChunkMessage | Finished | Failed

@@ -25,11 +25,13 @@ from trackbench.store.models import ApiToken, Session, User
 SEEN_EVERY_S = 60.0  # a session's last use is written at most this often
 _hasher = PasswordHasher()
 
-# what each role may do beyond reading bench status; e-stop needs only a login (issue 5)
+# what each role may do beyond reading bench status; e-stop needs only a login (issue 5); a
+# `bench` token (an admin's, never a user's role) lets a bench agent serve its bench (issue 17)
 PERMISSIONS = {
     "technician": {"read", "configure", "launch"},
     "manager": {"read", "report"},
-    "admin": {"read", "report", "configure", "launch", "admin"},
+    "admin": {"read", "report", "configure", "launch", "admin", "bench"},
+    "bench": {"bench"},
 }
 
 

@@ -102,30 +102,46 @@ def latched_sentence(name: str, bench_id: int, latch: Latch) -> str:
 def run_settings(run: Run, bench: BenchRow, vehicle: VehicleVersion) -> LoopSettings:
     """The loop's settings from the run, its bench and its vehicle (ParameterError naming the
     field when they do not make a loop: checked at creation)."""
+    return loop_settings(launch_order(run, bench, vehicle))
+
+
+def launch_order(run: Run, bench: BenchRow, vehicle: VehicleVersion) -> dict[str, Any]:
+    """What a loop's settings are made of, as JSON: a bench agent makes the very same settings
+    from it (`loop_settings`) on its own PC (issue 17)."""
+    return {
+        "settings": run.settings,
+        "limits": bench.limits,
+        "axle": bench.axle,
+        "vehicle": vehicle.parameters,
+    }
+
+
+def loop_settings(order: dict[str, Any]) -> LoopSettings:
+    settings: dict[str, Any] = order["settings"]
     rig = Bench()
-    limits = with_overrides(default_limits(rig), bench.limits) if bench.limits else None
+    limits = with_overrides(default_limits(rig), order["limits"]) if order["limits"] else None
     return LoopSettings(
-        vehicle=parse_vehicle(vehicle.parameters),
+        vehicle=parse_vehicle(order["vehicle"]),
         bench=rig,
-        variant=run.settings.get("variant", "d"),
-        axle=bench.axle,  # type: ignore[arg-type]
-        period_s=float(run.settings.get("period_s", 0.001)),
-        link_timeout_s=float(run.settings.get("link_timeout_s", LINK_TIMEOUT_S)),
+        variant=settings.get("variant", "d"),
+        axle=order["axle"],
+        period_s=float(settings.get("period_s", 0.001)),
+        link_timeout_s=float(settings.get("link_timeout_s", LINK_TIMEOUT_S)),
         limits=limits,
-        brakes=with_blending(run.settings.get("blending", {})),
-        clock=run.settings.get("clock", "realtime"),  # runs made before the clocks: realtime
-        pace=run.settings.get("pace", "realtime"),
-        seed=int(run.settings.get("seed", 0)),
-        twin=stored_truth(run),
+        brakes=with_blending(settings.get("blending", {})),
+        clock=settings.get("clock", "realtime"),  # runs made before the clocks: realtime
+        pace=settings.get("pace", "realtime"),
+        seed=int(settings.get("seed", 0)),
+        twin=stored_truth(settings),
     )
 
 
-def stored_truth(run: Run) -> TwinTruth:
-    """The twin's truth a run was created with; runs made before the truth met a nominal twin,
-    and a run whose bench is its own hardware (None) sends none."""
-    if "twin" not in run.settings:
+def stored_truth(settings: dict[str, Any]) -> TwinTruth:
+    """The twin's truth a run was created with (its settings); runs made before the truth met
+    a nominal twin, and a run whose bench is its own hardware (None) sends none."""
+    if "twin" not in settings:
         return TwinTruth.nominal()
-    stored = run.settings["twin"]
+    stored = settings["twin"]
     return TwinTruth() if stored is None else TwinTruth().with_changes(stored)
 
 

@@ -9,9 +9,11 @@ the reference vehicle; the result, the verdict and the loop and bus figures are 
 run.
 
 Anything that goes wrong here orders the safe state before anything is killed: a worker that
-sends nothing for `HUNG_S` once its loop runs is hung, and the bench is e-stopped at once; a
+sends nothing for its `hung_s` once its loop runs is hung, and the bench is e-stopped at once; a
 store that fails (a full disk) or a bug in this thread e-stops the worker and waits for its safe
-state; either way the run ends `failed` with the cause recorded.
+state; either way the run ends `failed` with the cause recorded. A worker on a bench agent's
+PC (service/agents.py) may be out of reach for a while: the outage is recorded as two events
+and is no hang, its agent keeping the bench safe meanwhile.
 """
 
 from __future__ import annotations
@@ -21,7 +23,6 @@ import math
 import time
 from collections.abc import Callable
 from concurrent.futures import Future
-from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from typing import Any
 
@@ -31,30 +32,33 @@ from trackbench.analysis.decimate import minmax
 from trackbench.bench.errors import BenchError
 from trackbench.contracts.channels import COLUMN
 from trackbench.contracts.events import CONTROLLED, Event, EventKind, StopCause
-from trackbench.contracts.messages import ChunkMessage, Failed, Finished, RunSummary, Started
-from trackbench.contracts.plans import Plan, Step
+from trackbench.contracts.messages import (
+    ChunkMessage,
+    Failed,
+    Finished,
+    RunSummary,
+    Started,
+    Unreachable,
+)
+from trackbench.contracts.plans import Step
 from trackbench.contracts.verdict import run_verdict
 from trackbench.pacing import pacing_json
+from trackbench.service.active import Active
 from trackbench.service.compute import LIVE_E_EVERY_S, ComputePool
 from trackbench.service.live import LiveHub
-from trackbench.service.monitor import BenchMonitor
-from trackbench.service.progress import remaining_s
+from trackbench.service.monitor import BenchHandle
 from trackbench.store.db import Store
 from trackbench.store.models import EventRow, Run
 from trackbench.store.queries import append_chunk
 from trackbench.store.reserve import DiskReserve
 from trackbench.store.samples import read_rows
-from trackbench.worker.run import SAFE_STOP_WAIT_S, BenchRun
-from trackbench.worker.settings import LoopSettings
+from trackbench.worker.run import SAFE_STOP_WAIT_S
 
 log = logging.getLogger(__name__)
 
 STORE_SAMPLES = 1000  # one stored chunk per second at 1 kHz (issue 5: "one array per second")
 LIVE_POINTS = 2  # per channel per live frame: the chunk's min and max, in order (decimate.py)
 POLL_S = 0.1  # the worker's queue is looked at this often when it is quiet
-# issue 12: a worker whose loop runs sends a chunk every 40 ms (0.4 s at the slowest period);
-# silent for this long, it is hung, and the bench is e-stopped without it
-HUNG_S = 0.5
 STARTUP_S = 60.0  # spawn, imports and the bench's first frames, on a loaded machine
 HUNG_STOP_WAIT_S = 5.0  # a hung worker's chance to end its safe state (the bench is e-stopped)
 #: what the live view plots (issue 6 item 3)
@@ -83,43 +87,6 @@ class RunFailure(Exception):  # noqa: N818 (a run that failed, not an error of o
         super().__init__(detail)
 
 
-@dataclass
-class Active:
-    """A run in progress, as its follower knows it."""
-
-    run_id: int
-    bench_id: int | None
-    worker: BenchRun
-    plan: Plan
-    settings: LoopSettings
-    estimates: list[float]
-    operator: str = ""
-    step_index: int = -1
-    step_started_s: float = 0.0
-    t_s: float = 0.0
-    samples: int = 0
-    pending: list[np.ndarray] = field(default_factory=list)
-    events: list[Event] = field(default_factory=list)
-    unstored: list[Event] = field(default_factory=list)
-    seq: int = 0
-    stop_rows: list[np.ndarray] | None = None  # the current brake step's samples, in chunks
-    live_e: dict[str, float | None] = field(default_factory=dict)
-    live_e_at: float = 0.0
-    live_e_pending: bool = False
-
-    def progress(self) -> dict[str, Any]:
-        n = len(self.plan.steps)
-        index = min(self.step_index, n - 1)
-        elapsed_in_step = self.t_s - self.step_started_s
-        return {
-            "step": index + 1,
-            "steps": n,
-            "step_kind": self.plan.steps[index].kind if index >= 0 else None,
-            "elapsed_s": round(self.t_s, 3),
-            "remaining_s": round(remaining_s(self.estimates, index, elapsed_in_step), 1),
-        }
-
-
 class Follower:
     """Follows one run; `run()` is its thread's body; `done(active)` is called at the very end."""
 
@@ -129,12 +96,13 @@ class Follower:
         store: Store,
         live: LiveHub,
         pool: ComputePool,
-        monitor: BenchMonitor | None,
+        monitor: BenchHandle | None,
         reserve: DiskReserve | None,
         done: Callable[[Active], None],
     ) -> None:
         self.a, self.store, self.live, self.pool = active, store, live, pool
         self.monitor, self.reserve, self._done = monitor, reserve, done
+        self._unreachable_since: float | None = None
 
     def run(self) -> None:
         summary: RunSummary | None = None
@@ -159,9 +127,15 @@ class Follower:
             except BenchError as exc:
                 raise RunFailure(StopCause.WORKER_FAULT, str(exc), moving=started) from None
             now = time.monotonic()
+            if isinstance(message, Unreachable):
+                self._out_of_reach(message.since_s)
+                heard = now
+                continue
+            if self._unreachable_since is not None:
+                self._back_in_reach(now)
             if message is None:
                 self._report_bench(seen=False)
-                if now - heard > (HUNG_S if started else STARTUP_S):
+                if now - heard > (worker.hung_s if started else STARTUP_S):
                     raise RunFailure(
                         StopCause.WORKER_HUNG,
                         f"the worker sent nothing for {now - heard:.1f} s: hung",
@@ -177,6 +151,25 @@ class Follower:
                 raise RunFailure(StopCause.WORKER_FAULT, message.reason, moving=False)
             elif isinstance(message, Finished):
                 return message.summary
+
+    def _out_of_reach(self, since_s: float) -> None:
+        if self._unreachable_since is None:
+            self._unreachable_since = since_s
+            self._service_event("agent_link_lost", "the bench agent is not connected")
+        self._report_bench(seen=False)
+
+    def _back_in_reach(self, now: float) -> None:
+        outage_s = now - (self._unreachable_since or now)
+        self._unreachable_since = None
+        detail = f"the bench agent is connected again after {outage_s:.1f} s"
+        self._service_event("agent_link_restored", detail, outage_s)
+
+    def _service_event(self, cause: str, detail: str, value: float | None = None) -> None:
+        """An event of the service's own, at the run time last heard; stored with the next
+        chunk."""
+        event = Event(self.a.t_s, EventKind.SERVICE, cause, detail, value)
+        self.a.events.append(event)
+        self.a.unstored.append(event)
 
     def _stop_safely(self, failure: RunFailure) -> RunSummary | None:
         """The bench e-stopped first if the worker is hung or gone, then the worker's own safe

@@ -16,28 +16,34 @@ import time
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
+from typing import Any
 
 from sqlalchemy import update
 
 from trackbench.bench.bus import BusConfig
+from trackbench.contracts.plans import Plan
+from trackbench.service.active import Active, Worker
 from trackbench.service.admission import (
     BusyError,
     Caps,
     LatchedError,
     check_room,
     latched_sentence,
-    run_settings,
+    launch_order,
+    loop_settings,
     stored_estimates,
 )
+from trackbench.service.agents import RemoteBench
 from trackbench.service.compute import ComputePool
-from trackbench.service.follower import Active, Follower
+from trackbench.service.follower import Follower
 from trackbench.service.live import LiveHub
-from trackbench.service.monitor import BenchMonitor
+from trackbench.service.monitor import BenchHandle, BenchMonitor
 from trackbench.store.db import Store
 from trackbench.store.models import BenchRow, Run, VehicleVersion
 from trackbench.store.reserve import DiskReserve
 from trackbench.worker.plan import parse_plan
 from trackbench.worker.run import BenchRun
+from trackbench.worker.settings import LoopSettings
 
 __all__ = ["BusyError", "LatchedError", "RunManager"]
 
@@ -62,7 +68,7 @@ class RunManager:
         self,
         store: Store,
         live: LiveHub,
-        monitors: dict[int, BenchMonitor],
+        monitors: dict[int, BenchHandle],
         pool: ComputePool,
         data_dir: Path,
         caps: Caps | None = None,
@@ -96,11 +102,12 @@ class RunManager:
             assert bench is not None and vehicle is not None
             dry = run.kind == "dry_run"
             plan = parse_plan(run.plan, run.plan_name)
-            settings = run_settings(run, bench, vehicle)
+            plan_json = {"plan": run.plan, "plan_name": run.plan_name}
+            order = launch_order(run, bench, vehicle) | plan_json
+            settings = loop_settings(order)
             steps_s = stored_estimates(run) or self.pool.estimates(plan, settings)
-            operator, name = run.operator, bench.name
+            operator, name, bus = run.operator, bench.name, bench.bus
             bench_id = None if dry else bench.id
-            config = None if dry else self._config(bench)
         check_room(self.data_dir, plan, settings.period_s)
         self._reserve(run_id, bench_id, name, operator)
         try:
@@ -109,15 +116,30 @@ class RunManager:
             self._free_bench(run_id)
             raise
         try:
-            worker = BenchRun(plan, settings, config)
+            worker = self._worker(run_id, bench_id, bus, plan, settings, order)
         except Exception as exc:  # no worker, nothing moves: the run ends failed, the cause kept
             self._spawn_failed(run_id, exc)
             raise
         self._follow(Active(run_id, bench_id, worker, plan, settings, steps_s, operator), dry)
 
-    def _config(self, bench: BenchRow) -> BusConfig:
-        monitor = self.monitors.get(bench.id)
-        return monitor.config if monitor else BusConfig.parse(bench.bus)
+    def _worker(
+        self,
+        run_id: int,
+        bench_id: int | None,
+        bus: str,
+        plan: Plan,
+        settings: LoopSettings,
+        order: dict[str, Any],
+    ) -> Worker:
+        """The run's worker: a process of this service on the bench's bus (or, bench None, a
+        dry run's on the twin's model), or the bench's agent's (issue 17)."""
+        monitor = self.monitors.get(bench_id) if bench_id is not None else None
+        if isinstance(monitor, RemoteBench):
+            return monitor.launch(run_id, plan, order)
+        if bench_id is None:
+            return BenchRun(plan, settings, None)
+        config = monitor.config if isinstance(monitor, BenchMonitor) else BusConfig.parse(bus)
+        return BenchRun(plan, settings, config)
 
     def _reserve(self, run_id: int, bench_id: int | None, name: str, operator: str) -> None:
         with self._lock:

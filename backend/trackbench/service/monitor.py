@@ -18,7 +18,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
-from typing import Any
+from typing import Any, Protocol
 
 from trackbench.bench.bus import BusConfig, open_bus
 from trackbench.bench.client import BenchClient
@@ -98,6 +98,21 @@ class Latch:
 
     def as_json(self) -> dict[str, Any]:
         return {"latched": True, "since": self.since.isoformat(), "by": self.by}
+
+
+class BenchHandle(Protocol):
+    """A bench as the run manager, the followers and the API hold it: one this service reaches
+    on its bus (BenchMonitor), or one served by its own agent (service/agents.py RemoteBench)."""
+
+    bench_id: int
+    status: BenchStatus
+    latch: Latch | None
+    busy: threading.Event
+
+    def press(self, by: str) -> str: ...
+    def latched(self, by: str) -> None: ...
+    def reset(self) -> str: ...
+    def from_run(self, run_id: int | None, *, seen: bool, state: str = "running") -> None: ...
 
 
 class BenchMonitor:

@@ -54,6 +54,9 @@ WORKER_PRIORITY = 20  # SCHED_FIFO, above the twin's: the loop's deadline matter
 CHUNK_SAMPLES = 40  # 40 ms at 1 kHz: live frames at 25 Hz, a sample ≤ 40 ms old when sent
 # the safe state's own bound (SAFE_STATE_MAX_S, 30 s) and the worker's way out of it
 SAFE_STOP_WAIT_S = 40.0
+# issue 12: a worker whose loop runs sends a chunk every 40 ms (0.4 s at the slowest period);
+# silent for this long, it is hung, and the bench is e-stopped without it
+HUNG_S = 0.5
 
 
 @dataclass
@@ -68,7 +71,7 @@ class RunResult(RunSummary):
         return float(self.data[-1, 0]) if len(self.data) else 0.0
 
 
-def _loop_budget_s(plan: Plan) -> float:
+def loop_budget_s(plan: Plan) -> float:
     """No run outlives the sum of its steps' timeouts plus a minute for the safe state."""
     return sum(step.timeout_s for step in plan.steps) + 60.0
 
@@ -92,7 +95,7 @@ def execute(
     """
     recorder = Recorder(lambda chunk: sink(chunk, loop), chunk_samples)
     loop = BenchLoop(plan, link, recorder, settings)
-    budget = _loop_budget_s(plan)
+    budget = loop_budget_s(plan)
     wall_clock = pacer is not None and not isinstance(pacer, StepPacer)
     # SIGTERM / Ctrl-C are an operator's e-stop: the loop ends through its safe state
     previous = _on_signals(lambda *_: loop.estop())
@@ -184,13 +187,15 @@ def _summary(loop: BenchLoop, pacing: PacingReport | None, **figures: Any) -> Ru
 
 
 def _take_orders(control: Connection, loop: BenchLoop) -> None:
-    """The parent's orders (`estop`, `abort`) that have come; the pipe closing means the
-    parent died."""
+    """The parent's orders (`estop`, `abort`, `service_lost`) that have come; the pipe closing
+    means the parent died."""
     try:
         while control.poll():
             order = control.recv()
             if order == "abort":
                 loop.abort()
+            elif order == "service_lost":  # a bench agent's link to its service (issue 17)
+                loop.estop(StopCause.SERVICE_LOST, "the bench agent lost its service")
             else:
                 loop.estop()
     except (EOFError, OSError):
@@ -297,6 +302,8 @@ class BenchRun:
     anything is killed.
     """
 
+    hung_s = HUNG_S  # silent this long once its loop runs, the worker is hung
+
     def __init__(
         self,
         plan: Plan,
@@ -312,7 +319,7 @@ class BenchRun:
             args=(_Job(plan, settings, config, chunk_samples), self._queue, child_control),
             name="trackbench-worker",
         )
-        self._budget = _loop_budget_s(plan) + 30.0
+        self._budget = loop_budget_s(plan) + 30.0
         self.started = time.perf_counter()
         self.process.start()
         child_control.close()
@@ -323,6 +330,11 @@ class BenchRun:
 
     def abort(self) -> None:
         self._order("abort")
+
+    def service_lost(self) -> None:
+        """The safe state a dead parent would get: ordered by a bench agent whose service is
+        gone while the agent itself lives on."""
+        self._order("service_lost")
 
     def _order(self, order: str) -> None:
         with contextlib.suppress(BrokenPipeError, OSError):  # ended already: nothing to stop
