@@ -38,20 +38,23 @@ lint: $(STAMP) $(NODE_STAMP)
 	$(NODE_BIN)/prettier --check --log-level warn $(FRONTEND_CHECKED)
 	$(NODE_BIN)/tsc -p jsconfig.json
 
-# Debian's packages the tests use: Chromium for the browser tests (Playwright never downloads a
-# browser here), openssl for the TLS test's certificate
-# Debian's packages the tests use: chromium (browser tier), openssl (the TLS test's
-# certificate), postgresql (the server binaries: tests/postgres.py starts a throwaway cluster)
+# Debian's packages the tests use: chromium (the browser tier: Playwright never downloads a
+# browser here), openssl (the TLS test's certificate), postgresql (its server binaries:
+# tests/postgres.py starts a throwaway cluster), docker-compose (its `config` checks
+# docker-compose.yml; no engine is installed or started)
 POSTGRES_SERVER := $(firstword $(wildcard /usr/lib/postgresql/*/bin/initdb))
+COMPOSE := /usr/bin/docker-compose
+APT_GET := $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get
 debian:
-	@test -x $(CHROMIUM) -a -x $(OPENSSL) -a -n "$(POSTGRES_SERVER)" || \
-		($(SUDO) apt-get update -qq && \
-		$(SUDO) apt-get install -y -qq chromium openssl postgresql)
+	@test -x $(CHROMIUM) -a -x $(OPENSSL) -a -n "$(POSTGRES_SERVER)" -a -x $(COMPOSE) || \
+		($(APT_GET) update -qq && \
+		$(APT_GET) install -y -qq chromium openssl postgresql && \
+		$(APT_GET) install -y -qq --no-install-recommends docker-compose)
 
 # every tier (pyproject.toml's markers): unit, api, system, browser (realtime within system)
 test: lint debian
 	node --test tests/frontend/
-	TRACKBENCH_TEST_POSTGRES=required $(BIN)/python -m pytest
+	TRACKBENCH_TEST_DEBIAN=required $(BIN)/python -m pytest
 
 # the tiers without processes or a browser, for the edit-test loop (issue 16: ≤ 2 min)
 test-fast: $(STAMP)

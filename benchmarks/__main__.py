@@ -17,6 +17,7 @@ SUITES = (
     "benchmarks.store",
     "benchmarks.exports",
     "benchmarks.service",
+    "benchmarks.lab",
     "benchmarks.safety",
     "benchmarks.dashboard",
 )

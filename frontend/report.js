@@ -228,6 +228,7 @@ export async function reportView(root, { params, me, constants }) {
   );
   const info = {
     Kind: run.kind === "dry_run" ? "dry run (the twin in-process, unpaced)" : "bench",
+    Bench: report.configuration.bench.name,
     Clock: run.kind === "dry_run" ? "lockstep (dry run)" : clockOf(run.settings),
     Status: run.status,
     Outcome: run.outcome_detail,

@@ -136,7 +136,8 @@ function filterForm(query, benches) {
   return form;
 }
 
-function row(run, selected, onTick) {
+/** One run's row; `benchNames` by id (a lab of benches: which bench ran it). */
+function row(run, selected, onTick, benchNames) {
   const live = run.status === "running";
   return h(
     "tr",
@@ -160,7 +161,11 @@ function row(run, selected, onTick) {
     h("td", null, dateTime(run.created_at)),
     h("td", null, run.plan_name),
     h("td", null, run.roads.join(", ")),
-    h("td", null, run.kind === "dry_run" ? "dry run" : "bench"),
+    h(
+      "td",
+      { dataset: { field: "bench" } },
+      run.kind === "dry_run" ? "dry run" : benchNames.get(run.bench_id) || `bench ${run.bench_id}`,
+    ),
     h("td", null, run.status),
     h(
       "td",
@@ -175,6 +180,7 @@ function row(run, selected, onTick) {
 export async function runsView(root, { query }) {
   const offset = Number(query.get("offset")) || 0;
   const benches = await api("/benches");
+  const benchNames = new Map(benches.map((b) => [b.id, b.name]));
   const form = filterForm(query, benches);
   const params = Object.fromEntries(FILTERS.map((name) => [name, query.get(name) || undefined]));
   params.since = dayStart(params.since);
@@ -236,7 +242,7 @@ export async function runsView(root, { query }) {
             "Created",
             "Plan",
             "Roads",
-            "Kind",
+            "Bench",
             "Status",
             "Verdict",
             "Operator",
@@ -247,7 +253,7 @@ export async function runsView(root, { query }) {
       h(
         "tbody",
         null,
-        page.items.map((run) => row(run, selected, onTick)),
+        page.items.map((run) => row(run, selected, onTick, benchNames)),
       ),
     ),
     page.items.length ? null : h("p", { class: "muted" }, "No run matches."),

@@ -36,17 +36,23 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
             raise pytest.UsageError(f"{item.nodeid}: in more than one tier: {sorted(tiers)}")
 
 
+def missing(reason: str) -> None:
+    """A Debian tool a test needs is not installed: a failure under `make test`, which
+    installs them all (`make debian`, TRACKBENCH_TEST_DEBIAN=required), a skip elsewhere."""
+    if os.environ.get("TRACKBENCH_TEST_DEBIAN") == "required":
+        pytest.fail(reason)
+    pytest.skip(reason)
+
+
 @pytest.fixture(scope="session")
 def postgres() -> Iterator[Cluster]:
     """One throwaway PostgreSQL cluster for the session (tests/postgres.py). `make test` installs
-    Debian's server and requires it (TRACKBENCH_TEST_POSTGRES=required); elsewhere, without
+    Debian's server and requires it (TRACKBENCH_TEST_DEBIAN=required); elsewhere, without
     the server, the PostgreSQL half of the store and API tiers is skipped, saying why."""
     bin_dir = server_bin()
     if bin_dir is None:
         reason = "PostgreSQL's server (initdb, pg_ctl) is not installed: apt-get install postgresql"
-        if os.environ.get("TRACKBENCH_TEST_POSTGRES") == "required":
-            pytest.fail(reason)
-        pytest.skip(reason)
+        missing(reason)
     cluster = Cluster(bin_dir)
     yield cluster
     cluster.stop()

@@ -6,19 +6,15 @@ e-stop and its audited reset go through the agent; only a bench token opens the 
 from __future__ import annotations
 
 import json
-import os
-import signal
-import subprocess
-import sys
 import time
 from collections.abc import Iterator
 from pathlib import Path
 
-import httpx
 import pytest
 from websockets.exceptions import ConnectionClosed, InvalidStatus
 from websockets.sync.client import connect
 
+from tests.agents import AgentProcess, bench_token, wait_bench
 from tests.api.helpers import create, launch, wait_end, wait_until
 from tests.api.test_estop import RESET
 from tests.proxy import Proxy
@@ -27,7 +23,6 @@ from tests.server import Service
 pytestmark = pytest.mark.system
 
 API = "/api/v1"
-TRACKBENCH = Path(sys.executable).with_name("trackbench")
 
 
 # spin up to 600 rpm, brake at 2 MPa to rest, then hold: ≈ 2.5 s of bench time and the wait
@@ -40,32 +35,6 @@ def _plan(wait_s: float) -> dict:
     return {"plan": {"name": "agent-test", "steps": steps}, "seed": 5}
 
 
-class AgentProcess:
-    """`trackbench agent` with its own embedded twin, served to `url`."""
-
-    def __init__(self, url: str, token: str, spool: Path) -> None:
-        self.spool = spool
-        env = os.environ | {"TRACKBENCH_AGENT_TOKEN": token}
-        self.proc = subprocess.Popen(
-            [str(TRACKBENCH), "agent", "--service", url, "--spool-dir", str(spool)],
-            env=env,
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
-
-    def stop(self) -> str:
-        """SIGTERM (a run still going stops safely first); its log."""
-        self.proc.send_signal(signal.SIGTERM)
-        try:
-            _, log = self.proc.communicate(timeout=60)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            _, log = self.proc.communicate()
-        assert self.proc.returncode == 0, log[-2000:]
-        return log
-
-
 @pytest.fixture(scope="module")
 def lab(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Service]:
     running = Service(tmp_path_factory.mktemp("lab")).start()
@@ -74,13 +43,6 @@ def lab(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Service]:
         yield running
     finally:
         running.close()
-
-
-def bench_token(service: Service, name: str) -> str:
-    with service.client("admin") as admin:
-        r = admin.post(f"{API}/tokens", json={"name": name, "role": "bench"})
-        assert r.status_code == 201, r.text
-        return str(r.json()["token"])
 
 
 @pytest.fixture
@@ -97,17 +59,6 @@ def agent(lab: Service, tmp_path: Path) -> Iterator[tuple[AgentProcess, Proxy, i
     finally:
         process.stop()
         proxy.close()
-
-
-def wait_bench(client: httpx.Client, name: str, timeout_s: float = 60.0) -> dict:
-    """The bench `name` once its agent has reported it connected."""
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        found = [b for b in client.get(f"{API}/benches").json() if b["name"] == name]
-        if found and found[0]["status"]["connected"]:
-            return dict(found[0])
-        time.sleep(0.25)
-    raise AssertionError(f"bench {name} never connected: {found}")
 
 
 def test_a_run_on_an_agents_bench_completes_as_on_the_services_own(lab, agent):
@@ -186,3 +137,24 @@ def test_only_a_bench_token_opens_the_link_and_only_for_a_bench_of_its_own(lab):
         with pytest.raises(ConnectionClosed) as closed:
             ws.recv(10)
         assert closed.value.rcvd is not None and closed.value.rcvd.code == 4409
+
+
+def test_a_service_without_benches_of_its_own_serves_its_agents(tmp_path):
+    """docker-compose.yml's layout: `serve --benches 0`, every bench an agent's."""
+    service = Service(tmp_path / "service", env={"TRACKBENCH_BENCHES": "0"}).start()
+    try:
+        service.add_users()
+        with service.client("tech") as tech:
+            assert tech.get(f"{API}/benches").json() == []
+            r = tech.post(f"{API}/runs", json=_plan(0.1))
+            assert r.status_code == 422 and "no bench is registered yet" in r.text
+            assert r.json()["detail"][0]["loc"] == ["body", "bench_id"]
+            process = AgentProcess(service.url, bench_token(service, "lab-1"), tmp_path)
+            try:
+                bench = wait_bench(tech, "lab-1")
+                run = wait_end(tech, launch(tech, **_plan(0.1)))  # the one bench: the default
+                assert run["status"] == "completed" and run["bench_id"] == bench["id"]
+            finally:
+                process.stop()
+    finally:
+        service.close()

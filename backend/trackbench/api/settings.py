@@ -29,9 +29,10 @@ class Settings(BaseSettings):
         None, description="the bench's bus (key=value,… or JSON); unset: start the embedded twin"
     )
     axle: Literal["rigid", "independent"] = "rigid"
-    # issue 17: a lab's benches on one service; 8 twins already share 2 cores in lockstep
+    # issue 17: a lab's benches on one service; 8 twins already share 2 cores in lockstep; 0: none
+    # of its own, every bench an agent's
     benches: int = Field(
-        1, ge=1, le=8, description="embedded twins, one bench each (bench-1 … bench-N)"
+        1, ge=0, le=8, description="embedded twins, one bench each (bench-1 … bench-N)"
     )
     database_url: str | None = Field(None, description="SQLAlchemy URL; default SQLite in data_dir")
     admin_password: SecretStr | None = Field(

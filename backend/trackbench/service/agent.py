@@ -34,6 +34,8 @@ from websockets.sync.connection import Connection
 
 from trackbench.bench.bus import BusConfig
 from trackbench.bench.errors import BenchError
+from trackbench.contracts.channels import COLUMN
+from trackbench.contracts.events import EventKind, StopCause
 from trackbench.contracts.messages import ChunkMessage, Failed, Finished, Started, WorkerMessage
 from trackbench.contracts.wire import encode
 from trackbench.service.admission import loop_settings
@@ -73,7 +75,7 @@ class Relay:
     unacked: deque[tuple[int, dict[str, Any]]] = field(default_factory=deque)
     seq: int = 0
     done: bool = False  # its last message (Finished or Failed) is in
-    service_lost_at: float | None = None  # time.time() the safe state was ordered for that
+    deadline_at: float | None = None  # time.time() the service's silence passed its timeout
     lock: threading.Lock = field(default_factory=threading.Lock)
 
     def add(self, message: WorkerMessage) -> dict[str, Any]:
@@ -271,6 +273,7 @@ class Agent:
                 heard_worker, started = now, started or isinstance(message, Started)
                 if isinstance(message, ChunkMessage):
                     self.monitor.from_run(relay.run_id, seen=True)
+                    self._log_safe_state(relay, message)
                 self.send(relay.add(message))
                 if relay.done:
                     return
@@ -279,14 +282,30 @@ class Agent:
 
     def _watch_service(self, relay: Relay, worker: BenchRun) -> None:
         silent_s = time.monotonic() - self.heard
-        if relay.service_lost_at is None and silent_s > self.settings.service_timeout_s:
+        late_s = silent_s - self.settings.service_timeout_s
+        if relay.deadline_at is None and late_s > 0:
             worker.service_lost()
-            relay.service_lost_at = time.time()
-            late_ms = 1e3 * (silent_s - self.settings.service_timeout_s)
+            relay.deadline_at = time.time() - late_s
             log.warning(
                 "run %s: no word from the service for %.2f s: safe state ordered %.1f ms after "
                 "the deadline",
                 relay.run_id,
                 silent_s,
-                late_ms,
+                1e3 * late_s,
             )
+
+    @staticmethod
+    def _log_safe_state(relay: Relay, chunk: ChunkMessage) -> None:
+        """When the safe state for the service's silence began, after its deadline: the event's
+        run time placed on the wall clock by its chunk's hand-on (the loop paced to real time)."""
+        for event in chunk.events:
+            if relay.deadline_at is None or event.kind != EventKind.SAFE_STATE:
+                continue
+            if event.cause == StopCause.SERVICE_LOST:
+                newest_s = float(chunk.rows[-1, COLUMN["t_s"]])
+                began = chunk.wall_s - (newest_s - event.t_s)
+                log.warning(
+                    "run %s: safe state %.1f ms after the service deadline",
+                    relay.run_id,
+                    1e3 * (began - relay.deadline_at),
+                )

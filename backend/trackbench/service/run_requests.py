@@ -134,6 +134,8 @@ def _bench(s: Session, request: RunRequest) -> BenchRow:
         bench = s.scalar(select(BenchRow).order_by(BenchRow.id).limit(1))
     else:
         bench = s.get(BenchRow, request.bench_id)
+    if bench is None and request.bench_id is None:
+        raise FieldError("bench_id", "no bench is registered yet: start a bench agent")
     if bench is None:
         raise FieldError("bench_id", f"no bench has id {request.bench_id}")
     return bench
