@@ -22,15 +22,17 @@ from benchmarks.report import Figure
 BENCHES = 4
 PAPER_STOP = {"plan": "paper", "stops": [1]}  # 1500 rpm → 0 at 1 MPa, ≈ 14 s of bench time
 CUT_S = 30.0  # issue 17: "agent link cut for 30 s mid-run"
-HOLD = {
+TURNING = {
     "plan": {
-        "name": "held",
+        "name": "turning",
         "steps": [
-            {"kind": "spin_up", "speed_rpm": 600, "settle_s": 0.2},
-            {"kind": "wait", "duration_s": 120.0},  # the link is cut while the bench turns
+            # held at 600 rpm for a minute: the link is cut while the bench turns
+            {"kind": "spin_up", "speed_rpm": 600, "settle_s": 60.0},
+            {"kind": "brake", "pressure_mpa": 2.0},
         ],
     }
 }
+CUT_AFTER_S = 5.0  # into the spin-up: at speed
 
 
 async def _frame_rate(url: str, token: str) -> float:
@@ -76,7 +78,10 @@ def four_benches() -> Iterator[Figure]:
         f"of {BENCHES}",
         BENCHES,
         better="higher",
-        note=f"statuses {[r['status'] for r in ended]}; stalls per run {stalls}",
+        note=f"statuses {[r['status'] for r in ended]}; stalls per run {stalls}; "
+        + "; ".join(
+            f"run {r['id']}: {r['outcome_detail']}" for r in ended if r["status"] != "completed"
+        ),
     )
     yield Figure(
         f"{BENCHES} benches at once: live frame rate, slowest bench",
@@ -105,12 +110,12 @@ def link_cut() -> Iterator[Figure]:
         try:
             with service.client("admin") as admin:
                 bench = wait_bench(admin, "lab-agent")
-                run_id = admin.post("/api/v1/runs", json=HOLD | {"bench_id": bench["id"]})
-                run_id = run_id.json()["id"]
+                created = admin.post("/api/v1/runs", json=TURNING | {"bench_id": bench["id"]})
+                run_id = created.json()["id"]
                 admin.post(f"/api/v1/runs/{run_id}/launch").raise_for_status()
                 while (admin.get(f"/api/v1/runs/{run_id}").json()["progress"] or {}).get(
-                    "step_kind"
-                ) != "wait":
+                    "elapsed_s", 0.0
+                ) < CUT_AFTER_S:
                     time.sleep(0.2)
                 proxy.cut()
                 time.sleep(CUT_S)
