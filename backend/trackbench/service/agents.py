@@ -32,7 +32,7 @@ from trackbench.contracts.wire import decode
 from trackbench.service.bootstrap import ensure_bench
 from trackbench.service.monitor import BenchHandle, BenchStatus, Latch
 from trackbench.store.db import Store
-from trackbench.worker.run import SAFE_STOP_WAIT_S, loop_budget_s
+from trackbench.worker.run import SAFE_STOP_WAIT_S, loop_budget_s, take_until_end
 
 RESET_ANSWER_S = 3.0  # the agent's reset waits RESET_CONFIRM_S for the bench's status itself
 # an agent reports its bench every second (agent.py STATUS_EVERY_S) and a running worker's chunks
@@ -230,16 +230,7 @@ class RemoteRun:
     def stop_safely(self, timeout_s: float = SAFE_STOP_WAIT_S) -> list[WorkerMessage]:
         """E-stop and take the messages until the worker finished, or `timeout_s`."""
         self.estop()
-        taken: list[WorkerMessage] = []
-        end = time.monotonic() + timeout_s
-        with contextlib.suppress(BenchError):
-            while time.monotonic() < end:
-                message = self.next(0.2)
-                if isinstance(message, Unreachable) or message is None:
-                    continue
-                taken.append(message)
-                if isinstance(message, Finished | Failed):
-                    break
+        taken = take_until_end(self.next, timeout_s)
         self.bench.ended(self.run_id)
         return taken
 

@@ -293,6 +293,23 @@ def _work(job: _Job, out: Any, control: Connection) -> None:
         bus.shutdown()
 
 
+def take_until_end(
+    next_message: Callable[[float], object], timeout_s: float
+) -> list[WorkerMessage]:
+    """A stopping worker's messages until its last (Finished or Failed), its death, or
+    `timeout_s`; what is no message (None: nothing yet; a bench agent out of reach) is skipped."""
+    taken: list[WorkerMessage] = []
+    end = time.monotonic() + timeout_s
+    with contextlib.suppress(BenchError):
+        while time.monotonic() < end:
+            message = next_message(0.2)
+            if isinstance(message, Started | ChunkMessage | Finished | Failed):
+                taken.append(message)
+                if isinstance(message, Finished | Failed):
+                    break
+    return taken
+
+
 class BenchRun:
     """A worker process running a plan over `config`'s bus on the settings' clock, or (config
     None) a dry run on an in-process wire, unpaced, so that it never shares the caller's GIL.
@@ -376,15 +393,7 @@ class BenchRun:
         """E-stop the loop and take its messages until it has finished (its safe state ends
         when the spindles rest, 30 s at most) or `timeout_s`; then close. The messages taken."""
         self.estop()
-        taken: list[WorkerMessage] = []
-        end = time.monotonic() + timeout_s
-        with contextlib.suppress(BenchError):
-            while time.monotonic() < end:
-                message = self.next(0.2)
-                if message is not None:
-                    taken.append(message)
-                    if isinstance(message, Finished | Failed):
-                        break
+        taken = take_until_end(self.next, timeout_s)
         self.close()
         return taken
 
