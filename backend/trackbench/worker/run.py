@@ -52,9 +52,10 @@ from trackbench.worker.settings import LoopSettings
 SPIN_S = 0.0002  # the pacer spins the last 200 µs of each period (sleep alone wakes late)
 WORKER_PRIORITY = 20  # SCHED_FIFO, above the twin's: the loop's deadline matters most
 CHUNK_SAMPLES = 40  # 40 ms at 1 kHz: live frames at 25 Hz, a sample ≤ 40 ms old when sent
+CHUNK_AGE_S = 0.04  # and a paced run's chunk goes once this old, however few periods it holds
 # the safe state's own bound (SAFE_STATE_MAX_S, 30 s) and the worker's way out of it
 SAFE_STOP_WAIT_S = 40.0
-# issue 12: a worker whose loop runs sends a chunk every 40 ms (0.4 s at the slowest period);
+# issue 12: a worker whose loop runs sends a chunk at least every 40 ms of wall time (CHUNK_AGE_S);
 # silent for this long, it is hung, and the bench is e-stopped without it
 HUNG_S = 0.5
 
@@ -93,7 +94,8 @@ def execute(
     The loop's time is period k·T unless a realtime `Pacer` gives it the wall clock's: in
     lockstep (a StepPacer) and unpaced (None: the dry run) time is the periods stepped.
     """
-    recorder = Recorder(lambda chunk: sink(chunk, loop), chunk_samples)
+    age_s = CHUNK_AGE_S if pacer is not None else None  # a dry run: chunks by their size alone
+    recorder = Recorder(lambda chunk: sink(chunk, loop), chunk_samples, age_s)
     loop = BenchLoop(plan, link, recorder, settings)
     budget = loop_budget_s(plan)
     wall_clock = pacer is not None and not isinstance(pacer, StepPacer)
