@@ -16,7 +16,6 @@ Histograms are fixed arrays of 10 µs bins, so measuring allocates nothing in th
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import os
 import time
@@ -202,19 +201,6 @@ class StepPacer(Pacer):
         return dataclasses.replace(
             super().report(), deadline_misses=None, clock="lockstep", pace=self.pace
         )
-
-
-def scheduling_for(clock: Clock, priority: int) -> str:
-    """The scheduler a process of the bench's loop asks for on `clock`: SCHED_FIFO at `priority`
-    for a real bench's deadlines; the normal one in lockstep, which has no deadline (a late period
-    only pauses the twin with the worker). Four lockstep benches spinning at FIFO on two cores
-    starved the service and each other (`make bench` lab: runs called hung, twins' watchdogs
-    tripped, live views at 5 Hz)."""
-    if clock == "realtime":
-        return prefer_realtime(priority)
-    with contextlib.suppress(AttributeError, OSError):
-        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
-    return "normal"
 
 
 def prefer_realtime(priority: int) -> str:

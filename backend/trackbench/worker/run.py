@@ -43,7 +43,7 @@ from trackbench.contracts.messages import (
     WorkerMessage,
 )
 from trackbench.contracts.plans import Plan
-from trackbench.pacing import Pacer, PacingReport, StepPacer, scheduling_for
+from trackbench.pacing import Pacer, PacingReport, StepPacer, prefer_realtime
 from trackbench.worker.link import CanLink, Link, LockstepLink, in_process_bench
 from trackbench.worker.loop import BenchLoop
 from trackbench.worker.recorder import Recorder
@@ -253,9 +253,8 @@ def _work(job: _Job, out: Any, control: Connection) -> None:
         )
         out.put(Finished(_summary(loop, pacing)))
         return
-    # on a real bench's clock the loop is above the service (its live stream included), the hub
-    # and the twin
-    scheduling = scheduling_for(settings.clock, WORKER_PRIORITY)
+    # the loop above the service (its live stream included), the hub and the twin
+    scheduling = prefer_realtime(WORKER_PRIORITY)
     try:
         bus = open_bus(config)
     except BenchError as exc:
