@@ -32,7 +32,8 @@ from trackbench.contracts.wire import decode
 from trackbench.service.bootstrap import ensure_bench
 from trackbench.service.monitor import BenchHandle, BenchStatus, Latch
 from trackbench.store.db import Store
-from trackbench.worker.run import SAFE_STOP_WAIT_S, loop_budget_s, take_until_end
+from trackbench.worker.execute import loop_budget_s
+from trackbench.worker.run import SAFE_STOP_WAIT_S, take_until_end
 
 RESET_ANSWER_S = 3.0  # the agent's reset waits RESET_CONFIRM_S for the bench's status itself
 # an agent reports its bench every second (agent.py STATUS_EVERY_S) and a running worker's chunks

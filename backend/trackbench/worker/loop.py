@@ -46,7 +46,7 @@ SAFE_STATE_MAX_S = 30.0  # assumption: 2 MPa stops 3000 rpm in < 15 s; beyond, r
 
 
 class BenchLoop:
-    """Runs `plan` over `link`; `period(now)` is the loop body; worker/run.py `execute` paces it."""
+    """Runs `plan` over `link`; `period(now)` is the loop body; worker/execute.py paces it."""
 
     def __init__(self, plan: Plan, link: Link, recorder: Recorder, settings: LoopSettings) -> None:
         self.plan, self.link, self.recorder, self.settings = plan, link, recorder, settings
