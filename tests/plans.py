@@ -2,16 +2,22 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from trackbench.worker.plan import parse_plan
 
-# spin up to 600 rpm, brake at 2 MPa to rest, wait: ≈ 2 s of bench time
-SHORT = parse_plan(
-    {
+
+def short_body(wait_s: float = 0.2) -> dict[str, Any]:
+    """Spin up to 600 rpm, brake at 2 MPa to rest, wait: ≈ 2 s of bench time and the wait (a
+    plan body, as POST /runs takes it)."""
+    return {
         "name": "short",
         "steps": [
             {"kind": "spin_up", "speed_rpm": 600, "settle_s": 0.2},
             {"kind": "brake", "pressure_mpa": 2.0},
-            {"kind": "wait", "duration_s": 0.2},
+            {"kind": "wait", "duration_s": wait_s},
         ],
     }
-)
+
+
+SHORT = parse_plan(short_body())

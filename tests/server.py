@@ -20,7 +20,12 @@ from trackbench.bench.bus import HUB_SECRET_ENV, BusConfig, open_bus
 
 TRACKBENCH = Path(sys.executable).with_name("trackbench")
 ADMIN_PASSWORD = "admin-password-for-tests"
-PASSWORDS = {"admin": ADMIN_PASSWORD, "tech": "technician-password", "boss": "manager-password1"}
+PASSWORDS = {
+    "admin": ADMIN_PASSWORD,
+    "tech": "technician-password",
+    "tina": "technician-password2",  # a second technician, where a test needs two
+    "boss": "manager-password1",
+}
 START_TIMEOUT_S = 60.0  # a loaded 2-core machine starts the twin slowly
 HUB_SECRET = "the-tests-hub-secret"  # given to every test service: a test may join its bus
 

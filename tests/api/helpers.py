@@ -40,5 +40,5 @@ def wait_until(
 
 def wait_end(client: httpx.Client, run_id: int, timeout_s: float = 90.0) -> dict[str, Any]:
     return wait_until(
-        client, run_id, lambda r: r["status"] not in ("created", "running"), timeout_s
+        client, run_id, lambda r: r["status"] not in ("created", "starting", "running"), timeout_s
     )

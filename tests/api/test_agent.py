@@ -17,6 +17,7 @@ from websockets.sync.client import connect
 from tests.agents import AgentProcess, bench_token, wait_bench
 from tests.api.helpers import create, launch, wait_end, wait_until
 from tests.api.test_estop import RESET
+from tests.plans import short_body
 from tests.proxy import Proxy
 from tests.server import Service
 
@@ -25,14 +26,8 @@ pytestmark = pytest.mark.system
 API = "/api/v1"
 
 
-# spin up to 600 rpm, brake at 2 MPa to rest, then hold: ≈ 2.5 s of bench time and the wait
 def _plan(wait_s: float) -> dict:
-    steps = [
-        {"kind": "spin_up", "speed_rpm": 600, "settle_s": 0.2},
-        {"kind": "brake", "pressure_mpa": 2.0},
-        {"kind": "wait", "duration_s": wait_s},
-    ]
-    return {"plan": {"name": "agent-test", "steps": steps}, "seed": 5}
+    return {"plan": short_body(wait_s), "seed": 5}
 
 
 @pytest.fixture(scope="module")

@@ -8,22 +8,13 @@ import pytest
 
 from tests.api.helpers import create, launch, wait_end, wait_until
 from tests.api.test_estop import RESET
+from tests.plans import short_body
 from tests.server import Service
 
 pytestmark = pytest.mark.system
 
 API = "/api/v1"
-# spin up to 600 rpm, brake at 2 MPa to rest, wait: ≈ 2.5 s of bench time
-SHORT = {
-    "plan": {
-        "name": "short",
-        "steps": [
-            {"kind": "spin_up", "speed_rpm": 600, "settle_s": 0.2},
-            {"kind": "brake", "pressure_mpa": 2.0},
-            {"kind": "wait", "duration_s": 0.5},
-        ],
-    }
-}
+SHORT = {"plan": short_body(0.5)}
 
 
 @pytest.fixture(scope="module")

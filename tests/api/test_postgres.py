@@ -11,23 +11,14 @@ import numpy as np
 import pytest
 
 from tests.api.helpers import launch, wait_end
+from tests.plans import short_body
 from tests.server import Service
 from trackbench.analysis.record import raw_sha256
 from trackbench.contracts.channels import CHANNELS
 
 pytestmark = pytest.mark.system
 
-PLAN = {
-    "plan": {
-        "name": "short",
-        "steps": [
-            {"kind": "spin_up", "speed_rpm": 600, "settle_s": 0.2},
-            {"kind": "brake", "pressure_mpa": 2.0},
-            {"kind": "wait", "duration_s": 0.2},
-        ],
-    },
-    "seed": 3,
-}
+PLAN = {"plan": short_body(), "seed": 3}
 
 
 def _csv(client, run_id: int) -> tuple[dict[str, str], np.ndarray]:  # type: ignore[no-untyped-def]

@@ -2,8 +2,8 @@
 
 At start: migrations to head, runs left "running" by a crash marked interrupted (their data
 kept), the first admin, the built-in plans and default vehicle, the embedded twin unless a bus is
-configured, one monitor per bench, the run manager. At stop: running runs aborted into their
-safe state and stored, the twin stopped.
+configured, one monitor per bench, the run manager and its queue. At stop: the queue stopped,
+running runs aborted into their safe state and stored, the twin stopped.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from fastapi.staticfiles import StaticFiles
 
 from trackbench import __version__
 from trackbench.api import errors
-from trackbench.api.routers import agents, auth, benches, catalog, live, run_data, runs
+from trackbench.api.routers import agents, auth, benches, catalog, live, queue, run_data, runs
 from trackbench.api.security import BodyLimit, OriginCheck, SecurityHeaders
 from trackbench.api.settings import Settings
 from trackbench.bench.bus import HUB_SECRET_ENV, BusConfig
@@ -34,6 +34,7 @@ from trackbench.service.live import LiveHub
 from trackbench.service.logins import LoginThrottle
 from trackbench.service.manager import RunManager
 from trackbench.service.monitor import BenchHandle, BenchMonitor
+from trackbench.service.scheduler import Scheduler
 from trackbench.store.db import Store, upgrade
 from trackbench.store.queries import mark_interrupted
 
@@ -73,11 +74,13 @@ def lifespan(
             )
             app.state.store, app.state.live, app.state.manager = store, live_hub, manager
             app.state.monitors = monitors
+            app.state.scheduler = scheduler = Scheduler(store, manager, monitors).start()
             if on_ready is not None:
                 on_ready(app)
             try:
                 yield
             finally:
+                await asyncio.to_thread(scheduler.stop)  # nothing starts while runs stop
                 await asyncio.to_thread(manager.shutdown)
                 store.close()
 
@@ -124,7 +127,7 @@ def create_app(
     app.add_middleware(BodyLimit)
     app.add_middleware(OriginCheck, origins=settings.origins)
     app.add_middleware(SecurityHeaders)
-    for module in (auth, benches, catalog, run_data, runs, live, agents):
+    for module in (auth, benches, catalog, run_data, runs, queue, live, agents):
         app.include_router(module.router, prefix=API)
 
     _pages(app)

@@ -12,6 +12,7 @@ from trackbench.api import auth
 from trackbench.api.schemas import ID_MAX
 from trackbench.service.accounts import Principal
 from trackbench.service.manager import RunManager
+from trackbench.service.scheduler import Scheduler
 from trackbench.store.db import Store
 from trackbench.store.models import AuditEntry, Run
 
@@ -30,8 +31,14 @@ def manager(request: Request) -> RunManager:
     return m
 
 
+def scheduler(request: Request) -> Scheduler:
+    q: Scheduler = request.app.state.scheduler
+    return q
+
+
 StoreDep = Annotated[Store, Depends(store)]
 ManagerDep = Annotated[RunManager, Depends(manager)]
+SchedulerDep = Annotated[Scheduler, Depends(scheduler)]
 Anyone = Annotated[Principal, Depends(auth.principal)]  # logged in, whatever the role
 Reader = Annotated[Principal, auth.require("read")]
 Configurer = Annotated[Principal, auth.require("configure")]

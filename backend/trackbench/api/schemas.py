@@ -267,6 +267,39 @@ class EventOut(BaseModel):
     value: float | None
 
 
+class QueueIn(Strict):
+    run_id: int = Field(ge=1, le=ID_MAX, description="a created bench run of yours")
+    any_bench: bool = Field(
+        False, description="start on any bench of the run's kind (axle, twin or hardware)"
+    )
+
+
+class QueueMoveIn(Strict):
+    position: int = Field(ge=1, le=ID_MAX, description="1: the head of the queue")
+
+
+class QueueEntryOut(BaseModel):
+    id: int
+    run_id: int
+    position: int
+    owner: str
+    plan_name: str
+    bench_id: int | None = Field(description="None: any bench of `kind`")
+    bench_name: str | None
+    kind: str
+    queued_at: datetime
+    duration_s: float = Field(description="the run's step estimates added up")
+    estimated_start_s: float | None = Field(
+        description="seconds from now; None while no bench it fits can start anything"
+    )
+    estimated_bench_id: int | None
+    waiting: str = Field(description="why it has not started, as of the scheduler's last look")
+
+
+class QueueOut(BaseModel):
+    items: list[QueueEntryOut]
+
+
 class StopOrder(BaseModel):
     run_id: int | None
     status: str

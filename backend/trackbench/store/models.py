@@ -184,6 +184,22 @@ class Run(Base):
     results: Mapped[list[Any]] = mapped_column(JSON, default=list)  # per stop E_max, verdict
 
 
+class QueueEntry(Base):
+    """A created run waiting for its bench (`bench_id`) or for any bench of its `kind`
+    (bench None); smaller `position` first (service/scheduler.py starts it)."""
+
+    __tablename__ = "queue"
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), unique=True)
+    bench_id: Mapped[int | None] = mapped_column(ForeignKey("benches.id"), nullable=True)
+    kind: Mapped[str] = mapped_column(String(32))  # service/queue.py bench_kind, e.g. rigid/twin
+    position: Mapped[int] = mapped_column(Integer, index=True)
+    owner: Mapped[str] = mapped_column(String(64))
+    queued_at: Mapped[datetime] = mapped_column(UtcDateTime, default=utcnow)
+    waiting: Mapped[str] = mapped_column(Text, default="")  # why it has not started yet
+
+
 class ChunkRow(Base):
     """Consecutive samples of a run, all channels, raw float64 channel-major, with the channel
     names they were written with (store/samples.py)."""
