@@ -1,5 +1,5 @@
-// #/console: bench status for everyone; for those who may launch, the test setup, its dry run
-// and launch; the bench's limits (editable by an admin).
+// #/console: bench status and the run queue for everyone; for those who may launch, the test
+// setup, its dry run, launch and queue; the bench's limits (editable by an admin).
 
 import { api } from "./api.js";
 import { benchStatus } from "./bench-status.js";
@@ -7,27 +7,47 @@ import { h, replace } from "./dom.js";
 import { dryRun } from "./dryrun.js";
 import { clearErrors, showError } from "./form-errors.js";
 import { limitsSection } from "./limits.js";
+import { queueSection } from "./queue.js";
 import { go } from "./router.js";
 import { setupForm } from "./setup.js";
 
-async function launch(form, body) {
+/** POST the run, then `start(run)`; resolves to what `start` gives, or null (the form says
+ * why). A run the server refused to start (4xx) is deleted, so that the run list holds no runs
+ * that never ran; any other failure (no answer, 5xx) leaves it: the bench may be turning. */
+async function created(form, body, start, verb) {
   const run = await api("/runs", { method: "POST", body });
   try {
-    await api(`/runs/${run.id}/launch`, { method: "POST" });
+    return await start(run);
   } catch (error) {
-    // 409: the bench is busy or its e-stop latched; the sentence says why. Refused by the
-    // server, the run never started: it is deleted, so that the run list holds no runs that
-    // never ran. Any other failure (no answer, 5xx) leaves it: the bench may be turning.
     if (error.status >= 400 && error.status < 500) {
       await api(`/runs/${run.id}`, { method: "DELETE" }).catch(() => null);
     }
-    form.querySelector(".form-message").textContent = `Not launched: ${error.message}`;
-    return;
+    form.querySelector(".form-message").textContent = `Not ${verb}: ${error.message}`;
+    return null;
   }
-  go(`/live/${run.id}`);
 }
 
-function setupSection(catalog, { alive, constants }) {
+async function launch(form, body) {
+  const start = (run) => api(`/runs/${run.id}/launch`, { method: "POST" });
+  const run = await created(form, body, start, "launched");
+  if (run) go(`/live/${run.id}`);
+}
+
+/** Queue the run (for any bench of its kind if ticked); the queue panel shows it at once. */
+async function enqueue(form, body, refreshQueue) {
+  const any_bench = form.querySelector("input[name=any_bench]").checked;
+  const start = (run) => api("/queue", { method: "POST", body: { run_id: run.id, any_bench } });
+  const entry = await created(form, body, start, "queued");
+  if (entry) {
+    const where = entry.bench_name ?? `any ${entry.kind} bench`;
+    const message = form.querySelector(".form-message");
+    message.classList.add("good");
+    message.textContent = `Queued: run ${entry.run_id}, place ${entry.position}, for ${where}.`;
+    refreshQueue();
+  }
+}
+
+function setupSection(catalog, { alive, constants }, refreshQueue) {
   const { form, body } = setupForm(catalog, constants);
   const result = h("section", { class: "card dry-run", "aria-live": "polite" });
   result.hidden = true;
@@ -38,6 +58,8 @@ function setupSection(catalog, { alive, constants }) {
       if (what === "dry") {
         result.hidden = false;
         await dryRun(body(), result, { alive, constants });
+      } else if (what === "queue") {
+        await enqueue(form, body(), refreshQueue);
       } else {
         await launch(form, body());
       }
@@ -54,6 +76,13 @@ function setupSection(catalog, { alive, constants }) {
       { class: "actions" },
       h("button", { type: "button", class: "action secondary", onclick: act("dry") }, "Dry run"),
       h("button", { type: "button", class: "action primary", onclick: act("launch") }, "Launch"),
+      h("button", { type: "button", class: "action secondary", onclick: act("queue") }, "Queue"),
+      h(
+        "label",
+        { class: "choice" },
+        h("input", { type: "checkbox", name: "any_bench" }),
+        "queue for any bench of this kind",
+      ),
     ),
     h("p", { class: "form-message", role: "alert" }),
   );
@@ -64,7 +93,9 @@ function setupSection(catalog, { alive, constants }) {
 export async function consoleView(root, context) {
   const { me, onLeave } = context;
   const [status, stopStatus] = benchStatus();
+  const [queue, refreshQueue, stopQueue] = queueSection(me);
   onLeave(stopStatus);
+  onLeave(stopQueue);
   const main = h(
     "div",
     { class: "console-main" },
@@ -80,7 +111,11 @@ export async function consoleView(root, context) {
   );
   side.append(...benches.map((b) => limitsSection(b, may("admin"))));
   if (may("launch")) {
-    replace(main, ...setupSection({ benches, vehicles, plans, roads }, context));
+    replace(
+      main,
+      ...setupSection({ benches, vehicles, plans, roads }, context, refreshQueue),
+      queue,
+    );
   } else {
     replace(
       main,
@@ -95,6 +130,7 @@ export async function consoleView(root, context) {
         ),
         h("p", null, h("a", { href: "#/runs" }, "Find a run and its report")),
       ),
+      queue,
     );
   }
 }

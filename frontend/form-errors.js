@@ -44,7 +44,10 @@ export function clearErrors(form) {
   for (const el of form.querySelectorAll("[aria-invalid]")) el.removeAttribute("aria-invalid");
   for (const el of form.querySelectorAll(".invalid")) el.classList.remove("invalid");
   const line = form.querySelector(".form-message");
-  if (line) line.textContent = "";
+  if (line) {
+    line.textContent = "";
+    line.classList.remove("good"); // a success said before (console.js: queued)
+  }
 }
 
 /** Show an ApiError on the form: each 422 entry beside its field, anything else on the line. */

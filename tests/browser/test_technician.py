@@ -314,3 +314,36 @@ def test_banner_when_the_bench_link_is_lost(browser: Browser, service: Service) 
         expect(banner).to_be_hidden()
     finally:
         context.close()
+
+
+def test_runs_queued_from_the_setup_wait_move_and_go_in_the_queue_panel(
+    browser: Browser, service: Service
+) -> None:
+    """On a latched bench two queued runs wait and say why; the second moves up; both are
+    removed (their runs stay created, and are deleted here)."""
+    with service.client("tech") as client:
+        assert client.post("/api/v1/benches/1/estop").status_code == 200
+        context, page = log_in(browser, service, "tech")
+        try:
+            message = page.locator("form.setup > .form-message")
+            runs = []
+            for place in (1, 2):
+                page.get_by_role("button", name="Queue", exact=True).click()
+                expect(message).to_contain_text(f"place {place}, for bench-1")
+                runs.append(int(message.inner_text().split("run ")[1].split(",")[0]))
+            rows = page.locator(".queue-table tbody tr")
+            expect(rows).to_have_count(2)
+            expect(rows.first).to_contain_text("bench-1's e-stop is latched")
+            expect(rows.first).to_contain_text("when an operator clears the bench")
+            page.get_by_role("button", name=f"Move run {runs[1]} up").click()
+            expect(rows.first).to_contain_text(f"run {runs[1]}")
+            screenshot(page, "run-queue")
+            for run_id in runs:
+                page.get_by_role("button", name=f"Remove run {run_id} from the queue").click()
+            expect(page.locator(".queue")).to_contain_text("No run is queued.")
+            for run_id in runs:
+                assert client.get(f"/api/v1/runs/{run_id}").json()["status"] == "created"
+                assert client.delete(f"/api/v1/runs/{run_id}").status_code == 204
+            reset_from_the_panel(page, "tech: bench e-stop")
+        finally:
+            context.close()
