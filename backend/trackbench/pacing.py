@@ -16,6 +16,7 @@ Histograms are fixed arrays of 10 µs bins, so measuring allocates nothing in th
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import os
 import time
@@ -201,6 +202,27 @@ class StepPacer(Pacer):
         return dataclasses.replace(
             super().report(), deadline_misses=None, clock="lockstep", pace=self.pace
         )
+
+
+LOCKSTEP_NICE = -10  # the normal scheduler's weight 9548 against a nice-0 thread's 1024
+
+
+def scheduling_for(clock: Clock, priority: int) -> str:
+    """The scheduler a process of the bench's loop asks for on `clock`: SCHED_FIFO at `priority`
+    for a real bench's deadlines; in lockstep, which has no deadline (a late period only pauses
+    the twin with the worker), the normal scheduler at `LOCKSTEP_NICE`: ahead of the service's
+    work (argon2 logins, reports) by weight, sharing the cores fairly with other benches' loops.
+    Four lockstep benches at FIFO on two cores starved one another: the lowest-priority twins
+    went unanswered for 1 s, their runs aborted (`make bench` lab: 2 of 4 completed)."""
+    if clock == "realtime":
+        return prefer_realtime(priority)
+    with contextlib.suppress(AttributeError, OSError):
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    try:
+        os.setpriority(os.PRIO_PROCESS, 0, LOCKSTEP_NICE)
+    except OSError:  # an ordinary user may not raise its priority: nice 0
+        return "normal"
+    return f"nice:{LOCKSTEP_NICE}"
 
 
 def prefer_realtime(priority: int) -> str:

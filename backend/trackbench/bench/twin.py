@@ -26,7 +26,7 @@ from trackbench.bench.twin_faults import Fault, FaultKind, active_fault
 from trackbench.bench.twin_frames import fast_signals, slow_signals, status_signals
 from trackbench.bench.twin_model import TwinModel
 from trackbench.bench.twin_send import Transmitter
-from trackbench.pacing import Pacer, prefer_realtime
+from trackbench.pacing import Pacer, prefer_realtime, scheduling_for
 from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S
 
 WATCHDOG_S = 0.05  # issue 4: without commands or heartbeat for 50 ms the drive removes torque
@@ -189,6 +189,7 @@ class TwinNode:
         restarted = dataclasses.replace(params, bench=bench, seed=int(s["TwinSeed"]), truth=truth)
         self.model = TwinModel(restarted)
         self.lockstep = True
+        scheduling_for("lockstep", TWIN_PRIORITY)
         self.stats.restarts += 1
         self._start_clock()
         self._last_command_wall = time.perf_counter()
@@ -199,6 +200,7 @@ class TwinNode:
         faults' time goes on from where the lockstep run left it."""
         elapsed = self._elapsed(self.now)
         self.lockstep = False
+        scheduling_for("realtime", TWIN_PRIORITY)
         self._start_clock()
         now = self._last_command = time.perf_counter()
         if elapsed >= 0.0:

@@ -86,9 +86,11 @@ def execute(
 
 
 def pacer_for(settings: LoopSettings, scheduling: str) -> Pacer:
-    """The run's clock: lockstep periods at its pace, or a real bench's deadlines."""
+    """The run's clock: lockstep periods at its pace, or a real bench's deadlines. A lockstep
+    period has no deadline to wake for precisely: it sleeps, and spins never (a spin takes the
+    core another bench's loop waits for)."""
     if settings.clock == "lockstep":
-        return StepPacer(settings.period_s, settings.pace, SPIN_S, scheduling)
+        return StepPacer(settings.period_s, settings.pace, 0.0, scheduling)
     return Pacer(settings.period_s, SPIN_S, scheduling)
 
 

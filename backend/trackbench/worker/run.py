@@ -39,7 +39,7 @@ from trackbench.contracts.messages import (
     WorkerMessage,
 )
 from trackbench.contracts.plans import Plan
-from trackbench.pacing import PacingReport, prefer_realtime
+from trackbench.pacing import PacingReport, scheduling_for
 from trackbench.worker.execute import CHUNK_SAMPLES, execute, loop_budget_s, pacer_for
 from trackbench.worker.link import CanLink, Link, LockstepLink, in_process_bench
 from trackbench.worker.loop import BenchLoop
@@ -153,7 +153,7 @@ def _work(job: _Job, out: Any, control: Connection) -> None:
         out.put(Finished(_summary(loop, pacing)))
         return
     # the loop above the service (its live stream included), the hub and the twin
-    scheduling = prefer_realtime(WORKER_PRIORITY)
+    scheduling = scheduling_for(settings.clock, WORKER_PRIORITY)
     try:
         bus = open_bus(config)
     except BenchError as exc:
