@@ -3,10 +3,16 @@ a twin defect the verdict catches, stops and seed selected as the API selects th
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
+import pty
+import re
+import subprocess
 
 import pytest
 
+from tests.conftest import TRACKBENCH
 from trackbench.analysis.stop_result import ACCEPTANCE_LIMIT
 from trackbench.bench.truth import TwinTruth
 
@@ -98,3 +104,33 @@ def test_trackbench_run_stops_and_seed_select_what_runs(trackbench):
         ]
     assert runs[0]["stops"] == runs[1]["stops"]
     assert runs[1]["loop"]["clock"] == "lockstep" and runs[1]["loop"]["pace"] == "max"
+
+
+def _on_a_terminal(*args: str) -> tuple[str, str]:
+    """`trackbench ARGS` with stderr on a pseudo-terminal, as a person runs it: (stdout,
+    what the terminal showed)."""
+    terminal, side = pty.openpty()
+    proc = subprocess.Popen([str(TRACKBENCH), *args], stdout=subprocess.PIPE, stderr=side)
+    os.close(side)
+    shown = b""
+    with contextlib.suppress(OSError):  # EIO once the command has exited
+        while chunk := os.read(terminal, 4096):
+            shown += chunk
+    os.close(terminal)
+    stdout, _ = proc.communicate(timeout=60)
+    return stdout.decode(), shown.decode()
+
+
+def test_trackbench_run_shows_its_progress_on_a_terminal_and_never_prints_none(trackbench):
+    args = ("run", "--plan", "paper", "--stops", "1,4", "--dry-run")
+    stdout, shown = _on_a_terminal(*args)
+    line = r"stop 1 of 2 · step 2 of 6 \(brake\) · \d:\d\d elapsed, ≈ \d:\d\d left"
+    assert re.search(line, shown), shown  # spin up, brake, wait for each stop
+    assert "stop 2 of 2 · step 5 of 6 (brake)" in shown and shown.endswith("\r\x1b[K")
+    assert "horizontal      1.0   " in stdout and "(1.70%)" in stdout and "(2.30%)" in stdout
+    assert "in this process: no loop timing, no bus" in stdout
+    piped = trackbench(*args)  # no terminal: the result alone
+    assert piped.stderr == "" and "None" not in piped.stdout
+    assert piped.stdout.splitlines()[1:4] == stdout.splitlines()[1:4]
+    lockstep = trackbench("run", "--plan", "paper", "--stops", "1", "--pace", "max")
+    assert "lockstep at pace max" in lockstep.stdout and "None" not in lockstep.stdout

@@ -14,7 +14,12 @@ import sys
 from typing import Any
 
 from trackbench.analysis.reference import MeasurementError, load_measurement
-from trackbench.analysis.stop_result import ACCEPTANCE_LIMIT, StopResult
+from trackbench.analysis.stop_result import (
+    ACCEPTANCE_LIMIT,
+    TABLE3,
+    VERDICT_CHANNELS,
+    StopResult,
+)
 from trackbench.analysis.stops import analyse_run
 from trackbench.bench.bus import BusConfig
 from trackbench.bench.embedded import embedded_twin
@@ -22,15 +27,18 @@ from trackbench.bench.errors import BenchError, BusConfigError
 from trackbench.bench.truth import TwinTruth
 from trackbench.cli.bench_args import add_axle, add_variant
 from trackbench.cli.errors import UsageError
+from trackbench.cli.progress import Progress
 from trackbench.cli.truth_args import add_truth_arguments, truth_flags, truth_from_args
 from trackbench.contracts.plans import Plan, PlanError
 from trackbench.pacing import Clock, pacing_json
 from trackbench.physics.validation import ParameterError
+from trackbench.service.progress import step_estimates_s
 from trackbench.worker.plan import load_plan, select_stops
 from trackbench.worker.run import BenchRun, RunResult, dry_run
 from trackbench.worker.settings import CLOCKS, PACES, LoopSettings
 
 EXIT_ABORTED = 1
+CELL = 14  # " 2.37% (1.70%)": E and the paper's figure
 
 
 def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
@@ -83,14 +91,30 @@ def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
 def _run(
     args: argparse.Namespace, plan: Plan, settings: LoopSettings, bus: BusConfig | None
 ) -> RunResult:
-    if args.dry_run:
-        return dry_run(plan, settings)
-    if bus is not None:
-        return BenchRun(plan, settings, bus).collect()
-    # on its own clock the twin keeps the truth it starts with; in lockstep the run sends it
-    twin = [*truth_flags(settings.twin), "--seed", str(settings.seed)]
-    with embedded_twin(args.axle, *twin) as config:
-        return BenchRun(plan, settings, config).collect()
+    progress = _progress(args, plan, settings)
+    on_chunk = progress.chunk if progress else None
+    try:
+        if args.dry_run:
+            return dry_run(plan, settings, on_chunk)
+        if bus is not None:
+            return BenchRun(plan, settings, bus).collect(on_chunk)
+        # on its own clock the twin keeps the truth it starts with; in lockstep the run sends it
+        twin = [*truth_flags(settings.twin), "--seed", str(settings.seed)]
+        with embedded_twin(args.axle, *twin) as config:
+            return BenchRun(plan, settings, config).collect(on_chunk)
+    finally:
+        if progress:
+            progress.done()
+
+
+def _progress(args: argparse.Namespace, plan: Plan, settings: LoopSettings) -> Progress | None:
+    """A progress line where a person watches a terminal; none for --json or a pipe."""
+    if args.json or not sys.stderr.isatty():
+        return None
+    estimates = step_estimates_s(
+        plan, settings.vehicle, settings.brakes, settings.bench, settings.axle
+    )
+    return Progress(plan, estimates, sys.stderr)
 
 
 def _finite(x: float | None) -> float | None:
@@ -115,28 +139,53 @@ def summary(result: RunResult, stops: list[StopResult], twin: TwinTruth | None) 
     }
 
 
-def _table(data: dict[str, Any]) -> str:
-    lines = [
-        f"outcome: {data['outcome']}",
-        "road          p/MPa  left   right  speed  chamber (RMS N·m)  verdict",
+def _percent(value: float | None) -> str:
+    return f"{value * 100:5.2f}%" if value is not None else "  n/a "
+
+
+def _cells(stop: dict[str, Any]) -> str:
+    """E of each verdict channel with the paper's Table 3 figure for the road beside it (none
+    for a road the paper did not test), then the chamber torque's E and RMS difference."""
+    paper = TABLE3.get(stop["road"], {})
+    cells = [
+        f"{_percent(stop['e_max'][name])} ({_percent(paper.get(name)).strip()})".ljust(CELL)
+        for name in VERDICT_CHANNELS
     ]
-    for stop in data["stops"]:
-        cells = [f"{v * 100:5.2f}%" if v is not None else "   -  " for v in stop["e_max"].values()]
-        rms = stop["difference_rms"]["chamber_torque"]
-        lines.append(
-            f"{stop['road']:<13} {stop['pressure_mpa']:5.1f}  "
-            + " ".join(cells)
-            + (f" ({rms:6.1f})" if rms is not None else " (   -  )")
-            + f"        {stop['verdict']}"
+    rms = stop["difference_rms"]["chamber_torque"]
+    chamber = _percent(stop["e_max"]["chamber_torque"])
+    cells.append(f"{chamber} {f'{rms:7.1f}' if rms is not None else '    n/a'}")
+    return "  ".join(cells)
+
+
+def _timing(data: dict[str, Any]) -> str:
+    """The loop's and the bus's figures where they apply, and what a dry run has instead."""
+    loop, bus = data["loop"], data["bus"]
+    if loop["clock"] is None:
+        speed = data["simulated_s"] / data["wall_s"] if data["wall_s"] > 0 else math.inf
+        return (
+            f"a dry run: {loop['periods']} periods in {data['wall_s']:.1f} s ({speed:.0f}× real "
+            "time), in this process: no loop timing, no bus"
         )
-    loop = data["loop"]
-    if loop["period_p99_us"] is None:
-        timing = f"a dry run of {loop['periods']} periods in {data['wall_s']:.1f} s"
-    elif loop["clock"] == "realtime":
-        timing = f"loop p99 {loop['period_p99_us']} µs, misses {loop['deadline_misses']}"
+    if loop["clock"] == "realtime":
+        timing = f"loop p99 {loop['period_p99_us']:.0f} µs, {loop['deadline_misses']} misses"
     else:
         timing = f"lockstep at pace {loop['pace']}, {loop['stalls']} stalls"
-    lines.append(f"limit {ACCEPTANCE_LIMIT:.0%}; {timing}; bus load {data['bus']['load']}")
+    load = bus["load"]
+    return timing + (f"; bus load {load:.1%}" if load is not None else "; bus load not measured")
+
+
+def _table(data: dict[str, Any]) -> str:
+    columns = ("left torque", "right torque", "speed", "chamber, RMS N·m")
+    lines = [
+        f"outcome: {data['outcome']}",
+        "E_max per channel, the paper's Table 3 figure in brackets:",
+        f"{'road':<13} {'p/MPa':>5}  " + "  ".join(c.ljust(CELL) for c in columns) + "  verdict",
+    ]
+    for stop in data["stops"]:
+        lines.append(
+            f"{stop['road']:<13} {stop['pressure_mpa']:5.1f}  {_cells(stop)}  {stop['verdict']}"
+        )
+    lines.append(f"limit {ACCEPTANCE_LIMIT:.0%}; {_timing(data)}")
     return "\n".join(lines)
 
 

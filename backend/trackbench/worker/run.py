@@ -51,6 +51,7 @@ SAFE_STOP_WAIT_S = 40.0
 # issue 12: a worker whose loop runs sends a chunk at least every 40 ms of wall time (CHUNK_AGE_S);
 # silent for this long, it is hung, and the bench is e-stopped without it
 HUNG_S = 0.5
+OnChunk = Callable[[np.ndarray], None] | None
 
 
 @dataclass
@@ -65,16 +66,25 @@ class RunResult(RunSummary):
         return float(self.data[-1, 0]) if len(self.data) else 0.0
 
 
-def dry_run(plan: Plan, settings: LoopSettings | None = None) -> RunResult:
+def dry_run(
+    plan: Plan, settings: LoopSettings | None = None, on_chunk: OnChunk = None
+) -> RunResult:
     """The plan against the twin on an in-process wire in this process, unpaced, with the
-    settings' noise seed: the numbers of a lockstep run over CAN."""
+    settings' noise seed: the numbers of a lockstep run over CAN. `on_chunk(rows)` sees each
+    chunk as it is made (a terminal's progress)."""
     settings = settings or LoopSettings()
     chunks: list[Chunk] = []
     started = time.perf_counter()
     link, _ = in_process_bench(
         settings.period_s, settings.seed, _twin_model(settings), settings.twin
     )
-    loop, _ = execute(plan, link, settings, lambda c, _: chunks.append(c.copy()), pacer=None)
+
+    def keep(chunk: Chunk, _: BenchLoop) -> None:
+        chunks.append(chunk.copy())
+        if on_chunk is not None:
+            on_chunk(chunks[-1])
+
+    loop, _ = execute(plan, link, settings, keep, pacer=None)
     return RunResult(
         **vars(_summary(loop, None)), data=_stack(chunks), wall_s=time.perf_counter() - started
     )
@@ -271,13 +281,16 @@ class BenchRun:
             return None
         return message
 
-    def collect(self) -> RunResult:
+    def collect(self, on_chunk: OnChunk = None) -> RunResult:
+        """Every message until the run's end, as one result; `on_chunk(rows)` as dry_run's."""
         chunks: list[Chunk] = []
         try:
             while True:
                 message = self.next()
                 if isinstance(message, ChunkMessage):
                     chunks.append(message.rows)
+                    if on_chunk is not None:
+                        on_chunk(message.rows)
                 elif isinstance(message, Failed):
                     raise BenchError(message.reason)
                 elif isinstance(message, Finished):
