@@ -146,6 +146,16 @@ def no_leaked_threads() -> Iterator[None]:
 
 
 @pytest.fixture(autouse=True)
+def normal_scheduling() -> Iterator[None]:
+    """Tests fail if they leave this process at a raised priority (an in-process twin or loop
+    asking for SCHED_FIFO): everything it starts after would inherit it — a test service whose
+    live work then outranks the loop, a Chromium at real-time priority spinning both cores."""
+    yield
+    policy, nice = os.sched_getscheduler(0), os.getpriority(os.PRIO_PROCESS, 0)
+    assert (policy, nice) == (os.SCHED_OTHER, 0), f"left at policy {policy}, nice {nice}"
+
+
+@pytest.fixture(autouse=True)
 def no_leaked_processes() -> Iterator[None]:
     """Tests fail on a worker process left running."""
     yield

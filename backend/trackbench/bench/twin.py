@@ -77,6 +77,7 @@ class TwinNode:
         self.stats = NodeStats()
         self.lockstep = False
         self._lockstep_allowed = lockstep
+        self._own_process = False  # run_until: the twin's process, whose scheduling is its own
         self._transmitter = Transmitter(self.protocol, faults, self._send)
         self._last_command_wall = 0.0
         self._truth: dict[str, float] = {}  # TWIN_TRUTH fields for the next lockstep restart
@@ -189,18 +190,24 @@ class TwinNode:
         restarted = dataclasses.replace(params, bench=bench, seed=int(s["TwinSeed"]), truth=truth)
         self.model = TwinModel(restarted)
         self.lockstep = True
-        scheduling_for("lockstep", TWIN_PRIORITY)
+        self._schedule()
         self.stats.restarts += 1
         self._start_clock()
         self._last_command_wall = time.perf_counter()
         self._send_due(0.0, echo=0, everything=True)  # its state: what period 0 reads
+
+    def _schedule(self) -> None:
+        """The twin's process on its clock's scheduler (pacing.py scheduling_for); an
+        in-process twin (a dry run's) leaves its host process's scheduling alone."""
+        if self._own_process:
+            scheduling_for("lockstep" if self.lockstep else "realtime", TWIN_PRIORITY)
 
     def _leave_lockstep(self, idle: bool) -> None:
         """Back to the wall clock; a worker silent this long has tripped the watchdog. The
         faults' time goes on from where the lockstep run left it."""
         elapsed = self._elapsed(self.now)
         self.lockstep = False
-        scheduling_for("realtime", TWIN_PRIORITY)
+        self._schedule()
         self._start_clock()
         now = self._last_command = time.perf_counter()
         if elapsed >= 0.0:
@@ -322,6 +329,7 @@ class TwinNode:
         periods at a known point: a full collection can stall a process for tens of
         milliseconds, longer than the worker's 20 ms link watchdog.
         """
+        self._own_process = True
         prefer_realtime(TWIN_PRIORITY)
         gc.collect()
         gc.freeze()
