@@ -1,6 +1,7 @@
 // The dashboard's shell: who is logged in (GET /auth/me decides what is shown), the top bar with
 // the e-stop, the banner, and the hash routes.
 
+import { alarmsView } from "./alarms.js";
 import { api, whenSessionEnds } from "./api.js";
 import { clearProblems } from "./banner.js";
 import { startPolling, stopPolling } from "./benches.js";
@@ -21,10 +22,12 @@ route("/live/:id", liveView);
 route("/runs", runsView);
 route("/runs/:id", reportView);
 route("/compare", compareView);
+route("/alarms", alarmsView);
 
 const PAGES = [
   ["/console", "Console"],
   ["/runs", "Runs and reports"],
+  ["/alarms", "Alarms"],
 ];
 
 let me = null;

@@ -68,6 +68,20 @@ function planTable(plan) {
   );
 }
 
+/** The bench's alarm records, with who acknowledged each (the alarm page acknowledges). */
+function alarmsTable(alarms) {
+  if (!alarms.length) return h("p", { class: "muted" }, "No alarm on the bench.");
+  const keys = ["level", "channel", "value", "bound", "unit", "start_t_s", "end_t_s"];
+  return table(
+    "alarm-records",
+    [...keys, "acknowledged"],
+    alarms.map((a) => [
+      ...keys.map((k) => text(a[k])),
+      a.acked_at ? `${a.acked_by}: ${a.ack_comment}` : h("a", { href: "#/alarms" }, "not yet"),
+    ]),
+  );
+}
+
 function eventsTable(events) {
   if (!events.length) return h("p", { class: "muted" }, "No alarms or events.");
   const keys = ["t_s", "kind", "cause", "detail", "value"];
@@ -273,6 +287,8 @@ export async function reportView(root, { params, me, constants }) {
     h("h3", null, "The twin's truth"),
     truthOf(config.settings, pairs),
     h("h2", { id: "events" }, "Alarms and events"),
+    h("h3", null, "Alarm records"),
+    alarmsTable(report.alarms ?? []),
     eventsTable(report.events),
     h("h2", { id: "loop" }, "Loop and bus"),
     pairs(report.summary),

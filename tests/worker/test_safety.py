@@ -7,7 +7,15 @@ from dataclasses import dataclass
 import pytest
 
 from trackbench.physics.validation import ParameterError
-from trackbench.worker.safety import CRITICAL, OK, WARNING, AlarmMonitor, Limit
+from trackbench.worker.safety import (
+    CRITICAL,
+    OK,
+    WARNING,
+    AlarmChange,
+    AlarmMonitor,
+    Limit,
+    alarm_level,
+)
 
 LIMIT = Limit("overspeed", "speed_rpm", 1700.0, 1900.0, 0.05, "rpm")
 
@@ -53,3 +61,13 @@ def test_critical_after_its_delay_and_back_to_normal_at_once():
 def test_limit_levels_are_validated():
     with pytest.raises(ParameterError, match="warning"):
         Limit("x", "speed_rpm", 2000.0, 1000.0, 0.1, "rpm")
+
+
+def test_an_alarm_events_detail_reads_back_as_its_side_and_level():
+    """The store's alarm records rest on alarm_level reading what describe() wrote."""
+    for level, name in ((WARNING, "warning"), (CRITICAL, "critical"), (OK, "ok")):
+        for side in ("left", "right"):
+            change = AlarmChange(LIMIT, side, level, 1800.0)
+            assert alarm_level(change.describe()) == (side, name)
+    assert alarm_level("overspeed left: something else") is None
+    assert alarm_level("no bench measurement for 30 ms") is None

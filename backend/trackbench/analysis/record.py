@@ -8,12 +8,26 @@ from __future__ import annotations
 
 import hashlib
 from collections.abc import Iterable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from trackbench.contracts.channels import BENCH_COLUMNS, CHANNELS
+
+# an alarm record of the bench (service/alarms.py), as a report lists it
+ALARM_FIELDS = (
+    "level",
+    "channel",
+    "value",
+    "bound",
+    "unit",
+    "start_t_s",
+    "end_t_s",
+    "acked_by",
+    "acked_at",
+    "ack_comment",
+)
 
 
 @dataclass(frozen=True, eq=False)  # eq=False: an ndarray field has no truth-valued ==
@@ -35,6 +49,7 @@ class RunRecord:
     events: list[dict[str, Any]]  # t_s, kind, cause, detail, value
     summary: dict[str, Any]  # loop and bus figures; may be empty
     data: np.ndarray  # samples × len(CHANNELS), float64, columns in CHANNELS order
+    alarms: list[dict[str, Any]] = field(default_factory=list)  # ALARM_FIELDS each
 
     def __post_init__(self) -> None:
         if self.data.ndim != 2 or self.data.shape[1] != len(CHANNELS):

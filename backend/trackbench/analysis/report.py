@@ -21,7 +21,13 @@ from trackbench.analysis.figures import (
 )
 from trackbench.analysis.html_parts import esc, html_table, pairs_table, readable
 from trackbench.analysis.jsonable import jsonable
-from trackbench.analysis.record import RunRecord, SampleDigest, bench_sha256, raw_sha256
+from trackbench.analysis.record import (
+    ALARM_FIELDS,
+    RunRecord,
+    SampleDigest,
+    bench_sha256,
+    raw_sha256,
+)
 from trackbench.analysis.stop_result import ACCEPTANCE_LIMIT, CHANNELS, TABLE3, VERDICT_CHANNELS
 from trackbench.contracts.verdict import run_verdict
 
@@ -66,6 +72,7 @@ def report_json(record: RunRecord, digest: SampleDigest | None = None) -> dict[s
         },
         "results": [_with_table3(result) for result in record.results],
         "events": record.events,
+        "alarms": record.alarms,
         "summary": record.summary,
     }
     plain: dict[str, Any] = jsonable(content)
@@ -352,7 +359,9 @@ def _events(record: RunRecord) -> str:
     keys = ("t_s", "kind", "cause", "detail", "value")
     rows = [[esc(event.get(k)) for k in keys] for event in record.events]
     table = html_table(list(keys), rows) if rows else "<p>No alarms or events.</p>"
-    return f'<h2 id="events">Alarms and events</h2>\n{table}'
+    alarms = [[esc(a.get(k)) for k in ALARM_FIELDS] for a in record.alarms]
+    records = html_table(list(ALARM_FIELDS), alarms) if alarms else "<p>No alarm on the bench.</p>"
+    return f'<h2 id="events">Alarms and events</h2>\n<h3>Alarm records</h3>\n{records}\n{table}'
 
 
 def _summary(record: RunRecord) -> str:

@@ -22,7 +22,17 @@ from fastapi.staticfiles import StaticFiles
 
 from trackbench import __version__
 from trackbench.api import errors
-from trackbench.api.routers import agents, auth, benches, catalog, live, queue, run_data, runs
+from trackbench.api.routers import (
+    agents,
+    alarms,
+    auth,
+    benches,
+    catalog,
+    live,
+    queue,
+    run_data,
+    runs,
+)
 from trackbench.api.security import BodyLimit, OriginCheck, SecurityHeaders
 from trackbench.api.settings import Settings
 from trackbench.bench.bus import HUB_SECRET_ENV, BusConfig
@@ -127,7 +137,7 @@ def create_app(
     app.add_middleware(BodyLimit)
     app.add_middleware(OriginCheck, origins=settings.origins)
     app.add_middleware(SecurityHeaders)
-    for module in (auth, benches, catalog, run_data, runs, queue, live, agents):
+    for module in (auth, benches, catalog, run_data, runs, queue, alarms, live, agents):
         app.include_router(module.router, prefix=API)
 
     _pages(app)

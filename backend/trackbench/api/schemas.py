@@ -267,6 +267,38 @@ class EventOut(BaseModel):
     value: float | None
 
 
+class AlarmOut(FromRow):
+    id: int
+    bench_id: int
+    run_id: int
+    name: str = Field(description="the limit's name")
+    channel: str
+    level: str = Field(description="warning or critical")
+    value: float | None = Field(description="the reading that raised it")
+    bound: float = Field(description="the level it went beyond")
+    unit: str
+    start_t_s: float = Field(description="run time")
+    end_t_s: float | None = Field(description="None while it lasts")
+    started_at: datetime
+    ended_at: datetime | None
+    acked_by: str | None
+    acked_at: datetime | None
+    ack_comment: str
+
+
+class AlarmList(BaseModel):
+    items: list[AlarmOut]
+    total: int
+    limit: int
+    offset: int
+
+
+class AckIn(Strict):
+    comment: str = Field(
+        min_length=3, max_length=500, description="what was found and done (kept with the alarm)"
+    )
+
+
 class QueueIn(Strict):
     run_id: int = Field(ge=1, le=ID_MAX, description="a created bench run of yours")
     any_bench: bool = Field(

@@ -2,8 +2,8 @@
 
 At creation (the API's POST /runs) the plan is parsed, the loop's settings are built from the
 run, its bench and its vehicle, the plan is held to the service's caps and its step estimates
-are computed, so that a launch has nothing left to check but the bench: busy, e-stop latched,
-room on the disk for what the run may record.
+are computed, so that a launch has nothing left to check but the bench: busy, e-stop latched, a
+critical alarm unacknowledged, room on the disk for what the run may record.
 """
 
 from __future__ import annotations
@@ -54,6 +54,10 @@ class BusyError(Exception):
 
 class LatchedError(BusyError):
     """The bench's e-stop is latched: no run until its reset."""
+
+
+class AlarmError(BusyError):
+    """The bench holds a critical alarm nobody has acknowledged (service/alarms.py)."""
 
 
 def plan_time_s(plan: Plan) -> float:

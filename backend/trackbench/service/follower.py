@@ -43,6 +43,7 @@ from trackbench.contracts.messages import (
 from trackbench.contracts.plans import Step
 from trackbench.contracts.verdict import run_verdict
 from trackbench.pacing import pacing_json
+from trackbench.service import alarms
 from trackbench.service.active import Active
 from trackbench.service.compute import LIVE_E_EVERY_S, ComputePool
 from trackbench.service.live import LiveHub
@@ -53,6 +54,7 @@ from trackbench.store.queries import append_chunk
 from trackbench.store.reserve import DiskReserve
 from trackbench.store.samples import read_rows
 from trackbench.worker.run import SAFE_STOP_WAIT_S
+from trackbench.worker.safety import default_limits
 
 log = logging.getLogger(__name__)
 
@@ -276,6 +278,11 @@ class Follower:
                             value=e.value,
                         )
                     )
+                if a.bench_id is not None:  # a bench's alarms (a dry run's are predictions)
+                    limits = a.settings.limits or default_limits(a.settings.bench)
+                    alarms.record(s, a.run_id, a.bench_id, a.unstored, limits)
+                    if run_fields is not None:  # the end: nothing is watched any more
+                        alarms.close(s, a.run_id, a.t_s)
                 run = s.get(Run, a.run_id)
                 assert run is not None
                 run.step_index = a.step_index

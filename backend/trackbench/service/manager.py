@@ -22,8 +22,10 @@ from sqlalchemy import update
 
 from trackbench.bench.bus import BusConfig
 from trackbench.contracts.plans import Plan
+from trackbench.service import alarms
 from trackbench.service.active import Active, Worker
 from trackbench.service.admission import (
+    AlarmError,
     BusyError,
     Caps,
     LatchedError,
@@ -93,7 +95,8 @@ class RunManager:
     # -- launching ------------------------------------------------------------------------
     def launch(self, run_id: int) -> None:
         """Start the run's worker. KeyError: no such run; ValueError: not a created run;
-        BusyError (LatchedError): the bench is taken (latched), or the dry-run capacity is."""
+        BusyError: the bench is taken, latched (LatchedError) or holds a critical alarm nobody
+        has acknowledged (AlarmError), or the dry-run capacity is taken."""
         with self.store.session() as s:
             run = s.get(Run, run_id)
             if run is None:
@@ -108,6 +111,9 @@ class RunManager:
             steps_s = stored_estimates(run) or self.pool.estimates(plan, settings)
             operator, name, bus = run.operator, bench.name, bench.bus
             bench_id = None if dry else bench.id
+            unseen = None if dry else alarms.blocking(s, bench.id)
+            if unseen is not None:
+                raise AlarmError(alarms.blocking_sentence(name, unseen))
         check_room(self.data_dir, plan, settings.period_s)
         self._reserve(run_id, bench_id, name, operator)
         try:

@@ -8,9 +8,9 @@ import numpy as np
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from trackbench.analysis.record import RunRecord
+from trackbench.analysis.record import ALARM_FIELDS, RunRecord
 from trackbench.contracts.channels import CHANNELS
-from trackbench.store.models import BenchRow, EventRow, Run, VehicleVersion
+from trackbench.store.models import AlarmRow, BenchRow, EventRow, Run, VehicleVersion
 from trackbench.store.samples import read_samples
 
 
@@ -52,4 +52,15 @@ def load_record(session: Session, run: Run, samples: bool = True) -> RunRecord:
         events=events_of(session, run.id),
         summary=run.summary or {},
         data=read_samples(session, run.id) if samples else np.empty((0, len(CHANNELS))),
+        alarms=alarms_of(session, run.id),
     )
+
+
+def alarms_of(session: Session, run_id: int) -> list[dict[str, object]]:
+    rows = session.scalars(
+        select(AlarmRow).where(AlarmRow.run_id == run_id).order_by(AlarmRow.start_t_s, AlarmRow.id)
+    )
+    return [
+        {key: _iso(v) if isinstance(v := getattr(a, key), datetime) else v for key in ALARM_FIELDS}
+        for a in rows
+    ]

@@ -23,6 +23,7 @@ from typing import Any
 from sqlalchemy import delete, func, select
 from sqlalchemy.orm import Session
 
+from trackbench.service import alarms
 from trackbench.service.accounts import Principal
 from trackbench.service.admission import BusyError, stored_estimates
 from trackbench.service.manager import RunManager
@@ -226,7 +227,9 @@ class Scheduler:
         if not monitor.status.connected:
             detail = monitor.status.detail
             return f"no link to {bench.name}" + (f": {detail}" if detail else "")
-        return ""
+        with self.store.session() as s:
+            unseen = alarms.blocking(s, bench.id)
+            return alarms.blocking_sentence(bench.name, unseen) if unseen else ""
 
     # -- the thread ---------------------------------------------------------------------------
     def _run(self) -> None:

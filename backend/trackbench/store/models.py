@@ -200,6 +200,34 @@ class QueueEntry(Base):
     waiting: Mapped[str] = mapped_column(Text, default="")  # why it has not started yet
 
 
+class AlarmRow(Base):
+    """One alarm of a run (issue 18): a limit's level on one side from its start to its end
+    (the channel back, a higher level, or the run's end), and who acknowledged it."""
+
+    __tablename__ = "alarms"
+    __table_args__ = (
+        Index("ix_alarms_bench_started", "bench_id", "started_at"),
+        Index("ix_alarms_run", "run_id", "start_t_s"),
+    )
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    bench_id: Mapped[int] = mapped_column(ForeignKey("benches.id"))
+    run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"))
+    name: Mapped[str] = mapped_column(String(32))  # the limit's
+    channel: Mapped[str] = mapped_column(String(64))  # e.g. speed_rpm_left
+    level: Mapped[str] = mapped_column(String(8))  # warning, critical
+    value: Mapped[float | None] = mapped_column(Float)  # the reading that raised it
+    bound: Mapped[float] = mapped_column(Float)  # the level it went beyond
+    unit: Mapped[str] = mapped_column(String(16))
+    start_t_s: Mapped[float] = mapped_column(Float)  # run time
+    end_t_s: Mapped[float | None] = mapped_column(Float)
+    started_at: Mapped[datetime] = mapped_column(UtcDateTime, default=utcnow)
+    ended_at: Mapped[datetime | None] = mapped_column(UtcDateTime)
+    acked_by: Mapped[str | None] = mapped_column(String(64))
+    acked_at: Mapped[datetime | None] = mapped_column(UtcDateTime)
+    ack_comment: Mapped[str] = mapped_column(Text, default="")
+
+
 class ChunkRow(Base):
     """Consecutive samples of a run, all channels, raw float64 channel-major, with the channel
     names they were written with (store/samples.py)."""

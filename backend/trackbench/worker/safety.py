@@ -133,6 +133,19 @@ class AlarmChange:
         )
 
 
+def alarm_level(detail: str) -> tuple[str, str] | None:
+    """(side, level name) of an alarm event's detail as `AlarmChange.describe` wrote it ("ok"
+    for back to normal), or None for any other text: the store's alarm records rest on it."""
+    head, _, rest = detail.partition(": ")
+    _, _, side = head.rpartition(" ")
+    if side not in ("left", "right"):
+        return None
+    if rest.startswith("back to normal"):
+        return side, LEVEL_NAMES[OK]
+    level = rest.partition(",")[0]
+    return (side, level) if level in LEVEL_NAMES[WARNING:] else None
+
+
 class _Watch:
     """One limit on one side: its level and since when the channel is beyond each level."""
 
