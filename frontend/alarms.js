@@ -1,5 +1,5 @@
-// #/alarms: the alarm history (GET /alarms), filtered by bench, run, state, acknowledgement and
-// level, the filters in the hash so a list can be linked and printed. An alarm nobody has
+// #/alarms: the alarm history (GET /alarms), filtered by bench, run, state, acknowledgement,
+// level and day, the filters in the hash so a list can be linked and printed. An alarm nobody has
 // acknowledged has a comment field and an Acknowledge button (technicians, admins): a critical
 // one holds its bench's next launch until then.
 
@@ -24,6 +24,7 @@ const FILTERS = {
     ["warning", "warning"],
   ],
 };
+const DAYS = { since: "From (day)", until: "Before (day)" };
 const LABELS = {
   bench_id: "Bench",
   run_id: "Run",
@@ -52,10 +53,18 @@ function filterForm(query, benches) {
       control,
     );
   };
+  const day = (name) =>
+    h(
+      "div",
+      { class: "field" },
+      h("label", { for: `alarm-${name}` }, DAYS[name]),
+      h("input", { id: `alarm-${name}`, name, type: "date", value: query.get(name) ?? "" }),
+    );
   const form = h(
     "form",
     { class: "filters", "aria-label": "Alarm filters" },
     Object.keys(FILTERS).map(field),
+    Object.keys(DAYS).map(day),
     h("button", { type: "submit", class: "secondary" }, "Filter"),
   );
   form.addEventListener("submit", (event) => {

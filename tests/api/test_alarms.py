@@ -71,6 +71,8 @@ def test_a_critical_alarm_is_recorded_and_holds_the_bench_until_acknowledged(ser
         ended = tech.get(f"{API}/alarms", params={"bench_id": 1, "state": "ended"}).json()
         assert ended["total"] >= 2
         assert tech.get(f"{API}/alarms", params={"state": "now"}).status_code == 422
+        old = tech.get(f"{API}/alarms", params={"since": "2000-01-01", "until": "2000-01-02"})
+        assert old.json()["total"] == 0
 
         report = tech.get(f"{API}/runs/{over['id']}/report").json()
         assert any(a["acked_by"] == "tech" for a in report["alarms"])
