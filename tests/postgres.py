@@ -23,6 +23,8 @@ from pathlib import Path
 import sqlalchemy
 
 USER = "trackbench"
+PREFIX = "trackbench-pg-"
+OWNER = "owner.pid"  # the test session's pid: a cluster whose session is gone is swept
 START_TIMEOUT_S = 60  # pg_ctl -w: a loaded 2-core machine starts the server in 1–3 s
 
 
@@ -46,10 +48,13 @@ class Cluster:
 
     def __init__(self, bin_dir: Path) -> None:
         self.bin = bin_dir
-        self.root = Path(tempfile.mkdtemp(prefix="trackbench-pg-"))
+        self._as = self._runner()
+        self._sweep()
+        self.root = Path(tempfile.mkdtemp(prefix=PREFIX))
+        (self.root / OWNER).write_text(str(os.getpid()))
+        self._own(self.root)
         self.data = self.root / "data"
         self.port = _free_port()
-        self._as = self._runner()
         self._serial = itertools.count(1)
         self._run("initdb", "-D", self.data, "-U", USER, "--auth=trust", "-E", "UTF8")
         self._run(
@@ -60,12 +65,30 @@ class Cluster:
         self.admin = sqlalchemy.create_engine(self.url("postgres"), isolation_level="AUTOCOMMIT")
 
     def _runner(self) -> list[str]:
-        """Root hands the directory and the commands to `postgres`; anyone else runs them."""
-        if os.geteuid() != 0:
-            return []
-        owner = pwd.getpwnam("postgres")
-        os.chown(self.root, owner.pw_uid, owner.pw_gid)
-        return ["runuser", "-u", "postgres", "--"]
+        """Root hands the commands to `postgres` (`_own` the directory); anyone else runs them."""
+        return ["runuser", "-u", "postgres", "--"] if os.geteuid() == 0 else []
+
+    def _own(self, directory: Path) -> None:
+        if self._as:
+            owner = pwd.getpwnam("postgres")
+            os.chown(directory, owner.pw_uid, owner.pw_gid)
+
+    def _sweep(self) -> None:
+        """Stop and remove the clusters of test sessions that were killed (their `stop` never
+        ran): a directory whose owner process is gone."""
+        for root in Path(tempfile.gettempdir()).glob(f"{PREFIX}*"):
+            try:
+                owner = int((root / OWNER).read_text())
+            except (OSError, ValueError):
+                continue  # not a cluster of these tests, or one being made
+            try:
+                os.kill(owner, 0)
+                continue  # its session still runs
+            except ProcessLookupError:
+                pass
+            command = [*self._as, str(self.bin / "pg_ctl"), "-D", str(root / "data")]
+            subprocess.run([*command, "-m", "immediate", "stop"], capture_output=True, check=False)
+            shutil.rmtree(root, ignore_errors=True)
 
     def _run(self, tool: str, *args: object) -> None:
         command = [*self._as, str(self.bin / tool), *map(str, args)]

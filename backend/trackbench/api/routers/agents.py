@@ -48,7 +48,8 @@ async def agent_link(websocket: WebSocket) -> None:
         hello = await websocket.receive_json()
         if hello.get("type") != "hello":
             raise ValueError("the first message is the agent's hello")
-        bench = register(app.state.store, app.state.monitors, name, hello)
+        # the store, off the event loop: a slow commit must not hold every live client
+        bench = await asyncio.to_thread(register, app.state.store, app.state.monitors, name, hello)
     except ValueError as exc:
         await websocket.close(CONFLICT if "own" in str(exc) else BAD_MESSAGE, str(exc)[:120])
         return
