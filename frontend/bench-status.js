@@ -5,6 +5,19 @@ import { h, replace } from "./dom.js";
 import { estopBench } from "./estop.js";
 import { num } from "./format.js";
 
+/** The sensors not in date, by state ("overdue: speed_right; calibrate soon: pressure_left"),
+ * or that all are; sensors with no record are counted, never blocking. */
+function calibrationText(sensors) {
+  const by = {};
+  for (const [name, entry] of Object.entries(sensors ?? {})) (by[entry.state] ??= []).push(name);
+  const parts = ["overdue", "calibrate soon"]
+    .filter((state) => by[state])
+    .map((state) => `${state}: ${by[state].join(", ")}`);
+  const none = by["not calibrated"]?.length ?? 0;
+  if (none) parts.push(`${none} not calibrated`);
+  return parts.length ? parts.join("; ") : "every sensor in date";
+}
+
 function card(bench) {
   const st = bench.status;
   const lost = linkProblem(bench);
@@ -55,6 +68,17 @@ function card(bench) {
         "dd",
         { class: st.faults.length ? "bad" : "" },
         st.faults.length ? st.faults.join(", ") : "none",
+      ),
+      h("dt", null, "Calibration"),
+      h(
+        "dd",
+        {
+          class: Object.values(bench.calibration ?? {}).some((c) => c.state === "overdue")
+            ? "bad"
+            : "",
+          dataset: { field: "calibration" },
+        },
+        calibrationText(bench.calibration),
       ),
       h("dt", null, "Axle, bus"),
       h("dd", null, `${bench.axle}; ${bench.bus}`),

@@ -68,6 +68,29 @@ function planTable(plan) {
   );
 }
 
+/** Each sensor's calibration when the run launched (issue 18), and an admin's override. */
+function calibrationTable(settings) {
+  const sensors = settings.calibration ?? {};
+  if (!Object.keys(sensors).length) return h("p", { class: "muted" }, "None recorded (a dry run).");
+  const keys = ["state", "certificate", "calibrated_at", "due_at", "by", "gain", "offset"];
+  return h(
+    "div",
+    null,
+    table(
+      "calibration",
+      ["sensor", ...keys],
+      Object.entries(sensors).map(([name, s]) => [name, ...keys.map((k) => text(s[k]))]),
+    ),
+    settings.calibration_override
+      ? h(
+          "p",
+          { class: "bad" },
+          `Launched past an overdue sensor: ${settings.calibration_override}`,
+        )
+      : null,
+  );
+}
+
 /** The bench's alarm records, with who acknowledged each (the alarm page acknowledges). */
 function alarmsTable(alarms) {
   if (!alarms.length) return h("p", { class: "muted" }, "No alarm on the bench.");
@@ -283,9 +306,15 @@ export async function reportView(root, { params, me, constants }) {
     h("h3", null, "Bench"),
     pairs(config.bench),
     h("h3", null, "Settings"),
-    pairs(Object.fromEntries(Object.entries(config.settings).filter(([k]) => k !== "twin"))),
+    pairs(
+      Object.fromEntries(
+        Object.entries(config.settings).filter(([k]) => k !== "twin" && k !== "calibration"),
+      ),
+    ),
     h("h3", null, "The twin's truth"),
     truthOf(config.settings, pairs),
+    h("h3", null, "Calibration"),
+    calibrationTable(config.settings),
     h("h2", { id: "events" }, "Alarms and events"),
     h("h3", null, "Alarm records"),
     alarmsTable(report.alarms ?? []),

@@ -41,7 +41,7 @@ def test_an_empty_file_is_migrated_to_head_and_again_changes_nothing(tmp_path):
     tables = {name for kind, name, _ in _schema(path) if kind == "table"}
     assert tables == {*Base.metadata.tables, "alembic_version"}
     head = ScriptDirectory.from_config(alembic_config(url)).get_current_head()
-    assert head == "0006"
+    assert head == "0007"
     with sqlite3.connect(path) as db:
         assert db.execute("SELECT version_num FROM alembic_version").fetchall() == [(head,)]
         db.execute(

@@ -52,3 +52,28 @@ def pairs_table(mapping: Mapping[str, Any]) -> str:
     if not mapping:
         return "<p>None.</p>"
     return html_table(["", ""], [[esc(k), esc(v)] for k, v in flat(mapping)])
+
+
+CALIBRATION_KEYS = ("state", "certificate", "calibrated_at", "due_at", "by", "gain", "offset")
+
+
+def calibration_table(settings: Mapping[str, Any]) -> str:
+    """Each sensor's calibration when the run launched (issue 18), or why there is none."""
+    sensors: Mapping[str, Mapping[str, Any]] = settings.get("calibration") or {}
+    if not sensors:
+        return "<p>None recorded: a dry run, or a run launched before calibration records.</p>"
+    rows = [[esc(name), *(esc(s.get(k)) for k in CALIBRATION_KEYS)] for name, s in sensors.items()]
+    override = settings.get("calibration_override")
+    note = f"<p>Launched past an overdue sensor: {esc(override)}</p>" if override else ""
+    return html_table(["sensor", *CALIBRATION_KEYS], rows) + note
+
+
+def truth_table(settings: Mapping[str, Any]) -> str:
+    """How the twin's hardware differed from the nominal models in this run (bench/truth.py)."""
+    if "twin" not in settings:
+        return "<p>Not recorded: the run is older than the twin's truth (a nominal twin).</p>"
+    if settings["twin"] is None:
+        return (
+            "<p>None set by the run: the bench's own hardware (or the twin on its own clock).</p>"
+        )
+    return pairs_table(settings["twin"])

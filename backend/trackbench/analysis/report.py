@@ -19,7 +19,14 @@ from trackbench.analysis.figures import (
     plotly_script,
     recorded_figure,
 )
-from trackbench.analysis.html_parts import esc, html_table, pairs_table, readable
+from trackbench.analysis.html_parts import (
+    calibration_table,
+    esc,
+    html_table,
+    pairs_table,
+    readable,
+    truth_table,
+)
 from trackbench.analysis.jsonable import jsonable
 from trackbench.analysis.record import (
     ALARM_FIELDS,
@@ -335,24 +342,15 @@ def _configuration(record: RunRecord) -> str:
         plan = f"<p>{esc(steps)}</p>"
     vehicle = {k: v for k, v in record.vehicle.items() if k != "parameters"}
     parameters = pairs_table(record.vehicle.get("parameters") or {})
-    settings = pairs_table({k: v for k, v in record.settings.items() if k != "twin"})
+    shown = {k: v for k, v in record.settings.items() if k not in ("twin", "calibration")}
+    settings = pairs_table(shown)
     return (
         f'<h2 id="configuration">Configuration</h2>\n<h3>Plan {esc(record.plan_name)}</h3>\n'
         f"{plan}\n<h3>Vehicle</h3>\n{pairs_table(vehicle)}\n<h4>Parameters</h4>\n{parameters}"
         f"\n<h3>Bench</h3>\n{pairs_table(record.bench)}\n<h3>Settings</h3>\n{settings}"
-        f"\n<h3>The twin's truth</h3>\n{_truth(record.settings)}"
+        f"\n<h3>The twin's truth</h3>\n{truth_table(record.settings)}"
+        f"\n<h3>Calibration</h3>\n{calibration_table(record.settings)}"
     )
-
-
-def _truth(settings: Mapping[str, Any]) -> str:
-    """How the twin's hardware differed from the nominal models in this run (bench/truth.py)."""
-    if "twin" not in settings:
-        return "<p>Not recorded: the run is older than the twin's truth (a nominal twin).</p>"
-    if settings["twin"] is None:
-        return (
-            "<p>None set by the run: the bench's own hardware (or the twin on its own clock).</p>"
-        )
-    return pairs_table(settings["twin"])
 
 
 def _events(record: RunRecord) -> str:

@@ -27,6 +27,7 @@ from trackbench.api.routers import (
     alarms,
     auth,
     benches,
+    calibration,
     catalog,
     live,
     queue,
@@ -137,7 +138,18 @@ def create_app(
     app.add_middleware(BodyLimit)
     app.add_middleware(OriginCheck, origins=settings.origins)
     app.add_middleware(SecurityHeaders)
-    for module in (auth, benches, catalog, run_data, runs, queue, alarms, live, agents):
+    for module in (
+        auth,
+        benches,
+        calibration,
+        catalog,
+        run_data,
+        runs,
+        queue,
+        alarms,
+        live,
+        agents,
+    ):
         app.include_router(module.router, prefix=API)
 
     _pages(app)

@@ -9,6 +9,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from trackbench.bench.truth import FIELDS as TRUTH_FIELDS
+from trackbench.contracts.calibration import SENSORS
 from trackbench.loadsim.plant import Motor
 from trackbench.physics.brakes import RPM_PER_RAD_S, BrakeSystem
 from trackbench.worker.settings import LINK_TIMEOUT_RANGE_S
@@ -297,6 +298,27 @@ class AckIn(Strict):
     comment: str = Field(
         min_length=3, max_length=500, description="what was found and done (kept with the alarm)"
     )
+
+
+class LaunchIn(Strict):
+    calibration_override: str | None = Field(
+        None,
+        min_length=3,
+        max_length=500,
+        description="admins only: why the run may go with a sensor overdue for calibration "
+        "(audited)",
+    )
+
+
+class CalibrationIn(Strict):
+    sensor: Literal[*SENSORS]  # type: ignore[valid-type]
+    calibrated_at: datetime
+    due_at: datetime
+    certificate: str = Field(
+        min_length=1, max_length=128, description="the certificate's reference"
+    )
+    gain: float = Field(1.0, gt=0.5, lt=2.0, description="reading = gain · raw + offset")
+    offset: float = Field(0.0, ge=-1e4, le=1e4, description="in the sensor's unit")
 
 
 class QueueIn(Strict):

@@ -19,6 +19,7 @@ from trackbench.contracts.plans import Plan
 from trackbench.loadsim.plant import Bench
 from trackbench.physics.brakes import with_blending
 from trackbench.physics.contract import parse_vehicle
+from trackbench.service.calibration import gains
 from trackbench.service.monitor import Latch
 from trackbench.store.models import BenchRow, Run, VehicleVersion
 from trackbench.worker.loop import SAFE_STATE_MAX_S
@@ -58,6 +59,10 @@ class LatchedError(BusyError):
 
 class AlarmError(BusyError):
     """The bench holds a critical alarm nobody has acknowledged (service/alarms.py)."""
+
+
+class CalibrationError(BusyError):
+    """A sensor of the bench is overdue for calibration (service/calibration.py)."""
 
 
 def plan_time_s(plan: Plan) -> float:
@@ -137,6 +142,10 @@ def loop_settings(order: dict[str, Any]) -> LoopSettings:
         pace=settings.get("pace", "realtime"),
         seed=int(settings.get("seed", 0)),
         twin=stored_truth(settings),
+        calibration=tuple(
+            (str(field), float(gain), float(offset))
+            for field, gain, offset in gains(settings.get("calibration", {}))
+        ),
     )
 
 

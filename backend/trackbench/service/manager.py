@@ -19,14 +19,16 @@ from pathlib import Path
 from typing import Any
 
 from sqlalchemy import update
+from sqlalchemy.orm import Session
 
 from trackbench.bench.bus import BusConfig
 from trackbench.contracts.plans import Plan
-from trackbench.service import alarms
+from trackbench.service import alarms, calibration
 from trackbench.service.active import Active, Worker
 from trackbench.service.admission import (
     AlarmError,
     BusyError,
+    CalibrationError,
     Caps,
     LatchedError,
     check_room,
@@ -57,6 +59,17 @@ class _Reserved:
     run_id: int
     bench_id: int | None
     operator: str
+
+
+def _calibrated(s: Session, run: Run, bench: BenchRow, override: str | None) -> None:
+    """The bench's calibration state into the run's settings (the loop applies its gains, the
+    report shows it); CalibrationError for an overdue sensor unless `override` says why."""
+    current = calibration.states(s, bench.id)
+    late = calibration.overdue_sentence(bench.name, current)
+    if late and override is None:
+        raise CalibrationError(late)
+    extra = {"calibration_override": override} if late else {}
+    run.settings = run.settings | {"calibration": current} | extra
 
 
 class RunManager:
@@ -93,10 +106,11 @@ class RunManager:
         return next((r.run_id for r in list(self._runs.values()) if r.bench_id == bench_id), None)
 
     # -- launching ------------------------------------------------------------------------
-    def launch(self, run_id: int) -> None:
+    def launch(self, run_id: int, override: str | None = None) -> None:
         """Start the run's worker. KeyError: no such run; ValueError: not a created run;
-        BusyError: the bench is taken, latched (LatchedError) or holds a critical alarm nobody
-        has acknowledged (AlarmError), or the dry-run capacity is taken."""
+        BusyError: the bench is taken, latched (LatchedError), holds a critical alarm nobody
+        has acknowledged (AlarmError) or an overdue sensor (CalibrationError: an admin's
+        `override`, a reason, launches anyway), or the dry-run capacity is taken."""
         with self.store.session() as s:
             run = s.get(Run, run_id)
             if run is None:
@@ -106,6 +120,8 @@ class RunManager:
             dry = run.kind == "dry_run"
             plan = parse_plan(run.plan, run.plan_name)
             plan_json = {"plan": run.plan, "plan_name": run.plan_name}
+            if not dry:
+                _calibrated(s, run, bench, override)
             order = launch_order(run, bench, vehicle) | plan_json
             settings = loop_settings(order)
             steps_s = stored_estimates(run) or self.pool.estimates(plan, settings)

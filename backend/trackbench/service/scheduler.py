@@ -23,7 +23,7 @@ from typing import Any
 from sqlalchemy import delete, func, select
 from sqlalchemy.orm import Session
 
-from trackbench.service import alarms
+from trackbench.service import alarms, calibration
 from trackbench.service.accounts import Principal
 from trackbench.service.admission import BusyError, stored_estimates
 from trackbench.service.manager import RunManager
@@ -229,7 +229,9 @@ class Scheduler:
             return f"no link to {bench.name}" + (f": {detail}" if detail else "")
         with self.store.session() as s:
             unseen = alarms.blocking(s, bench.id)
-            return alarms.blocking_sentence(bench.name, unseen) if unseen else ""
+            if unseen is not None:
+                return alarms.blocking_sentence(bench.name, unseen)
+            return calibration.overdue_sentence(bench.name, calibration.states(s, bench.id))
 
     # -- the thread ---------------------------------------------------------------------------
     def _run(self) -> None:

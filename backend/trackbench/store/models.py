@@ -228,6 +228,26 @@ class AlarmRow(Base):
     ack_comment: Mapped[str] = mapped_column(Text, default="")
 
 
+class CalibrationRow(Base):
+    """One calibration of one sensor of a bench (issue 18): its certificate, who did it, the
+    gain and offset measured (applied to the raw readings), and when the next is due. A new
+    calibration is a new row; the newest by `calibrated_at` is the sensor's."""
+
+    __tablename__ = "calibrations"
+    __table_args__ = (Index("ix_calibrations_sensor", "bench_id", "sensor", "calibrated_at"),)
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    bench_id: Mapped[int] = mapped_column(ForeignKey("benches.id"))
+    sensor: Mapped[str] = mapped_column(String(32))  # contracts/calibration.py SENSORS
+    calibrated_at: Mapped[datetime] = mapped_column(UtcDateTime)
+    due_at: Mapped[datetime] = mapped_column(UtcDateTime)
+    certificate: Mapped[str] = mapped_column(String(128))
+    by: Mapped[str] = mapped_column(String(64))
+    gain: Mapped[float] = mapped_column(Float)
+    offset: Mapped[float] = mapped_column(Float)
+    created_at: Mapped[datetime] = mapped_column(UtcDateTime, default=utcnow)
+
+
 class ChunkRow(Base):
     """Consecutive samples of a run, all channels, raw float64 channel-major, with the channel
     names they were written with (store/samples.py)."""

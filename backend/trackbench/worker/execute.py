@@ -52,6 +52,8 @@ def execute(
     The loop's time is period k·T unless a realtime `Pacer` gives it the wall clock's: in
     lockstep (a StepPacer) and unpaced (None: the dry run) time is the periods stepped.
     """
+    if settings.calibration:
+        link.calibrate({name: (gain, offset) for name, gain, offset in settings.calibration})
     age_s = CHUNK_AGE_S if pacer is not None else None  # a dry run: chunks by their size alone
     recorder = Recorder(lambda chunk: sink(chunk, loop), chunk_samples, age_s)
     loop = BenchLoop(plan, link, recorder, settings)

@@ -84,6 +84,10 @@ class Link(Protocol):
         """After the last period: hand the bench back (a lockstep twin to its own clock)."""
         ...
 
+    def calibrate(self, calibration: dict[str, tuple[float, float]]) -> None:
+        """Apply each field's (gain, offset) to its readings from now on."""
+        ...
+
 
 #: DBC signal → Measurements field, for the frames the bench sends.
 _SIGNALS = {
@@ -132,6 +136,19 @@ class CanLink:
             m.name: tuple((s.name, _SIGNALS[s.name]) for s in m.signals if s.name in _SIGNALS)
             for m in protocol.database.messages
         }
+        self._calibrated: dict[str, tuple[tuple[str, str, float, float], ...]] = {}
+
+    def calibrate(self, calibration: dict[str, tuple[float, float]]) -> None:
+        """Readings of the fields in `calibration` ({field: (gain, offset)}) become
+        gain · raw + offset as they arrive (contracts/calibration.py); the others stay raw."""
+        self._calibrated = {
+            name: tuple((s, f, *calibration[f]) for s, f in pairs if f in calibration)
+            for name, pairs in self._fields.items()
+        }
+        self._fields = {
+            name: tuple((s, f) for s, f in pairs if f not in calibration)
+            for name, pairs in self._fields.items()
+        }
 
     def _take(self, frame: Decoded, now: float) -> None:
         """A frame from the bench: its values into the measurements, its arrival noted."""
@@ -139,6 +156,8 @@ class CanLink:
         m, signals = self.measurements, frame.signals
         for signal, field in self._fields[frame.name]:
             setattr(m, field, signals[signal])
+        for signal, field, gain, offset in self._calibrated.get(frame.name, ()):
+            setattr(m, field, gain * signals[signal] + offset)
 
     def _drain(self, now: float) -> None:
         port = self.client.port

@@ -44,6 +44,8 @@ class LoopSettings:
     seed: int = 0  # the twin's sensor noise in a lockstep run (and a dry run)
     # the twin's own hardware in a lockstep run (and a dry run); a real bench is what it is
     twin: TwinTruth = field(default_factory=TwinTruth)
+    # issue 18: (Measurements field, gain, offset) of each of the bench's calibrated sensors
+    calibration: tuple[tuple[str, float, float], ...] = ()
 
     def __post_init__(self) -> None:
         if self.clock not in CLOCKS:

@@ -23,6 +23,7 @@ from trackbench.api.errors import unprocessable
 from trackbench.api.schemas import EStopResetIn, LimitsIn, StopOrder
 from trackbench.loadsim.plant import Bench
 from trackbench.physics.validation import ParameterError
+from trackbench.service.calibration import states
 from trackbench.service.manager import RunManager
 from trackbench.store.models import BenchRow
 from trackbench.worker.safety import default_limits, with_overrides
@@ -46,6 +47,12 @@ def _limits(bench: BenchRow) -> list[dict[str, Any]]:
     ]
 
 
+def _calibration(request: Request, bench_id: int) -> dict[str, Any]:
+    """Per sensor: its state and newest record (routers/calibration.py)."""
+    with request.app.state.store.session() as s:
+        return states(s, bench_id)
+
+
 def _bench_json(request: Request, bench: BenchRow, runs: RunManager) -> dict[str, Any]:
     monitor = request.app.state.monitors.get(bench.id)
     status = monitor.status.as_json() if monitor else {"connected": False, "state": "unknown"}
@@ -66,6 +73,7 @@ def _bench_json(request: Request, bench: BenchRow, runs: RunManager) -> dict[str
         "clocks": ["lockstep", "realtime"] if bench.twin else ["realtime"],
         "status": status,
         "limits": _limits(bench),
+        "calibration": _calibration(request, bench.id),
     }
 
 

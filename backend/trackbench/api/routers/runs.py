@@ -22,7 +22,15 @@ from trackbench.api.deps import (
     not_found,
 )
 from trackbench.api.errors import unprocessable
-from trackbench.api.schemas import Progress, RunDetail, RunIn, RunList, RunOut, StopOrder
+from trackbench.api.schemas import (
+    LaunchIn,
+    Progress,
+    RunDetail,
+    RunIn,
+    RunList,
+    RunOut,
+    StopOrder,
+)
 from trackbench.contracts.verdict import Verdict
 from trackbench.service.accounts import Principal
 from trackbench.service.admission import BusyError
@@ -129,18 +137,24 @@ def delete_run(run_id: Id, who: Launcher, db: StoreDep) -> Response:
     status_code=202,
     responses={409: {"description": "busy"}},
 )
-def launch(run_id: Id, who: Launcher, db: StoreDep, runs: ManagerDep) -> RunOut:
+def launch(
+    run_id: Id, who: Launcher, db: StoreDep, runs: ManagerDep, body: LaunchIn | None = None
+) -> RunOut:
     """Start a created run: its worker opens the bench (or, for a dry run, the twin's model).
-    Only its operator or an admin may."""
+    Only its operator or an admin may; only an admin may launch with a sensor overdue for
+    calibration, giving the reason (`calibration_override`, audited)."""
+    override = body.calibration_override if body else None
+    if override is not None and not who.may("admin"):
+        raise HTTPException(403, "Only an admin may launch past an overdue calibration.")
     with db.session() as s:
         _owned(get_run(s, run_id), who, "launch")
     try:
-        runs.launch(run_id)
+        runs.launch(run_id, override)
     except KeyError:
         raise not_found("run", run_id) from None
     except (BusyError, ValueError) as exc:
         raise HTTPException(409, str(exc)) from None
-    audit(db, who.username, "launch", f"run {run_id}")
+    audit(db, who.username, "launch", f"run {run_id}", calibration_override=override)
     with db.session() as s:
         return _run_out(get_run(s, run_id), runs)
 
