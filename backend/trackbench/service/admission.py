@@ -3,7 +3,8 @@
 At creation (the API's POST /runs) the plan is parsed, the loop's settings are built from the
 run, its bench and its vehicle, the plan is held to the service's caps and its step estimates
 are computed, so that a launch has nothing left to check but the bench: busy, e-stop latched, a
-critical alarm unacknowledged, room on the disk for what the run may record.
+critical alarm unacknowledged, a sensor overdue for calibration, room on the disk for what the
+run may record.
 """
 
 from __future__ import annotations

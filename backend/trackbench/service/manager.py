@@ -68,8 +68,9 @@ def _calibrated(s: Session, run: Run, bench: BenchRow, override: str | None) -> 
     late = calibration.overdue_sentence(bench.name, current)
     if late and override is None:
         raise CalibrationError(late)
-    extra = {"calibration_override": override} if late else {}
-    run.settings = run.settings | {"calibration": current} | extra
+    if run.status == "created":  # a run that started keeps what it ran with (the launch fails)
+        extra = {"calibration_override": override} if late else {}
+        run.settings = run.settings | {"calibration": current} | extra
 
 
 class RunManager:
