@@ -61,16 +61,15 @@ class _Reserved:
     operator: str
 
 
-def _calibrated(s: Session, run: Run, bench: BenchRow, override: str | None) -> None:
-    """The bench's calibration state into the run's settings (the loop applies its gains, the
+def _calibrated(s: Session, run: Run, bench: BenchRow, override: str | None) -> dict[str, Any]:
+    """The run's settings with the bench's calibration state (the loop applies its gains, the
     report shows it); CalibrationError for an overdue sensor unless `override` says why."""
     current = calibration.states(s, bench.id)
     late = calibration.overdue_sentence(bench.name, current)
     if late and override is None:
         raise CalibrationError(late)
-    if run.status == "created":  # a run that started keeps what it ran with (the launch fails)
-        extra = {"calibration_override": override} if late else {}
-        run.settings = run.settings | {"calibration": current} | extra
+    extra = {"calibration_override": override} if late else {}
+    return run.settings | {"calibration": current} | extra
 
 
 class RunManager:
@@ -121,9 +120,9 @@ class RunManager:
             dry = run.kind == "dry_run"
             plan = parse_plan(run.plan, run.plan_name)
             plan_json = {"plan": run.plan, "plan_name": run.plan_name}
-            if not dry:
-                _calibrated(s, run, bench, override)
-            order = launch_order(run, bench, vehicle) | plan_json
+            # stored with the start itself (`_starting`): a run deleted meanwhile is not written
+            run_settings = run.settings if dry else _calibrated(s, run, bench, override)
+            order = launch_order(run, bench, vehicle) | plan_json | {"settings": run_settings}
             settings = loop_settings(order)
             steps_s = stored_estimates(run) or self.pool.estimates(plan, settings)
             operator, name, bus = run.operator, bench.name, bench.bus
@@ -134,7 +133,7 @@ class RunManager:
         check_room(self.data_dir, plan, settings.period_s)
         self._reserve(run_id, bench_id, name, operator)
         try:
-            self._starting(run_id)
+            self._starting(run_id, run_settings)
         except ValueError:
             self._free_bench(run_id)
             raise
@@ -186,14 +185,14 @@ class RunManager:
                     monitor.busy.set()
             self._runs[run_id] = _Reserved(run_id, bench_id, operator)
 
-    def _starting(self, run_id: int) -> None:
-        """created → starting, committed at once; ValueError if the run is not created (a
-        DELETE or another launch came first)."""
+    def _starting(self, run_id: int, settings: dict[str, Any]) -> None:
+        """created → starting with the settings it starts with, committed at once; ValueError
+        if the run is not created (a DELETE or another launch came first)."""
         with self.store.session() as s:
             changed = s.execute(
                 update(Run)
                 .where(Run.id == run_id, Run.status == "created")
-                .values(status="starting", started_at=datetime.now(UTC))
+                .values(status="starting", started_at=datetime.now(UTC), settings=settings)
             )
             if changed.rowcount != 1:  # type: ignore[attr-defined]
                 status = s.get(Run, run_id)
