@@ -72,3 +72,16 @@ def test_without_a_token_nothing_but_a_401(api: Api):
     assert r.status_code == 401 and r.headers["WWW-Authenticate"] == "Bearer"
     r = api.client.get("/api/v1/runs", headers={"Authorization": "Bearer wrong"})
     assert r.status_code == 401
+
+
+@pytest.mark.parametrize("path", ["/runs", "/alarms"])
+def test_a_time_whose_utc_leaves_the_calendar_is_a_422_naming_it(api: Api, path: str):
+    """Found by the fuzz test: 0001-01-01T00:00+01:00 is year 0 in UTC, which overflowed at the
+    driver (a 500); the boundary names the field instead."""
+    for name, value in (
+        ("since", "0001-01-01T00:00:00+01:00"),
+        ("until", "9999-12-31T23:59-01:00"),
+    ):
+        r = api.get("boss", path, params={name: value})
+        assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["query", name], r.text
+    assert api.get("boss", path, params={"since": "2026-01-01T00:00:00"}).status_code == 200

@@ -3,9 +3,11 @@ admits (dependency aliases, defined here once), the audit log."""
 
 from __future__ import annotations
 
+from datetime import UTC, datetime
 from typing import Annotated, Any
 
 from fastapi import Depends, HTTPException, Path, Query, Request
+from pydantic import AfterValidator
 from sqlalchemy.orm import Session
 
 from trackbench.api import auth
@@ -19,6 +21,20 @@ from trackbench.store.models import AuditEntry, Run
 # SQLite's INTEGER: a larger id cannot exist, and must not reach the driver
 Id = Annotated[int, Path(ge=1, le=ID_MAX)]
 IdQuery = Annotated[int | None, Query(ge=1, le=ID_MAX)]
+
+
+def _in_utc(value: datetime | None) -> datetime | None:
+    """A time as the store keeps it: UTC (a naive one taken as UTC), within years 1–9999; a
+    time whose UTC falls outside (0001-01-01T00:00+01:00) would overflow at the driver."""
+    if value is None or value.tzinfo is None:
+        return None if value is None else value.replace(tzinfo=UTC)
+    try:
+        return value.astimezone(UTC)
+    except OverflowError:
+        raise ValueError("a time within the years 1 to 9999 in UTC") from None
+
+
+WhenQuery = Annotated[datetime | None, AfterValidator(_in_utc), Query()]
 
 
 def store(request: Request) -> Store:

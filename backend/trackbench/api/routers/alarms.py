@@ -4,13 +4,12 @@ until someone acknowledges it."""
 
 from __future__ import annotations
 
-from datetime import datetime
 from typing import Annotated
 
 from fastapi import APIRouter, HTTPException, Query
 from sqlalchemy import ColumnElement, func, select
 
-from trackbench.api.deps import Id, IdQuery, Launcher, Reader, StoreDep, audit, not_found
+from trackbench.api.deps import Id, IdQuery, Launcher, Reader, StoreDep, WhenQuery, audit, not_found
 from trackbench.api.schemas import AckIn, AlarmList, AlarmOut
 from trackbench.service.alarms import AcknowledgedError, acknowledge
 from trackbench.store.models import AlarmRow
@@ -27,8 +26,8 @@ def alarms(
     state: Annotated[str | None, Query(pattern="^(active|ended)$")] = None,
     ack: Annotated[str | None, Query(pattern="^(acknowledged|unacknowledged)$")] = None,
     level: Annotated[str | None, Query(pattern="^(warning|critical)$")] = None,
-    since: datetime | None = None,
-    until: datetime | None = None,
+    since: WhenQuery = None,
+    until: WhenQuery = None,
     limit: Annotated[int, Query(ge=1, le=500)] = 100,
     offset: Annotated[int, Query(ge=0, le=10_000_000)] = 0,
 ) -> AlarmList:

@@ -3,7 +3,6 @@ samples, reports and exports: run_data.py)."""
 
 from __future__ import annotations
 
-from datetime import datetime
 from typing import Annotated, Any, TypeVar, cast
 
 from fastapi import APIRouter, HTTPException, Query, Response
@@ -17,6 +16,7 @@ from trackbench.api.deps import (
     ManagerDep,
     Reader,
     StoreDep,
+    WhenQuery,
     audit,
     get_run,
     not_found,
@@ -82,8 +82,8 @@ def runs_list(
     verdict: Annotated[Verdict | None, Query()] = None,
     operator: Annotated[str | None, Query(max_length=64)] = None,
     kind: Annotated[str | None, Query(pattern="^(" + "|".join(RUN_KINDS) + ")$")] = None,
-    since: datetime | None = None,
-    until: datetime | None = None,
+    since: WhenQuery = None,
+    until: WhenQuery = None,
     limit: Annotated[int, Query(ge=1, le=500)] = 50,
     offset: Annotated[int, Query(ge=0, le=10_000_000)] = 0,
 ) -> RunList:
