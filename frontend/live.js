@@ -14,6 +14,7 @@ import { ChannelWindow } from "./live-buffer.js";
 import { CHANNEL_NAMES, FIGURE, LivePlots, drawnRadius } from "./live-plots.js";
 import { loadPlotly } from "./plots.js";
 import { LiveSession, initialState, reduce } from "./live-session.js";
+import { holdControls } from "./run-hold.js";
 import { table3 } from "./table3.js";
 
 function socketUrl(id) {
@@ -56,6 +57,7 @@ export async function liveView(root, { params, onLeave, alive, constants }) {
   const eventList = h("ol", { class: "events", dataset: { field: "events" } });
   const endPanel = h("section", { class: "card run-end", hidden: true });
   const plots = h("div", { id: FIGURE, class: "live-plot" });
+  const holding = run.kind === "dry_run" ? null : holdControls(id);
   replace(
     root,
     h(
@@ -66,6 +68,7 @@ export async function liveView(root, { params, onLeave, alive, constants }) {
       run.kind === "dry_run" ? h("span", { class: "muted" }, " (dry run)") : null,
     ),
     h("div", { class: "progress" }, progressBar, progressText),
+    holding ? holding.element : null,
     h("div", { class: "readouts" }, radius, eNow),
     endPanel,
     h(
@@ -80,6 +83,7 @@ export async function liveView(root, { params, onLeave, alive, constants }) {
       ),
     ),
   );
+  showStatus();
   const livePlots = new LivePlots(await loadPlotly(), channels, errors, constants);
 
   function addEvents(list) {
@@ -100,6 +104,7 @@ export async function liveView(root, { params, onLeave, alive, constants }) {
   function showStatus() {
     status.textContent = state.verdict ? `${state.status}, ${state.verdict}` : state.status;
     status.dataset.status = state.status;
+    if (holding) holding.update(state.status, state.progress);
   }
 
   function take(message) {
@@ -118,7 +123,7 @@ export async function liveView(root, { params, onLeave, alive, constants }) {
     if (progress && progress.steps) {
       progressBar.max = progress.steps;
       progressBar.value = progress.step;
-      progressText.textContent = `Step ${progress.step} of ${progress.steps}${progress.step_kind ? ` (${progress.step_kind})` : ""} · ${num(progress.elapsed_s, 1)} s elapsed · ${progress.remaining_s === null ? "time left unknown" : `about ${seconds(progress.remaining_s)} left`}`;
+      progressText.textContent = `Step ${progress.step} of ${progress.steps}${progress.step_kind ? ` (${progress.step_kind})` : ""}${progress.held ? " · held" : ""} · ${num(progress.elapsed_s, 1)} s test time · ${progress.remaining_s === null ? "time left unknown" : `about ${seconds(progress.remaining_s)} left`}`;
     }
     const r = channels.t.length
       ? channels.values.radius_m[channels.values.radius_m.length - 1]

@@ -21,3 +21,15 @@ def short_body(wait_s: float = 0.2) -> dict[str, Any]:
 
 
 SHORT = parse_plan(short_body())
+
+
+def slow_stop_body() -> dict[str, Any]:
+    """Spin up to 900 rpm, brake at 1 MPa to rest (≈ 3 s, long enough to hold it), wait."""
+    return {
+        "name": "slow stop",
+        "steps": [
+            {"kind": "spin_up", "speed_rpm": 900, "settle_s": 0.2},
+            {"kind": "brake", "pressure_mpa": 1.0},
+            {"kind": "wait", "duration_s": 0.2},
+        ],
+    }

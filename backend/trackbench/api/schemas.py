@@ -210,8 +210,9 @@ class Progress(BaseModel):
     step: int
     steps: int
     step_kind: str | None = None
-    elapsed_s: float
+    elapsed_s: float  # test time: the holds left out
     remaining_s: float | None
+    held: str | None = None  # "hold" (coming to rest) or "held" (at rest) while held
 
 
 class RunOut(FromRow):

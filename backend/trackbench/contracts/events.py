@@ -15,6 +15,7 @@ class EventKind(StrEnum):
     END = "end"  # cause: the StopCause the run ended with
     IDENTIFIED = "identified"  # cause: what (the shaft); value: its stiffness (N·m/rad)
     SERVICE = "service"  # recorded by the service, not the loop
+    HOLD = "hold"  # cause: hold, held or resume (worker/hold.py HoldState)
 
 
 class StopCause(StrEnum):

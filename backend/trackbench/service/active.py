@@ -12,6 +12,7 @@ from trackbench.contracts.events import Event
 from trackbench.contracts.messages import Unreachable, WorkerMessage
 from trackbench.contracts.plans import Plan
 from trackbench.service.progress import remaining_s
+from trackbench.worker.hold import HoldState
 from trackbench.worker.run import SAFE_STOP_WAIT_S
 from trackbench.worker.settings import LoopSettings
 
@@ -26,6 +27,8 @@ class Worker(Protocol):
     def stop_safely(self, timeout_s: float = SAFE_STOP_WAIT_S) -> list[WorkerMessage]: ...
     def estop(self) -> None: ...
     def abort(self) -> None: ...
+    def hold(self) -> None: ...
+    def resume(self) -> None: ...
 
 
 @dataclass
@@ -51,15 +54,31 @@ class Active:
     live_e: dict[str, float | None] = field(default_factory=dict)
     live_e_at: float = 0.0
     live_e_pending: bool = False
+    hold: str | None = None  # the loop's HoldState while held: "hold", then "held"
+    hold_since_s: float = 0.0
+    held_s: float = 0.0  # the ended holds' length in all
+
+    def took_hold_event(self, event: Event) -> None:
+        """Follow the loop's hold (worker/hold.py) from its events."""
+        if event.cause == HoldState.RESUMED:
+            self.held_s += event.t_s - self.hold_since_s
+            self.hold = None
+        else:
+            self.hold_since_s = self.hold_since_s if self.hold else event.t_s
+            self.hold = str(event.cause)
 
     def progress(self) -> dict[str, Any]:
+        """Step n of N, the test time (the holds left out: it stands while held), the time
+        left, and the hold's state."""
         n = len(self.plan.steps)
         index = min(self.step_index, n - 1)
         elapsed_in_step = self.t_s - self.step_started_s
+        holding_s = self.t_s - self.hold_since_s if self.hold else 0.0
         return {
             "step": index + 1,
             "steps": n,
             "step_kind": self.plan.steps[index].kind if index >= 0 else None,
-            "elapsed_s": round(self.t_s, 3),
+            "elapsed_s": round(self.t_s - self.held_s - holding_s, 3),
             "remaining_s": round(remaining_s(self.estimates, index, elapsed_in_step), 1),
+            "held": self.hold,
         }

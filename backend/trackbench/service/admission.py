@@ -23,6 +23,7 @@ from trackbench.physics.contract import parse_vehicle
 from trackbench.service.calibration import gains
 from trackbench.service.monitor import Latch
 from trackbench.store.models import BenchRow, Run, VehicleVersion
+from trackbench.worker.hold import HOLD_MAX_S
 from trackbench.worker.loop import SAFE_STATE_MAX_S
 from trackbench.worker.safety import default_limits, with_overrides
 from trackbench.worker.settings import LINK_TIMEOUT_S, LoopSettings
@@ -62,6 +63,10 @@ class AlarmError(BusyError):
     """The bench holds a critical alarm nobody has acknowledged (service/alarms.py)."""
 
 
+class HoldError(BusyError):
+    """A hold or a resume that does not apply to the run as it is (worker/hold.py)."""
+
+
 class CalibrationError(BusyError):
     """A sensor of the bench is overdue for calibration (service/calibration.py)."""
 
@@ -93,12 +98,22 @@ def record_bytes(plan: Plan, period_s: float) -> int:
 
 def check_room(data_dir: Path, plan: Plan, period_s: float) -> None:
     """BusyError unless the data directory's disk has room for the run's worst case."""
-    needed = record_bytes(plan, period_s)
+    _check_free(data_dir, record_bytes(plan, period_s), "this plan", "shorten the plan's timeouts")
+
+
+def check_hold_room(data_dir: Path, period_s: float) -> None:
+    """BusyError unless the disk has room for the longest hold's record (worker/hold.py): the
+    loop records at its full rate while held."""
+    needed = int(HOLD_MAX_S / period_s * BYTES_PER_SAMPLE)
+    _check_free(data_dir, needed, f"a hold of {HOLD_MAX_S:g} s", "abort the run instead")
+
+
+def _check_free(data_dir: Path, needed: int, what: str, instead: str) -> None:
     free = shutil.disk_usage(data_dir).free
     if free < needed:
         raise BusyError(
-            f"the data directory has {free / 1e6:.0f} MB free; this plan may record up to "
-            f"{needed / 1e6:.0f} MB: free space, or shorten the plan's timeouts"
+            f"the data directory has {free / 1e6:.0f} MB free; {what} may record up to "
+            f"{needed / 1e6:.0f} MB: free space, or {instead}"
         )
 
 

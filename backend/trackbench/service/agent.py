@@ -220,7 +220,7 @@ class Agent:
         elif kind == "order":
             relay = self.relays.get(int(message["run_id"]))
             if relay is not None and relay.worker is not None:
-                (relay.worker.abort if message["order"] == "abort" else relay.worker.estop)()
+                relay.worker.order(str(message["order"]))
         elif kind == "estop":
             self.monitor.press(str(message["by"]))
             for relay in list(self.relays.values()):

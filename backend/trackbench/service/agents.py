@@ -32,7 +32,7 @@ from trackbench.contracts.wire import decode
 from trackbench.service.bootstrap import ensure_bench
 from trackbench.service.monitor import BenchHandle, BenchStatus, Latch
 from trackbench.store.db import Store
-from trackbench.worker.execute import loop_budget_s
+from trackbench.worker.execute import worker_deadline_s
 from trackbench.worker.run import SAFE_STOP_WAIT_S, take_until_end
 
 RESET_ANSWER_S = 3.0  # the agent's reset waits RESET_CONFIRM_S for the bench's status itself
@@ -196,7 +196,7 @@ class RemoteRun:
         self.bench, self.run_id, self.plan = bench, run_id, plan
         self._messages: queue.Queue[WorkerMessage] = queue.Queue()
         self._last_seq = -1
-        self._deadline = time.monotonic() + loop_budget_s(plan) + 30.0
+        self._deadline = time.monotonic() + worker_deadline_s(plan)
 
     def received(self, seq: int, body: dict[str, Any]) -> None:
         if seq <= self._last_seq:
@@ -223,6 +223,12 @@ class RemoteRun:
 
     def abort(self) -> None:
         self._order("abort")
+
+    def hold(self) -> None:
+        self._order("hold")
+
+    def resume(self) -> None:
+        self._order("resume")
 
     def _order(self, order: str) -> None:
         with contextlib.suppress(AgentGoneError):  # away: its agent keeps the bench safe

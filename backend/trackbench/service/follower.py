@@ -197,6 +197,8 @@ class Follower:
             if e.kind == EventKind.STEP:
                 a.step_index = int(rows[-1, COLUMN["step"]])
                 a.step_started_s = e.t_s
+            elif e.kind == EventKind.HOLD:
+                a.took_hold_event(e)
         self._track_stop(rows)
         if sum(len(p) for p in a.pending) >= STORE_SAMPLES:
             self._store_pending()

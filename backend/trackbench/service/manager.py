@@ -30,7 +30,9 @@ from trackbench.service.admission import (
     BusyError,
     CalibrationError,
     Caps,
+    HoldError,
     LatchedError,
+    check_hold_room,
     check_room,
     latched_sentence,
     launch_order,
@@ -45,11 +47,12 @@ from trackbench.service.monitor import BenchHandle, BenchMonitor
 from trackbench.store.db import Store
 from trackbench.store.models import BenchRow, Run, VehicleVersion
 from trackbench.store.reserve import DiskReserve
+from trackbench.worker.hold import HoldState
 from trackbench.worker.plan import parse_plan
 from trackbench.worker.run import BenchRun
 from trackbench.worker.settings import LoopSettings
 
-__all__ = ["BusyError", "LatchedError", "RunManager"]
+__all__ = ["BusyError", "HoldError", "LatchedError", "RunManager"]
 
 
 @dataclass(frozen=True)
@@ -258,6 +261,45 @@ class RunManager:
         else:
             active.worker.abort()
         return True
+
+    # -- holding (worker/hold.py) ----------------------------------------------------------
+    def hold(self, run_id: int) -> None:
+        """Order a running bench run into a hold. HoldError: not running, a dry run, held
+        already; BusyError: no room on the disk for a hold's record."""
+        active = self._holdable(run_id)
+        if active.hold is not None:
+            raise HoldError(f"run {run_id} is held already")
+        check_hold_room(self.data_dir, active.settings.period_s)
+        active.worker.hold()
+
+    def resume(self, run_id: int) -> None:
+        """Repeat a held run's step, once its spindles rest and the bench checks again as for
+        a launch: linked, its e-stop not latched, no critical alarm unacknowledged."""
+        active = self._holdable(run_id)
+        if active.hold != HoldState.HELD:
+            state = "not held" if active.hold is None else "held, its spindles not at rest yet"
+            raise HoldError(f"run {run_id} is {state}: nothing to resume")
+        assert active.bench_id is not None
+        monitor = self.monitors.get(active.bench_id)
+        with self.store.session() as s:
+            bench = s.get(BenchRow, active.bench_id)
+            name = bench.name if bench else str(active.bench_id)
+            unseen = alarms.blocking(s, active.bench_id)
+        if monitor is not None and monitor.latch is not None:
+            raise LatchedError(latched_sentence(name, active.bench_id, monitor.latch))
+        if monitor is not None and not monitor.status.connected:
+            raise HoldError(f"bench {name} is not linked: resume once it is")
+        if unseen is not None:
+            raise AlarmError(alarms.blocking_sentence(name, unseen))
+        active.worker.resume()
+
+    def _holdable(self, run_id: int) -> Active:
+        active = self.active(run_id)
+        if active is None:
+            raise HoldError(f"run {run_id} is not running: only a running run can be held")
+        if active.bench_id is None:
+            raise HoldError(f"run {run_id} is a dry run: it holds no bench")
+        return active
 
     def estop_bench(self, bench_id: int, by: str) -> tuple[int | None, str]:
         """E-stop the bench itself at once, then whatever runs on it; (run id, problem). Takes

@@ -20,6 +20,7 @@ from trackbench.contracts.channels import Chunk
 from trackbench.contracts.events import StopCause
 from trackbench.contracts.plans import Plan
 from trackbench.pacing import Pacer, PacingReport, StepPacer
+from trackbench.worker.hold import HOLD_MAX_S
 from trackbench.worker.link import Link
 from trackbench.worker.loop import BenchLoop
 from trackbench.worker.recorder import Recorder
@@ -31,8 +32,14 @@ CHUNK_AGE_S = 0.04  # and a paced run's chunk goes once this old, however few pe
 
 
 def loop_budget_s(plan: Plan) -> float:
-    """No run outlives the sum of its steps' timeouts plus a minute for the safe state."""
+    """No run outlives the sum of its steps' timeouts plus a minute for the safe state, its
+    holds not counted."""
     return sum(step.timeout_s for step in plan.steps) + 60.0
+
+
+def worker_deadline_s(plan: Plan) -> float:
+    """How long the service waits for a worker's end: its budget, its holds, and 30 s."""
+    return loop_budget_s(plan) + HOLD_MAX_S + 30.0
 
 
 def execute(
@@ -71,7 +78,7 @@ def execute(
         while not loop.done:
             wall = pacer.wait() if pacer is not None else 0.0
             now = wall if wall_clock else k * settings.period_s
-            if (now - start if wall_clock else now) > budget:
+            if (now - start if wall_clock else now) - loop.held_s > budget:
                 loop.estop()
             if control is not None:
                 _take_orders(control, loop)
@@ -113,13 +120,17 @@ def _on_signals(handlers: Any) -> dict[int, Any]:
 
 
 def _take_orders(control: Connection, loop: BenchLoop) -> None:
-    """The parent's orders (`estop`, `abort`, `service_lost`) that have come; the pipe closing
-    means the parent died."""
+    """The parent's orders (`estop`, `abort`, `hold`, `resume`, `service_lost`) that have come;
+    the pipe closing means the parent died; anything else is an e-stop."""
     try:
         while control.poll():
             order = control.recv()
             if order == "abort":
                 loop.abort()
+            elif order == "hold":
+                loop.hold()
+            elif order == "resume":
+                loop.resume()
             elif order == "service_lost":  # a bench agent's link to its service (issue 17)
                 loop.estop(StopCause.SERVICE_LOST, "the bench agent lost its service")
             else:

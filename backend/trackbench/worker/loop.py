@@ -6,7 +6,8 @@ emulated wheel's speed. Safety overrides everything: the bench link silent for 2
 limit, a stuck sensor, the bench's e-stop or the operator's, an exception in a step, a failing
 bus — all lead to the one safe-state teardown (motor torque off, the brakes applied until both
 spindles stand still), which also ends every normal run. Every event is kept with its time and
-cause.
+cause. The operator's hold (worker/hold.py) pauses the plan in between: the brakes on, the
+spindles to rest, the interrupted step repeated on resume.
 
 The spin-up step, with the shaft's identification, is worker/spin_up.py; a period's recorded row
 worker/sample_row.py.
@@ -33,6 +34,7 @@ from trackbench.loadsim.pairs import Pair, make_pair
 from trackbench.pacing import BIN_US, Histogram
 from trackbench.physics import brakes as brk
 from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S
+from trackbench.worker.hold import HOLD_MAX_S, Hold, HoldState, resume_index, unscored_stops
 from trackbench.worker.link import Commands, Link, Measurements
 from trackbench.worker.recorder import Recorder
 from trackbench.worker.safety import CRITICAL, AlarmMonitor, StuckSensor, default_limits
@@ -79,7 +81,9 @@ class BenchLoop:
         self._step_started = 0.0
         self._pair: Pair | None = None
         self._operator_stop: tuple[StopCause, str] | None = None
+        self._hold = Hold()
         self._t0: float | None = None
+        self._t = 0.0
 
     @property
     def link_lag_s(self) -> float:
@@ -90,6 +94,11 @@ class BenchLoop:
         # the median's bin by its lower edge: exactly 0 in lockstep
         age_us = max(self.frame_age.percentile_us(0.5) - BIN_US, 0.0)
         return self.settings.period_s + age_us * 1e-6
+
+    @property
+    def held_s(self) -> float:
+        """How long the run has been held in all: the plan's time stands still meanwhile."""
+        return self._hold.held_s(self._t)
 
     @property
     def shaft(self) -> Axle:
@@ -111,13 +120,21 @@ class BenchLoop:
         replaces an e-stop."""
         self._operator_stop = self._operator_stop or (StopCause.ABORT, detail)
 
+    def hold(self) -> None:
+        """The operator's hold, taken at the next period; nothing in a hold or the safe state."""
+        self._hold.wanted = not self._hold.active
+
+    def resume(self) -> None:
+        """Repeat the held step from its start once the spindles rest; nothing unless held."""
+        self._hold.resume_wanted = self._hold.active
+
     # -- the loop body --------------------------------------------------------------------------
     def period(self, now: float) -> None:
         """One control period at time `now` (seconds, any monotonic origin)."""
         if self._t0 is None:
             self._t0 = now
             self._enter_step(0, 0.0)
-        t = now - self._t0
+        t = self._t = now - self._t0
         started = time.perf_counter()
         try:
             m = self.link.read(now)
@@ -128,7 +145,8 @@ class BenchLoop:
         self.frame_age.add(m.fast_age_s)
         if self._safe_since is None:
             try:
-                self._run_step(m, t)
+                if not self._held(m, t):
+                    self._run_step(m, t)
             except Exception as exc:  # a bug in a step must still end in the safe state
                 self._go_safe(t, StopCause.WORKER_FAULT, f"{type(exc).__name__}: {exc}")
         if self._safe_since is not None:
@@ -189,16 +207,16 @@ class BenchLoop:
         self.outcome = "completed" if cause == StopCause.END else "aborted"
         self._close_stop()
 
-    def _safe_state(self, m: Measurements, t: float) -> None:
-        """The one teardown: no motor torque, brakes on until both spindles rest, then done."""
+    def _brakes_on(self) -> None:
+        """No motor torque, the retarders off, the brakes at the safe state's pressure."""
         c = self.commands
         c.motor_enable, c.motor_torque_nm[:] = False, [0.0, 0.0]
         c.pressure_pa[:] = [SAFE_PRESSURE_MPA * PA_PER_MPA] * 2
         c.retarder_excitation[:] = [0.0, 0.0]
-        c.estop = self._safe_cause not in CONTROLLED
-        assert self._safe_cause is not None
-        c.estop_cause = ESTOP_CAUSES.get(self._safe_cause, WORKER_FAULT_CODE)
-        # a stuck speed sensor cannot tell rest: trust the other one, or the time bound
+
+    def _resting(self, m: Measurements, t: float) -> bool:
+        """Both spindles below STANDSTILL_RPM for SAFE_REST_S; a stuck speed sensor cannot tell
+        rest: the other one is trusted (the safe state has its time bound besides)."""
         speeds = [
             getattr(m, name)
             for name in ("speed_rpm_left", "speed_rpm_right")
@@ -206,8 +224,16 @@ class BenchLoop:
         ]
         at_rest = bool(speeds) and max(speeds) < STANDSTILL_RPM
         self._rest_since = (self._rest_since or t) if at_rest else None
-        assert self._safe_since is not None
-        if self._rest_since is not None and t - self._rest_since >= SAFE_REST_S:
+        return self._rest_since is not None and t - self._rest_since >= SAFE_REST_S
+
+    def _safe_state(self, m: Measurements, t: float) -> None:
+        """The one teardown: no motor torque, brakes on until both spindles rest, then done."""
+        self._brakes_on()
+        c = self.commands
+        c.estop = self._safe_cause not in CONTROLLED
+        assert self._safe_cause is not None and self._safe_since is not None
+        c.estop_cause = ESTOP_CAUSES.get(self._safe_cause, WORKER_FAULT_CODE)
+        if self._resting(m, t):
             self._end(t, "spindles at rest, motor torque off")
         elif self._safe_cause == StopCause.LINK_LOST and m.fast_age_s > 1.0:
             self._end(t, "bench silent for 1 s: torque off by its watchdog")
@@ -219,6 +245,44 @@ class BenchLoop:
             cause = self._safe_cause or StopCause.WORKER_FAULT
             self.events.append(Event(t, EventKind.END, cause, detail))
         self.done = True
+
+    # -- the operator's hold (worker/hold.py) ---------------------------------------------------
+    def _held(self, m: Measurements, t: float) -> bool:
+        """The hold's period: True while it holds the bench (the step does not run). Held at
+        rest, a resume with fresh measurements starts the step the hold repeats."""
+        hold = self._hold
+        if hold.wanted:
+            self._begin_hold(t)
+        if not hold.active:
+            return False
+        if hold.held_s(t) > HOLD_MAX_S:
+            self._go_safe(t, StopCause.ABORT, f"held for over {HOLD_MAX_S:g} s in all: run ended")
+            return True
+        self._brakes_on()
+        if hold.state == HoldState.HOLDING and self._resting(m, t):
+            hold.state = HoldState.HELD
+            self.events.append(
+                Event(t, EventKind.HOLD, HoldState.HELD, "spindles at rest; the plan's time stands")
+            )
+        fresh = m.fast_age_s <= 2 * self.settings.period_s
+        if hold.state == HoldState.HELD and hold.resume_wanted and fresh:
+            length = hold.end(t)
+            again = resume_index(self.plan, hold.interrupted)
+            detail = f"after {length:.1f} s held: step {again + 1} again from its start"
+            self.events.append(Event(t, EventKind.HOLD, HoldState.RESUMED, detail))
+            self._enter_step(again, t)
+        return True
+
+    def _begin_hold(self, t: float) -> None:
+        """Into the hold: the step's controllers reset; the stops it repeats are not scored."""
+        index = self.step_index
+        self._hold.begin(t, index)
+        self._close_stop()
+        self.stops, unscored = unscored_stops(self.plan, self.stops, index)
+        self._spin_up.reset()
+        self._pair, self._rest_since = None, None
+        detail = f"held by the operator in step {index + 1} ({self.plan.steps[index].describe()})"
+        self.events.append(Event(t, EventKind.HOLD, HoldState.HOLDING, detail + unscored))
 
     # -- plan steps -------------------------------------------------------------------------
     def _enter_step(self, index: int, t: float) -> None:

@@ -5,7 +5,8 @@ same frames and the same arithmetic as a lockstep run over CAN, as fast as the C
 `BenchRun` starts the worker as its own OS process (multiprocessing, spawn): it opens the
 configured bus (or, for a dry run in the service, the wire), paces the loop on the run's clock,
 and hands every chunk of samples with the events since the last one, then the final summary, to
-the parent through a queue; the parent's e-stop and abort orders come back through a pipe.
+the parent through a queue; the parent's orders (e-stop, abort, hold, resume) come back through
+a pipe.
 Garbage collection is frozen and disabled for the loop and runs again between runs.
 """
 
@@ -40,7 +41,7 @@ from trackbench.contracts.messages import (
 )
 from trackbench.contracts.plans import Plan
 from trackbench.pacing import PacingReport, scheduling_for
-from trackbench.worker.execute import CHUNK_SAMPLES, execute, loop_budget_s, pacer_for
+from trackbench.worker.execute import CHUNK_SAMPLES, execute, pacer_for, worker_deadline_s
 from trackbench.worker.link import CanLink, Link, LockstepLink, in_process_bench
 from trackbench.worker.loop import BenchLoop
 from trackbench.worker.settings import LoopSettings
@@ -226,8 +227,8 @@ class BenchRun:
 
     `next()` returns the worker's next message (contracts/messages.py); `collect()` waits for
     the end and returns the RunResult. `estop()` / `abort()` order the loop into its safe state
-    at its next period; `stop_safely()` e-stops it and waits for its safe state's end before
-    anything is killed.
+    at its next period, `hold()` / `resume()` pause and repeat its step (worker/hold.py);
+    `stop_safely()` e-stops it and waits for its safe state's end before anything is killed.
     """
 
     hung_s = HUNG_S  # silent this long once its loop runs, the worker is hung
@@ -247,24 +248,32 @@ class BenchRun:
             args=(_Job(plan, settings, config, chunk_samples), self._queue, child_control),
             name="trackbench-worker",
         )
-        self._budget = loop_budget_s(plan) + 30.0
+        self._budget = worker_deadline_s(plan)
         self.started = time.perf_counter()
         self.process.start()
         child_control.close()
         self._deadline = time.monotonic() + self._budget
 
     def estop(self) -> None:
-        self._order("estop")
+        self.order("estop")
 
     def abort(self) -> None:
-        self._order("abort")
+        self.order("abort")
+
+    def hold(self) -> None:
+        self.order("hold")
+
+    def resume(self) -> None:
+        self.order("resume")
 
     def service_lost(self) -> None:
         """The safe state a dead parent would get: ordered by a bench agent whose service is
         gone while the agent itself lives on."""
-        self._order("service_lost")
+        self.order("service_lost")
 
-    def _order(self, order: str) -> None:
+    def order(self, order: str) -> None:
+        """An order for the loop, taken before its next period (execute.py `_take_orders`:
+        an unknown one is an e-stop there)."""
         with contextlib.suppress(BrokenPipeError, OSError):  # ended already: nothing to stop
             self._control.send(order)
 

@@ -46,6 +46,11 @@ class SpinUp:
         self._speed_loops: list[SpeedLoop] = []
         self._settled_since: float | None = None
 
+    def reset(self) -> None:
+        """A spin-up interrupted (a hold): the next starts afresh, an unfinished
+        identification with it."""
+        self._speed_loops, self._settled_since, self._identification = [], None, None
+
     def step(self, step: Step, m: Measurements, t: float) -> bool:
         """One period of spin-up step `step`; True when it is done: both spindles within its
         tolerance for its settle time, and the shaft identified."""

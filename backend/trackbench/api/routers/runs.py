@@ -1,5 +1,5 @@
-"""Runs: create, list, launch, dry run, abort, e-stop, delete, status with progress (their
-samples, reports and exports: run_data.py)."""
+"""Runs: create, list, launch, dry run, hold and resume, abort, e-stop, delete, status with
+progress (their samples, reports and exports: run_data.py)."""
 
 from __future__ import annotations
 
@@ -192,6 +192,34 @@ def _stop(run_id: Id, order: str, who: Principal, db: Store, runs: RunManager) -
 def abort(run_id: Id, who: Launcher, db: StoreDep, runs: ManagerDep) -> StopOrder:
     """A controlled stop: motor torque off, brakes on until the spindles rest."""
     return _stop(run_id, "abort", who, db, runs)
+
+
+@router.post("/{run_id}/hold", response_model=StopOrder, responses={409: {}})
+def hold(run_id: Id, who: Launcher, db: StoreDep, runs: ManagerDep) -> StopOrder:
+    """Hold a running run: motor torque off, brakes on until the spindles rest, the plan's time
+    paused (worker/hold.py). 409 for a run not running, a dry run, one held already."""
+    return _hold_order(run_id, "hold", who, db, runs)
+
+
+@router.post("/{run_id}/resume", response_model=StopOrder, responses={409: {}})
+def resume(run_id: Id, who: Launcher, db: StoreDep, runs: ManagerDep) -> StopOrder:
+    """Resume a held run once its spindles rest: the interrupted step again from its start,
+    after the bench is checked as for a launch (409 with the reason otherwise)."""
+    return _hold_order(run_id, "resume", who, db, runs)
+
+
+def _hold_order(run_id: Id, order: str, who: Principal, db: Store, runs: RunManager) -> StopOrder:
+    with db.session() as s:
+        get_run(s, run_id)
+    try:
+        (runs.hold if order == "hold" else runs.resume)(run_id)
+    except BusyError as exc:
+        raise HTTPException(409, str(exc)) from None
+    audit(db, who.username, order, f"run {run_id}")
+    detail = "hold ordered" if order == "hold" else "resume ordered"
+    return StopOrder(
+        run_id=run_id, status="holding" if order == "hold" else "resuming", detail=detail
+    )
 
 
 @router.post("/{run_id}/estop", response_model=StopOrder)
