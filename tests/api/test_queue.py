@@ -100,7 +100,7 @@ def test_only_ones_own_entries_move_and_go_and_a_latched_bench_starts_none(lab):
         time.sleep(1.0)  # two passes of the scheduler
         listed = _queued(tech, two)
         assert [e["run_id"] for e in listed] == [a, b, c]
-        assert all("bench-2's e-stop is latched" in e["waiting"] for e in listed), listed
+        assert all("bench-2: its e-stop is latched" in e["waiting"] for e in listed), listed
         assert all(e["estimated_start_s"] is None for e in listed)
 
         moved = tech.patch(f"{API}/queue/{entries[1]}", json={"position": 1})

@@ -215,7 +215,7 @@ def test_a_latched_bench_starts_nothing_and_has_no_estimate(lab):
     queue.tick()
     (entry,) = queue.entries()
     assert manager.launched == [] and entry["estimated_start_s"] is None
-    assert entry["waiting"] == "bench-1's e-stop is latched (tina: bench e-stop)"
+    assert entry["waiting"].startswith("bench bench-1: its e-stop is latched (tina: bench e-stop")
     monitors[1].latch = None
     queue.tick()
     assert manager.launched == [(run_id, 1)]

@@ -58,14 +58,19 @@ class Active:
     hold_since_s: float = 0.0
     held_s: float = 0.0  # the ended holds' length in all
 
+    def hold_ordered(self) -> None:
+        """A hold is on its way to the loop: held from now, until its event says when."""
+        self.hold, self.hold_since_s = HoldState.HOLDING, self.t_s
+
     def took_hold_event(self, event: Event) -> None:
         """Follow the loop's hold (worker/hold.py) from its events."""
         if event.cause == HoldState.RESUMED:
             self.held_s += event.t_s - self.hold_since_s
             self.hold = None
-        else:
-            self.hold_since_s = self.hold_since_s if self.hold else event.t_s
-            self.hold = str(event.cause)
+            return
+        if event.cause == HoldState.HOLDING:
+            self.hold_since_s = event.t_s
+        self.hold = str(event.cause)
 
     def progress(self) -> dict[str, Any]:
         """Step n of N, the test time (the holds left out: it stands while held), the time

@@ -14,14 +14,17 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from sqlalchemy.orm import Session
+
 from trackbench.bench.truth import TwinTruth
 from trackbench.contracts.channels import CHANNELS
 from trackbench.contracts.plans import Plan
 from trackbench.loadsim.plant import Bench
 from trackbench.physics.brakes import with_blending
 from trackbench.physics.contract import parse_vehicle
+from trackbench.service import alarms
 from trackbench.service.calibration import gains
-from trackbench.service.monitor import Latch
+from trackbench.service.monitor import BenchHandle, Latch
 from trackbench.store.models import BenchRow, Run, VehicleVersion
 from trackbench.worker.hold import HOLD_MAX_S
 from trackbench.worker.loop import SAFE_STATE_MAX_S
@@ -115,6 +118,20 @@ def _check_free(data_dir: Path, needed: int, what: str, instead: str) -> None:
             f"the data directory has {free / 1e6:.0f} MB free; {what} may record up to "
             f"{needed / 1e6:.0f} MB: free space, or {instead}"
         )
+
+
+def bench_refusal(
+    s: Session, bench_id: int, name: str, monitor: BenchHandle | None
+) -> BusyError | None:
+    """Why the bench may take no run now, busy or not (the queue's start, a resume): its e-stop
+    latched, no link, a critical alarm nobody has acknowledged; None when it may."""
+    if monitor is not None and monitor.latch is not None:
+        return LatchedError(latched_sentence(name, bench_id, monitor.latch))
+    if monitor is not None and not monitor.status.connected:
+        detail = monitor.status.detail
+        return BusyError(f"no link to {name}" + (f": {detail}" if detail else ""))
+    unseen = alarms.blocking(s, bench_id)
+    return None if unseen is None else AlarmError(alarms.blocking_sentence(name, unseen))
 
 
 def latched_sentence(name: str, bench_id: int, latch: Latch) -> str:

@@ -32,6 +32,7 @@ from trackbench.service.admission import (
     Caps,
     HoldError,
     LatchedError,
+    bench_refusal,
     check_hold_room,
     check_room,
     latched_sentence,
@@ -271,6 +272,7 @@ class RunManager:
             raise HoldError(f"run {run_id} is held already")
         check_hold_room(self.data_dir, active.settings.period_s)
         active.worker.hold()
+        active.hold_ordered()  # a second hold is refused before the loop's event comes
 
     def resume(self, run_id: int) -> None:
         """Repeat a held run's step, once its spindles rest and the bench checks again as for
@@ -280,17 +282,12 @@ class RunManager:
             state = "not held" if active.hold is None else "held, its spindles not at rest yet"
             raise HoldError(f"run {run_id} is {state}: nothing to resume")
         assert active.bench_id is not None
-        monitor = self.monitors.get(active.bench_id)
         with self.store.session() as s:
             bench = s.get(BenchRow, active.bench_id)
             name = bench.name if bench else str(active.bench_id)
-            unseen = alarms.blocking(s, active.bench_id)
-        if monitor is not None and monitor.latch is not None:
-            raise LatchedError(latched_sentence(name, active.bench_id, monitor.latch))
-        if monitor is not None and not monitor.status.connected:
-            raise HoldError(f"bench {name} is not linked: resume once it is")
-        if unseen is not None:
-            raise AlarmError(alarms.blocking_sentence(name, unseen))
+            refusal = bench_refusal(s, active.bench_id, name, self.monitors.get(active.bench_id))
+        if refusal is not None:
+            raise refusal
         active.worker.resume()
 
     def _holdable(self, run_id: int) -> Active:

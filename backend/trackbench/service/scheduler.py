@@ -23,9 +23,9 @@ from typing import Any
 from sqlalchemy import delete, func, select
 from sqlalchemy.orm import Session
 
-from trackbench.service import alarms, calibration
+from trackbench.service import calibration
 from trackbench.service.accounts import Principal
-from trackbench.service.admission import BusyError, stored_estimates
+from trackbench.service.admission import BusyError, bench_refusal, stored_estimates
 from trackbench.service.manager import RunManager
 from trackbench.service.monitor import BenchHandle
 from trackbench.service.queue import (
@@ -167,8 +167,9 @@ class Scheduler:
         with self.store.session() as s:
             rows = list(s.execute(select(QueueEntry, Run).join(Run).order_by(QueueEntry.position)))
             benches = self._benches(s)
+            lanes = [self._lane(s, b) for b in benches.values()]
         wanted = [self._wanted(entry, run) for entry, run in rows]
-        starts = estimated_starts(wanted, [self._lane(b) for b in benches.values()])
+        starts = estimated_starts(wanted, lanes)
         out = []
         places = zip(rows, starts, wanted, strict=True)
         for place, ((entry, run), (start_s, on), want) in enumerate(places, start=1):
@@ -206,32 +207,31 @@ class Scheduler:
     def _wanted(entry: QueueEntry, run: Run) -> Wanted:
         return Wanted(entry.bench_id, entry.kind, sum(stored_estimates(run) or []))
 
-    def _lane(self, bench: _Bench) -> Lane:
+    def _lane(self, s: Session, bench: _Bench) -> Lane:
         """The bench free now, when its run's estimate ends, or (None) not until someone acts."""
         holder = self.manager.bench_run(bench.id)
         if holder is not None:
             active = self.manager.active(holder)
             return Lane(bench.id, bench.kind, active.progress()["remaining_s"] if active else 0.0)
-        return Lane(bench.id, bench.kind, None if self._blocker(bench) else 0.0)
+        return Lane(bench.id, bench.kind, None if self._blocker(s, bench) else 0.0)
 
-    def _blocker(self, bench: _Bench) -> str:
-        """Why the bench cannot take a run now, or ""."""
+    def _running(self, bench: _Bench) -> str:
         holder = self.manager.bench_run(bench.id)
-        if holder is not None:
-            return f"{bench.name} is running run {holder}"
+        return "" if holder is None else f"{bench.name} is running run {holder}"
+
+    def _blocker(self, s: Session, bench: _Bench) -> str:
+        """Why the bench cannot take a run now (admission.py's reasons, and an overdue sensor),
+        or ""."""
+        running = self._running(bench)
+        if running:
+            return running
         monitor = self.monitors.get(bench.id)
         if monitor is None:
             return f"{bench.name} has no agent connected"
-        if monitor.latch is not None:
-            return f"{bench.name}'s e-stop is latched ({monitor.latch.by})"
-        if not monitor.status.connected:
-            detail = monitor.status.detail
-            return f"no link to {bench.name}" + (f": {detail}" if detail else "")
-        with self.store.session() as s:
-            unseen = alarms.blocking(s, bench.id)
-            if unseen is not None:
-                return alarms.blocking_sentence(bench.name, unseen)
-            return calibration.overdue_sentence(bench.name, calibration.states(s, bench.id))
+        refusal = bench_refusal(s, bench.id, bench.name, monitor)
+        if refusal is not None:
+            return str(refusal)
+        return calibration.overdue_sentence(bench.name, calibration.states(s, bench.id))
 
     # -- the thread ---------------------------------------------------------------------------
     def _run(self) -> None:
@@ -255,6 +255,8 @@ class Scheduler:
                     )
                 )
                 benches = self._benches(s)
+                # once a pass: a bench that turns free within it is taken at the next
+                blockers = {b.id: self._blocker(s, b) for b in benches.values()}
             # bench → the run an earlier entry started there: a bench idle now that an earlier
             # entry could not take is busy, latched or unlinked for every later one as well
             claimed: dict[int, int] = {}
@@ -262,15 +264,19 @@ class Scheduler:
                 if status != "created":
                     self._drop(entry, f"run {entry.run_id} is {status}: it left the queue")
                     continue
-                self._consider(entry, benches, claimed)
+                self._consider(entry, benches, blockers, claimed)
 
     def _consider(
-        self, entry: QueueEntry, benches: dict[int, _Bench], claimed: dict[int, int]
+        self,
+        entry: QueueEntry,
+        benches: dict[int, _Bench],
+        blockers: dict[int, str],
+        claimed: dict[int, int],
     ) -> None:
         want = Wanted(entry.bench_id, entry.kind, 0.0)
         fitting = [b for b in benches.values() if fits(want, b.id, b.kind)]
         reasons = [
-            self._blocker(b)
+            blockers[b.id]
             or (
                 f"{b.name} is promised to run {claimed[b.id]}, queued before"
                 if b.id in claimed
@@ -282,6 +288,7 @@ class Scheduler:
         if ready:  # promised even if its launch fails: no later entry takes it in this pass
             claimed[ready[0].id] = entry.run_id
             self._start(entry, ready[0])
+            blockers[ready[0].id] = self._running(ready[0])
         else:
             self._waiting(entry, "; ".join(reasons) or f"no {entry.kind} bench is registered")
 
