@@ -278,18 +278,21 @@ def test_only_a_runs_operator_or_an_admin_launches_or_deletes_it_and_anyone_stop
         assert admin.delete(f"/api/v1/runs/{run_id}").status_code == 204
 
 
-def test_anothers_plan_is_not_replaced_and_every_save_keeps_the_previous_version(service):
+def test_anothers_plan_is_not_replaced_and_every_save_is_an_audited_version(service):
     body = {"name": "mine", "steps": [{"kind": "spin_up", "speed_rpm": 600}, {"kind": "brake"}]}
     changed = {**body, "steps": [{"kind": "spin_up", "speed_rpm": 700}, {"kind": "brake"}]}
     with service.client("admin") as admin, service.client("tech") as tech, _tech2(service) as other:
         assert tech.put("/api/v1/plans/mine", json=body).status_code == 200
         refused = other.put("/api/v1/plans/mine", json=changed)
         assert refused.status_code == 403 and "tech's" in refused.json()["detail"]
-        assert tech.put("/api/v1/plans/mine", json=changed).status_code == 200
+        assert tech.put("/api/v1/plans/mine", json=changed).json()["version"] == 2
         saves = [e for e in admin.get("/api/v1/audit").json() if e["action"] == "plan_saved"]
-    assert saves[0]["actor"] == "tech" and saves[0]["target"] == "mine"
-    assert saves[0]["detail"]["previous"]["steps"][0]["speed_rpm"] == 600  # newest first
-    assert saves[1]["detail"]["previous"] is None
+        first = tech.get("/api/v1/plans/mine/versions/1").json()
+    assert [(e["actor"], e["target"], e["detail"]["version"]) for e in saves] == [
+        ("tech", "mine", 2),  # newest first
+        ("tech", "mine", 1),
+    ]
+    assert first["body"]["steps"][0]["speed_rpm"] == 600 and first["created_by"] == "tech"
 
 
 def test_full_resolution_data_is_capped_and_the_422_names_points(tmp_path):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import sqlite3
 from pathlib import Path
 
@@ -10,7 +11,7 @@ from alembic import command
 from alembic.autogenerate import compare_metadata
 from alembic.migration import MigrationContext
 from alembic.script import ScriptDirectory
-from sqlalchemy import inspect
+from sqlalchemy import inspect, text
 from sqlalchemy.exc import OperationalError
 
 from tests.store.conftest import new_run
@@ -41,7 +42,7 @@ def test_an_empty_file_is_migrated_to_head_and_again_changes_nothing(tmp_path):
     tables = {name for kind, name, _ in _schema(path) if kind == "table"}
     assert tables == {*Base.metadata.tables, "alembic_version"}
     head = ScriptDirectory.from_config(alembic_config(url)).get_current_head()
-    assert head == "0007"
+    assert head == "0008"
     with sqlite3.connect(path) as db:
         assert db.execute("SELECT version_num FROM alembic_version").fetchall() == [(head,)]
         db.execute(
@@ -102,6 +103,38 @@ def test_chunks_written_before_0004_get_the_names_of_their_channel_table(tmp_pat
     with sqlite3.connect(tmp_path / "trackbench.db") as db:
         names = db.execute("SELECT channel_names FROM chunks ORDER BY seq").fetchall()
     assert names == [(",".join(CHANNELS),), (None,)]
+
+
+def test_plans_stored_before_0008_become_their_own_version_1(database_url):
+    """0008 (issue 18): each plan's body, author and time are its version 1, on each backend."""
+    command.upgrade(alembic_config(database_url), "0007")
+    engine = make_engine(database_url)
+    try:
+        with engine.begin() as db:
+            db.execute(
+                text(
+                    "INSERT INTO plans (name, body, builtin, created_by, created_at) VALUES "
+                    """('mine', '{"name": "mine", "steps": [{"kind": "brake"}]}', false, 'ana', """
+                    "'2026-01-01 10:00:00')"
+                )
+            )
+        upgrade(database_url)
+        with engine.connect() as db:
+            rows = db.execute(
+                text("SELECT plan_id, version, body, created_by, created_at FROM plan_versions")
+            ).fetchall()
+    finally:
+        engine.dispose()
+    assert len(rows) == 1
+    plan_id, version, body, by, at = rows[0]
+    body = json.loads(body) if isinstance(body, str) else body  # SQLite's JSON is text
+    assert (plan_id, version, body, by) == (
+        1,
+        1,
+        {"name": "mine", "steps": [{"kind": "brake"}]},
+        "ana",
+    )
+    assert str(at).startswith("2026-01-01 10:00:00")
 
 
 def test_the_migrated_schema_is_models_py(url):

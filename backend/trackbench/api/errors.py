@@ -16,14 +16,22 @@ from fastapi.responses import JSONResponse
 
 
 class UnprocessableError(Exception):
-    def __init__(self, location: list[str | int], reason: str) -> None:
-        self.location, self.reason = location, reason
+    """One or more fields refused: [(location, reason), …], the first the sentence's."""
+
+    def __init__(self, problems: list[tuple[list[str | int], str]]) -> None:
+        self.problems = problems
+        location, reason = problems[0]
         super().__init__(f"{'.'.join(map(str, location))}: {reason}")
 
 
 def unprocessable(field: str, reason: str, where: str = "body") -> UnprocessableError:
     """A 422 for `field` (a dotted path such as "steps[0].pressure_mpa")."""
-    return UnprocessableError([where, *field.split(".")], reason)
+    return unprocessable_each([(field, reason)], where)
+
+
+def unprocessable_each(faults: list[tuple[str, str]], where: str = "body") -> UnprocessableError:
+    """A 422 naming several fields at once (a plan's steps, each with its fault)."""
+    return UnprocessableError([([where, *field.split(".")], reason) for field, reason in faults])
 
 
 def _sentence(errors: list[dict[str, Any]]) -> str:
@@ -46,5 +54,8 @@ def install(app: FastAPI) -> None:
 
     @app.exception_handler(UnprocessableError)
     async def _domain(_request: Request, exc: UnprocessableError) -> JSONResponse:
-        errors = [{"loc": exc.location, "msg": exc.reason, "type": "value_error"}]
+        errors = [
+            {"loc": location, "msg": reason, "type": "value_error"}
+            for location, reason in exc.problems
+        ]
         return JSONResponse(status_code=422, content={"detail": errors, "message": str(exc)})

@@ -18,6 +18,7 @@ ID_MAX = 2**63 - 1  # SQLite's INTEGER
 Role = Literal["technician", "manager", "admin"]
 TokenRole = Literal["technician", "manager", "admin", "bench"]  # bench: a bench agent's (issue 17)
 NAME = r"^[A-Za-z0-9][A-Za-z0-9 ._-]{0,63}$"
+STEPS_MAX = 1000  # steps in a plan
 
 
 class Strict(BaseModel):
@@ -131,22 +132,11 @@ class VehicleOut(FromRow):
     created_at: datetime
 
 
-class PlanIn(Strict):
-    name: str = Field(pattern=NAME)
-    steps: list[dict[str, Any]] = Field(min_length=1, max_length=1000)
-
-
-class PlanOut(BaseModel):
-    id: int
-    name: str
-    builtin: bool
-    body: dict[str, Any]
-    stops: int
-
-
 class InlinePlan(Strict):
+    """A plan given in the request (a stored one's schemas: plan_schemas.py)."""
+
     name: str = Field("custom", pattern=NAME)
-    steps: list[dict[str, Any]] = Field(min_length=1, max_length=1000)
+    steps: list[dict[str, Any]] = Field(min_length=1, max_length=STEPS_MAX)
 
 
 _BRAKES = BrakeSystem()

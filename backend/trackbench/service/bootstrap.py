@@ -9,6 +9,7 @@ from pathlib import Path
 from sqlalchemy import select
 
 from trackbench.service.accounts import hash_password
+from trackbench.service.plans import add_plan
 from trackbench.store.db import Store
 from trackbench.store.models import AuditEntry, BenchRow, PlanRow, User, VehicleVersion
 from trackbench.worker.plan import BUILT_IN, plan_body
@@ -51,9 +52,7 @@ def ensure_catalog(store: Store) -> None:
         for name, make in BUILT_IN.items():
             row = s.scalar(select(PlanRow).where(PlanRow.name == name))
             if row is None:
-                s.add(
-                    PlanRow(name=name, body=plan_body(make()), builtin=True, created_by="service")
-                )
+                add_plan(s, name, plan_body(make()), "service", builtin=True)
         if (
             s.scalar(select(VehicleVersion.id).where(VehicleVersion.name == DEFAULT_VEHICLE))
             is None

@@ -20,6 +20,7 @@ from trackbench.physics.brakes import with_blending
 from trackbench.physics.validation import ParameterError
 from trackbench.service.admission import CapError, check_caps, run_settings
 from trackbench.service.manager import RunManager
+from trackbench.service.plans import newest_version
 from trackbench.store.models import BenchRow, PlanRow, Run, VehicleVersion
 from trackbench.worker.plan import parse_plan, plan_body, select_stops
 
@@ -58,7 +59,7 @@ def new_run(s: Session, request: RunRequest, operator: str, runs: RunManager) ->
         with_blending(request.blending)
     except ParameterError as exc:
         raise _refused(exc, "blending.") from None
-    plan = _plan(s, request)
+    plan, version = _plan(s, request)
     bench = _bench(s, request)
     if request.clock == "lockstep" and not bench.twin:
         raise FieldError("clock", "a hardware bench keeps its own clock: realtime")
@@ -82,6 +83,7 @@ def new_run(s: Session, request: RunRequest, operator: str, runs: RunManager) ->
             "pace": request.pace,
             "seed": _seed(request),
             "twin": None if twin is None else twin.as_json(),
+            "plan_version": version,  # of the stored plan it runs; None: a plan given inline
         },
         operator=operator,
         steps_total=len(plan.steps),
@@ -110,12 +112,14 @@ def dry_run_of(s: Session, source: Run, operator: str) -> Run:
     return copy
 
 
-def _plan(s: Session, request: RunRequest) -> Plan:
+def _plan(s: Session, request: RunRequest) -> tuple[Plan, int | None]:
+    """The plan to run and, for a stored one, the version it is (its newest)."""
+    version = None
     if isinstance(request.plan, str):
         row = s.scalar(select(PlanRow).where(PlanRow.name == request.plan))
         if row is None:
             raise FieldError("plan", f"no stored plan is called {request.plan!r}")
-        plan = parse_plan(row.body, row.name)
+        plan, version = parse_plan(row.body, row.name), newest_version(s, row.id)
     else:
         try:
             plan = parse_plan(request.plan, str(request.plan.get("name", "")))
@@ -126,7 +130,7 @@ def _plan(s: Session, request: RunRequest) -> Plan:
             plan = select_stops(plan, request.stops)
         except PlanError as exc:
             raise FieldError(exc.field, exc.reason) from None
-    return plan
+    return plan, version
 
 
 def _bench(s: Session, request: RunRequest) -> BenchRow:

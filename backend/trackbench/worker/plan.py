@@ -88,19 +88,36 @@ def parse_step(data: object, where: str) -> Step:
 
 
 def parse_plan(data: object, name: str = "plan") -> Plan:
-    """A Plan from {"name": …, "steps": [...]}; spin-ups must precede brakes they feed."""
+    """A Plan from {"name": …, "steps": [...]}; PlanError names the first fault (check_plan)."""
+    plan, faults = check_plan(data, name)
+    if plan is None:
+        raise faults[0]
+    return plan
+
+
+def check_plan(data: object, name: str = "plan") -> tuple[Plan | None, list[PlanError]]:
+    """The plan, or every fault parse_plan finds: each step's first (a step's check stops at
+    its first fault), so that an editor marks each step's field at once."""
     if not isinstance(data, dict):
-        raise PlanError("plan", "expected a JSON object with name and steps")
+        return None, [PlanError("plan", "expected a JSON object with name and steps")]
     unknown = set(data) - {"name", "steps"}
     if unknown:
-        raise PlanError(sorted(unknown)[0], "unknown key; expected name, steps")
+        return None, [PlanError(sorted(unknown)[0], "unknown key; expected name, steps")]
     steps = data.get("steps")
     if not isinstance(steps, list) or not steps:
-        raise PlanError("steps", "expected a non-empty list of steps")
-    parsed = tuple(parse_step(step, f"steps[{i}]") for i, step in enumerate(steps))
+        return None, [PlanError("steps", "expected a non-empty list of steps")]
+    parsed: list[Step] = []
+    faults: list[PlanError] = []
+    for i, step in enumerate(steps):
+        try:
+            parsed.append(parse_step(step, f"steps[{i}]"))
+        except PlanError as exc:
+            faults.append(exc)
+    if faults:
+        return None, faults
     if not any(s.kind == "brake" for s in parsed):
-        raise PlanError("steps", "expected at least one brake step")
-    return Plan(str(data.get("name", name)), parsed)
+        return None, [PlanError("steps", "expected at least one brake step")]
+    return Plan(str(data.get("name", name)), tuple(parsed)), []
 
 
 def road_body(road: Road) -> dict[str, Any]:

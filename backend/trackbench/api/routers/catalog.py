@@ -1,25 +1,24 @@
-"""Vehicles (versioned parameter sets), roads, test plans, the model contract, the constants
-the dashboard draws and checks against, health."""
+"""Vehicles (versioned parameter sets), roads, the model contract, the constants
+the dashboard draws and checks against, health (plans: plans.py)."""
 
 from __future__ import annotations
 
 import dataclasses
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Body, HTTPException, Request
+from fastapi import APIRouter, Body, Request
 from sqlalchemy import func, select, text
 
 from trackbench.analysis.export import unit_of
 from trackbench.analysis.stop_result import ACCEPTANCE_LIMIT, CHANNELS, TABLE3, VERDICT_CHANNELS
-from trackbench.api.deps import Configurer, Id, Reader, StoreDep, audit, not_found
+from trackbench.api.deps import Configurer, Id, Reader, StoreDep, not_found
 from trackbench.api.errors import unprocessable
-from trackbench.api.schemas import BlendingIn, PlanIn, PlanOut, VehicleIn, VehicleOut
+from trackbench.api.schemas import BlendingIn, VehicleIn, VehicleOut
 from trackbench.contracts.channels import CHANNELS as RECORDED
-from trackbench.contracts.plans import PlanError
 from trackbench.physics.contract import ContractError, evaluate_request, parse_vehicle
 from trackbench.physics.parameters import TABLE2_ROADS, Vehicle
-from trackbench.store.models import PlanRow, VehicleVersion
-from trackbench.worker.plan import STEP_RANGES, parse_plan, plan_body, road_body
+from trackbench.store.models import VehicleVersion
+from trackbench.worker.plan import STEP_RANGES, road_body
 
 router = APIRouter(tags=["catalog"])
 
@@ -27,11 +26,6 @@ router = APIRouter(tags=["catalog"])
 def contract_error(exc: ContractError) -> Exception:
     """The physics contract's error as a 422 naming the same field."""
     return unprocessable(exc.field or "body", exc.reason)
-
-
-def plan_error(exc: PlanError, prefix: str = "") -> Exception:
-    """A plan's error as a 422; `prefix` is where the plan sits in the body ("plan")."""
-    return unprocessable(f"{prefix}.{exc.field}" if prefix else exc.field, exc.reason)
 
 
 # -- vehicles ---------------------------------------------------------------------------------
@@ -98,66 +92,6 @@ def roads(_: Reader) -> dict[str, Any]:
         "ranges": {"phi": [0.0, 1.5], "alpha_deg": [-45.0, 45.0], "beta_deg": [-45.0, 45.0]},
         "notes": "φ1 ≤ φ2 (side 1, left, is the low-adhesion side); slopes below 45° in magnitude",
     }
-
-
-# -- plans ------------------------------------------------------------------------------------
-def _plan_out(p: PlanRow) -> PlanOut:
-    return PlanOut(
-        id=p.id,
-        name=p.name,
-        builtin=p.builtin,
-        body=p.body,
-        stops=sum(1 for step in p.body.get("steps", []) if step.get("kind") == "brake"),
-    )
-
-
-@router.get("/plans", response_model=list[PlanOut])
-def plans(_: Reader, db: StoreDep) -> list[PlanOut]:
-    with db.session() as s:
-        return [
-            _plan_out(p)
-            for p in s.scalars(select(PlanRow).order_by(PlanRow.builtin.desc(), PlanRow.name))
-        ]
-
-
-@router.get("/plans/{name}", response_model=PlanOut)
-def plan(name: str, _: Reader, db: StoreDep) -> PlanOut:
-    with db.session() as s:
-        row = s.scalar(select(PlanRow).where(PlanRow.name == name))
-        if row is None:
-            raise not_found("plan", name)
-        return _plan_out(row)
-
-
-@router.put("/plans/{name}", response_model=PlanOut, responses={409: {"description": "built in"}})
-def save_plan(name: str, body: PlanIn, who: Configurer, db: StoreDep) -> PlanOut:
-    """Create or replace a plan (runs keep their own copy); built-in plans cannot change, and
-    another's plan only an admin may replace. Every save is audited with the version it
-    replaced."""
-    if body.name != name:
-        raise unprocessable("name", f"must equal the plan in the path ({name!r})")
-    try:
-        parsed = parse_plan(body.model_dump(), name)
-    except PlanError as exc:
-        raise plan_error(exc) from None
-    with db.session() as s:
-        row = s.scalar(select(PlanRow).where(PlanRow.name == name))
-        if row is not None and row.builtin:
-            raise HTTPException(409, f"The plan {name} is built in; save it under another name.")
-        if row is not None and not who.owns(row.created_by):
-            raise HTTPException(
-                403, f"The plan {name} is {row.created_by}'s: save yours under another name."
-            )
-        previous = None if row is None else row.body
-        if row is None:
-            row = PlanRow(name=name, body={}, created_by=who.username)
-            s.add(row)
-        row.body = plan_body(parsed)
-        s.flush()
-        out = _plan_out(row)
-    # the previous version is kept in the audit log: a replaced plan can be restored
-    audit(db, who.username, "plan_saved", name, previous=previous)
-    return out
 
 
 # -- the model and health ---------------------------------------------------------------------
