@@ -13,6 +13,7 @@ import { installEstop } from "./estop.js";
 import { hideLatches, watchLatches } from "./estop-latch.js";
 import { liveView } from "./live.js";
 import { loginView } from "./login.js";
+import { plansView } from "./plans.js";
 import { reportView } from "./report.js";
 import { current, match, route } from "./router.js";
 import { runsView } from "./runs.js";
@@ -23,11 +24,14 @@ route("/runs", runsView);
 route("/runs/:id", reportView);
 route("/compare", compareView);
 route("/alarms", alarmsView);
+route("/plans", plansView);
+route("/plans/:name", plansView);
 
 const PAGES = [
   ["/console", "Console"],
   ["/runs", "Runs and reports"],
   ["/alarms", "Alarms"],
+  ["/plans", "Plans"],
 ];
 
 let me = null;

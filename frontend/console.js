@@ -1,5 +1,6 @@
-// #/console: bench status and the run queue for everyone; for those who may launch, the test
-// setup, its dry run, launch and queue; the bench's limits (editable by an admin).
+// #/console (#/console?plan=NAME: set up with that saved plan): bench status and the run queue
+// for everyone; for those who may launch, the test setup, its dry run, launch and queue; the
+// bench's limits (editable by an admin).
 
 import { api } from "./api.js";
 import { benchStatus } from "./bench-status.js";
@@ -47,8 +48,8 @@ async function enqueue(form, body, refreshQueue) {
   }
 }
 
-function setupSection(catalog, { alive, constants }, refreshQueue) {
-  const { form, body } = setupForm(catalog, constants);
+function setupSection(catalog, { alive, constants, query }, refreshQueue) {
+  const { form, body } = setupForm(catalog, constants, query.get("plan"));
   const result = h("section", { class: "card dry-run", "aria-live": "polite" });
   result.hidden = true;
   const act = (what) => async () => {

@@ -21,6 +21,7 @@ const E_LABELS = {
  * @property {string[]} verdictChannels the channels a stop's verdict rests on
  * @property {{retarder_only_above_rpm: number, mechanical_only_below_rpm: number}} blending the default blending (paper Section 5.3, Fig. 27)
  * @property {Record<string, [number, number]>} stepRanges plan step ranges: {speed_rpm: [low, high], …}
+ * @property {Record<string, Record<string, any>>} stepDefaults a new plan step of each kind, every key of its kind: {brake: {kind, pressure_mpa, …}, …}
  * @property {Record<string, string>} channels recorded channels and their units, without t_s (the time axis)
  */
 
@@ -36,6 +37,7 @@ export function fromServer(c) {
     verdictChannels: c.verdict_channels,
     blending: c.blending,
     stepRanges: c.step_ranges,
+    stepDefaults: c.step_defaults,
     channels: Object.fromEntries(Object.entries(c.channels).filter(([name]) => name !== "t_s")),
   });
 }

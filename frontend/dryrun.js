@@ -1,5 +1,6 @@
-// A dry run before launch: the same setup against the twin's model, unpaced (POST /runs with
-// dry_run, then launch); once it ends, its predicted torques and the limits it would hit.
+// A dry run before launch: a POST /runs body against the twin's model, unpaced (POST /runs with
+// dry_run, then launch); once it ends, its predicted torques and the limits it would hit. The
+// console's setup and the plan editor's preview (an unsaved plan, inline) both show it here.
 
 import { api } from "./api.js";
 import { h, replace } from "./dom.js";

@@ -50,8 +50,9 @@ export function clearErrors(form) {
   }
 }
 
-/** Show an ApiError on the form: each 422 entry beside its field, anything else on the line. */
-export function showError(form, error) {
+/** Show an ApiError on the form: each 422 entry beside its field, anything else on the line;
+ * the first marked field takes the focus unless `focus` is false (a check while typing). */
+export function showError(form, error, { focus = true } = {}) {
   const line = form.querySelector(".form-message");
   const entries = entriesOf(error);
   let placed = 0;
@@ -72,5 +73,5 @@ export function showError(form, error) {
         : error.message;
   }
   const first = form.querySelector(".invalid input, .invalid select");
-  if (first) first.focus();
+  if (first && focus) first.focus();
 }

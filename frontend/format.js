@@ -25,6 +25,11 @@ export function seconds(value) {
   return `${Math.floor(value / 60)} min ${Math.round(value % 60)} s`;
 }
 
+/** "1 stop", "3 stops". */
+export function count(n, noun) {
+  return `${n} ${noun}${n === 1 ? "" : "s"}`;
+}
+
 /** Any value as short text: objects as JSON. */
 export function text(value) {
   if (value === null || value === undefined) return DASH;

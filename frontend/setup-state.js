@@ -1,6 +1,8 @@
 // The setup form's state and the POST /runs body it stands for, apart from the form's elements
 // (setup.js binds its fields to this state): pure functions, tested in node.
 
+import { roadBody } from "./road-fields.js";
+
 export const WAIT_S = 0.5; // the pause after each custom stop, as in the paper plan
 
 /** A custom stop's plan steps, in order: its spin-up, its brake on its road, a pause. */
@@ -11,7 +13,7 @@ export function stopSteps(stop) {
       kind: "brake",
       pressure_mpa: stop.pressure,
       until_rpm: stop.until,
-      road: { phi: [stop.phi1, stop.phi2], alpha_deg: stop.alpha, beta_deg: stop.beta },
+      road: roadBody(stop),
     },
     { kind: "wait", duration_s: WAIT_S },
   ];
@@ -52,13 +54,15 @@ export function clockOf(bench) {
 }
 
 /**
- * A fresh form's state: the paper plan's first stop on the first bench, the newest vehicle.
- * @param {{benches: object[], vehicles: object[], presets: object, blending: object}} catalog
+ * A fresh form's state: the paper plan's first stop on the first bench, the newest vehicle;
+ * or, given `saved` (a stored plan's name, the plan editor's Launch link), that plan.
+ * @param {{benches: object[], vehicles: object[], presets: object, blending: object, saved?: string | null}} catalog
  */
-export function initialState({ benches, vehicles, presets, blending }) {
+export function initialState({ benches, vehicles, presets, blending, saved = null }) {
   const newest = vehicles.reduce((a, b) => (b.id > a.id ? b : a), vehicles[0] || {});
   return {
-    source: "paper",
+    source: saved ? "saved" : "paper",
+    savedPlan: saved,
     paperStops: [1],
     planName: "custom",
     stops: [newStop(presets)],
@@ -100,6 +104,7 @@ export function runBody(state) {
       ? { twin_truth: state.twin_truth, twin_set: parseTwinSet(state.twin_set) }
       : {}),
   };
+  if (state.source === "saved") return { plan: state.savedPlan, ...common }; // its newest version
   if (state.source === "paper") {
     return { plan: "paper", stops: [...state.paperStops].sort((a, b) => a - b), ...common };
   }

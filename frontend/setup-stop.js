@@ -2,81 +2,24 @@
 // its initial speed, pressure and end speed. Its fields carry the locs of the plan steps they
 // become (setup-state.js stopLocs), so the server's 422 message lands beside the field.
 
-import { h, replace } from "./dom.js";
-import { numberField, numberIn, selectField } from "./fields.js";
-import { roadDiagram } from "./road-diagram.js";
+import { h } from "./dom.js";
+import { numberField, numberIn } from "./fields.js";
+import { roadFields } from "./road-fields.js";
 import { stopLocs } from "./setup-state.js";
 
-const STOP_FIELDS = ["phi1", "phi2", "alpha", "beta", "speed", "pressure", "until"];
-
-function presetOptions(roads) {
-  return [
-    ...Object.keys(roads.presets).map((name) => [name, `${name} (Table 2)`]),
-    ["custom", "custom road"],
-  ];
-}
+const STOP_FIELDS = ["speed", "pressure", "until"];
 
 /** One custom stop's card; its fields carry the locs of its plan steps (`stopLocs`), and write
- * into `stops[index]`; `stepRanges` are the server's plan step ranges (Constants). */
+ * into `stops[index]` (its road: road-fields.js); `stepRanges` are the server's plan step
+ * ranges (Constants). */
 export function stopCard(stops, index, roads, stepRanges, onRemove) {
   const stop = stops[index];
   const { spin, brake } = stopLocs(stops, index);
-  const [phiLow, phiHigh] = roads.ranges.phi;
-  const diagram = h("div", { class: "diagram" });
   const card = h(
     "fieldset",
     { class: "stop", dataset: { stop: index + 1 } },
     h("legend", null, `Stop ${index + 1}`),
-    h(
-      "div",
-      { class: "row" },
-      selectField({
-        label: "Road",
-        loc: `${brake}.road`,
-        name: "preset",
-        options: presetOptions(roads),
-        value: stop.preset,
-      }),
-    ),
-    h(
-      "div",
-      { class: "row", dataset: { loc: `${brake}.road.phi` } },
-      numberField({
-        label: "φ1 (left, low)",
-        name: "phi1",
-        value: stop.phi1,
-        range: [phiLow, phiHigh],
-        step: 0.01,
-      }),
-      numberField({
-        label: "φ2 (right, high)",
-        name: "phi2",
-        value: stop.phi2,
-        range: [phiLow, phiHigh],
-        step: 0.01,
-      }),
-      h("span", { class: "field-error pair-error", "aria-live": "polite" }),
-    ),
-    h(
-      "div",
-      { class: "row" },
-      numberField({
-        label: "α longitudinal slope",
-        loc: `${brake}.road.alpha_deg`,
-        name: "alpha",
-        value: stop.alpha,
-        unit: "°, > 0 uphill",
-        range: roads.ranges.alpha_deg,
-      }),
-      numberField({
-        label: "β lateral slope",
-        loc: `${brake}.road.beta_deg`,
-        name: "beta",
-        value: stop.beta,
-        unit: "°, > 0 left side lower",
-        range: roads.ranges.beta_deg,
-      }),
-    ),
+    roadFields(stop, roads, `${brake}.road`),
     h(
       "div",
       { class: "row" },
@@ -106,7 +49,6 @@ export function stopCard(stops, index, roads, stepRanges, onRemove) {
         range: stepRanges.until_rpm,
       }),
     ),
-    diagram,
     onRemove
       ? h(
           "button",
@@ -115,36 +57,9 @@ export function stopCard(stops, index, roads, stepRanges, onRemove) {
         )
       : null,
   );
-  /** @type {(name: string) => HTMLInputElement} */
-  const field = (name) => card.querySelector(`[name="${name}"]`);
-  const draw = () =>
-    replace(
-      diagram,
-      roadDiagram({ phi: [stop.phi1, stop.phi2], alpha_deg: stop.alpha, beta_deg: stop.beta }),
-    );
   card.addEventListener("input", (event) => {
     const input = /** @type {HTMLInputElement} */ (event.target);
-    if (input.name === "preset") {
-      stop.preset = input.value;
-      const preset = roads.presets[input.value];
-      if (preset) {
-        Object.assign(stop, {
-          phi1: preset.phi[0],
-          phi2: preset.phi[1],
-          alpha: preset.alpha_deg,
-          beta: preset.beta_deg,
-        });
-        for (const name of ["phi1", "phi2", "alpha", "beta"]) field(name).value = stop[name];
-      }
-    } else if (STOP_FIELDS.includes(input.name)) {
-      stop[input.name] = numberIn(input);
-      if (["phi1", "phi2", "alpha", "beta"].includes(input.name)) {
-        stop.preset = "custom";
-        field("preset").value = "custom";
-      }
-    }
-    draw();
+    if (STOP_FIELDS.includes(input.name)) stop[input.name] = numberIn(input);
   });
-  draw();
   return card;
 }

@@ -1,6 +1,7 @@
-// The test setup form: the paper's plan (pick its stops) or custom stops on any road, the bench,
-// the vehicle parameter set, the controller. Its fields are drawn from a state object
-// (setup-state.js) and write back to it as they change; the body of POST /runs is the state's.
+// The test setup form: the paper's plan (pick its stops), custom stops on any road or a plan
+// saved in the plan editor (#/plans); the bench, the vehicle parameter set, the controller. Its
+// fields are drawn from a state object (setup-state.js) and write back to it as they change; the
+// body of POST /runs is the state's.
 
 import { roadKind } from "./constants.js";
 import { h, replace } from "./dom.js";
@@ -12,6 +13,7 @@ import { stopCard } from "./setup-stop.js";
 /** How each field of the form (by name) writes its value into the state. */
 const BINDINGS = {
   source: (state, input) => (state.source = input.value),
+  saved_plan: (state, input) => (state.savedPlan = input.value || null),
   stop: (state, input) => {
     const n = Number(input.value);
     const others = state.paperStops.filter((k) => k !== n);
@@ -57,14 +59,16 @@ function paperStops(plan) {
  * The form; `body()` gives the POST /runs body (without dry_run) from what is entered.
  * @param {any} catalog the server's lists: {benches, vehicles, plans, roads}
  * @param {import("./constants.js").Constants} constants
+ * @param {string | null} saved a saved plan to start from (its name), or null
  */
-export function setupForm({ benches, vehicles, plans, roads }, constants) {
+export function setupForm({ benches, vehicles, plans, roads }, constants, saved = null) {
   const paper = plans.find((p) => p.name === "paper");
   const state = initialState({
     benches,
     vehicles,
     presets: roads.presets,
     blending: constants.blending,
+    saved,
   });
   const { stepRanges } = constants;
   const stops = state.stops;
@@ -117,6 +121,16 @@ export function setupForm({ benches, vehicles, plans, roads }, constants) {
       : h("p", null, "The built-in plan is missing."),
     h("span", { class: "field-error", "aria-live": "polite" }),
   );
+  const savedPlan = selectField({
+    label: "Saved plan",
+    loc: "plan",
+    name: "saved_plan",
+    options: plans
+      .filter((p) => !p.builtin)
+      .map((p) => [p.name, `${p.name} (version ${p.version}, ${p.stops} stops)`]),
+    value: state.savedPlan,
+  });
+  const savedPanel = h("div", { class: "saved-plan row" }, savedPlan);
   const customPanel = h(
     "div",
     { class: "custom", hidden: true, dataset: { loc: "plan" } },
@@ -142,11 +156,13 @@ export function setupForm({ benches, vehicles, plans, roads }, constants) {
     h(
       "div",
       { class: "row" },
-      source("paper", "The paper's plan (built in)", true),
+      source("paper", "The paper's plan (built in)", state.source === "paper"),
       source("custom", "Custom stops", false),
+      source("saved", "A saved plan", state.source === "saved"),
     ),
     paperPanel,
     customPanel,
+    savedPanel,
     h(
       "div",
       { class: "row" },
@@ -204,9 +220,17 @@ export function setupForm({ benches, vehicles, plans, roads }, constants) {
       const bench = benches.find((b) => b.id === state.bench_id);
       form.querySelector(".clock").replaceWith(clockFields(bench, state));
     }
-    paperPanel.hidden = state.source === "custom";
-    customPanel.hidden = state.source !== "custom";
+    if (input.name === "source" && state.source === "saved") {
+      BINDINGS.saved_plan(state, savedPlan.querySelector("select")); // the plan shown
+    }
+    show();
   };
+  const show = () => {
+    paperPanel.hidden = state.source !== "paper";
+    customPanel.hidden = state.source !== "custom";
+    savedPanel.hidden = state.source !== "saved";
+  };
+  show();
   form.addEventListener("input", write);
   form.addEventListener("change", write);
   const body = () => runBody(state);

@@ -13,6 +13,7 @@ const BODY = {
   verdict_channels: ["left_torque", "speed"],
   blending: { retarder_only_above_rpm: 800, mechanical_only_below_rpm: 300 },
   step_ranges: { speed_rpm: [0, 2000] },
+  step_defaults: { wait: { kind: "wait", duration_s: 1 } },
   channels: { t_s: "s", speed_rpm_left: "rpm" },
 };
 
@@ -22,6 +23,7 @@ test("the server's figures are taken as they are, with the dashboard's labels", 
   assert.deepEqual(c.table3, BODY.table3);
   assert.deepEqual(c.verdictChannels, ["left_torque", "speed"]);
   assert.deepEqual(c.stepRanges, { speed_rpm: [0, 2000] });
+  assert.deepEqual(c.stepDefaults, BODY.step_defaults);
   assert.deepEqual(c.eChannels, [
     ["left_torque", "Left brake torque"],
     ["speed", "Speed"],

@@ -2,7 +2,7 @@
 import { test } from "node:test";
 import assert from "node:assert/strict";
 
-import { clockOf, num, pct, seconds, text } from "../../frontend/format.js";
+import { clockOf, count, num, pct, seconds, text } from "../../frontend/format.js";
 
 test("what is not known is a dash, never NaN or 'null'", () => {
   for (const value of [null, undefined, NaN, Infinity, "x"]) assert.equal(num(value), "—");
@@ -28,4 +28,10 @@ test("a run's clock says whether the same seed gives the same numbers", () => {
     clockOf({ clock: "lockstep", pace: "max", seed: 7 }),
     "lockstep, as fast as the link allows, seed 7",
   );
+});
+
+test("a count and its noun agree", () => {
+  assert.equal(count(1, "stop"), "1 stop");
+  assert.equal(count(0, "stop"), "0 stops");
+  assert.equal(count(3, "step"), "3 steps");
 });

@@ -78,3 +78,11 @@ test("paper stops go in plan order; twin deviations as numbers, a bad one as nul
   });
   assert.deepEqual(parseTwinSet(""), {});
 });
+
+test("a saved plan, chosen by its name, runs as stored (its newest version)", () => {
+  const state = initialState({ benches: [twin], vehicles, presets, blending, saved: "mine" });
+  const body = runBody(state);
+  assert.equal(body.plan, "mine");
+  assert.equal("stops" in body, false);
+  assert.equal(body.bench_id, 1);
+});

@@ -6,8 +6,8 @@ import json
 
 import pytest
 
-from trackbench.contracts.plans import PlanError
-from trackbench.worker.plan import load_plan, paper_plan, parse_plan
+from trackbench.contracts.plans import PlanError, Step
+from trackbench.worker.plan import load_plan, paper_plan, parse_plan, parse_step, step_defaults
 
 
 def test_paper_plan_is_section_5_3():
@@ -73,3 +73,16 @@ def test_bad_plans_name_the_field(plan, field):
 def test_an_unknown_plan_name_is_a_clear_error():
     with pytest.raises(PlanError, match="built-in plan"):
         load_plan("nonexistent-plan")
+
+
+def test_a_new_step_of_each_kind_is_steps_defaults_and_parses_back():
+    """GET /constants hands these to the plan editor as its new steps."""
+    for kind, body in step_defaults().items():
+        assert body["kind"] == kind and parse_step(body, "step") == Step(kind)
+    assert set(step_defaults()["brake"]) == {
+        "kind",
+        "pressure_mpa",
+        "until_rpm",
+        "road",
+        "timeout_s",
+    }

@@ -120,6 +120,12 @@ def check_plan(data: object, name: str = "plan") -> tuple[Plan | None, list[Plan
     return Plan(str(data.get("name", name)), tuple(parsed)), []
 
 
+def step_defaults() -> dict[str, dict[str, Any]]:
+    """A new step of each kind as plan_body writes it: its kind's keys and Step's defaults
+    (what an editor starts a step from)."""
+    return {kind: plan_body(Plan("", (Step(kind),)))["steps"][0] for kind in STEP_KINDS}
+
+
 def road_body(road: Road) -> dict[str, Any]:
     return {"phi": list(road.phi), "alpha_deg": road.alpha_deg, "beta_deg": road.beta_deg}
 

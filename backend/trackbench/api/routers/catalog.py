@@ -18,7 +18,7 @@ from trackbench.contracts.channels import CHANNELS as RECORDED
 from trackbench.physics.contract import ContractError, evaluate_request, parse_vehicle
 from trackbench.physics.parameters import TABLE2_ROADS, Vehicle
 from trackbench.store.models import VehicleVersion
-from trackbench.worker.plan import STEP_RANGES, road_body
+from trackbench.worker.plan import STEP_RANGES, road_body, step_defaults
 
 router = APIRouter(tags=["catalog"])
 
@@ -108,8 +108,8 @@ def model_evaluate(_: Reader, request: Annotated[dict[str, Any], Body()]) -> dic
 def constants(_: Reader) -> dict[str, Any]:
     """What a client needs to draw and check a run as the server does, from the modules that
     own each figure: the acceptance limit and the paper's Table 3 (physics.md §5), the error
-    and verdict channels, the default blending (paper Section 5.3), the ranges of plan steps,
-    and every recorded channel with its unit."""
+    and verdict channels, the default blending (paper Section 5.3), the ranges of plan steps
+    and a new step of each kind, and every recorded channel with its unit."""
     return {
         "acceptance_limit": ACCEPTANCE_LIMIT,
         "table3": TABLE3,
@@ -117,6 +117,7 @@ def constants(_: Reader) -> dict[str, Any]:
         "verdict_channels": list(VERDICT_CHANNELS),
         "blending": BlendingIn().model_dump(),
         "step_ranges": {name: list(bounds) for name, bounds in STEP_RANGES.items()},
+        "step_defaults": step_defaults(),
         "channels": {name: unit_of(name) for name in RECORDED},
     }
 
