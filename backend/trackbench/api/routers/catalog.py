@@ -1,25 +1,24 @@
-"""Vehicles (versioned parameter sets), roads, test plans, the model contract, the constants
-the dashboard draws and checks against, health."""
+"""Vehicles (versioned parameter sets), roads, the model contract, the constants
+the dashboard draws and checks against, health (plans: plans.py)."""
 
 from __future__ import annotations
 
 import dataclasses
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Body, HTTPException, Request
+from fastapi import APIRouter, Body, Request
 from sqlalchemy import func, select, text
 
 from trackbench.analysis.export import unit_of
 from trackbench.analysis.stop_result import ACCEPTANCE_LIMIT, CHANNELS, TABLE3, VERDICT_CHANNELS
-from trackbench.api.deps import Configurer, Id, Reader, StoreDep, audit, not_found
+from trackbench.api.deps import Configurer, Id, Reader, StoreDep, not_found
 from trackbench.api.errors import unprocessable
-from trackbench.api.schemas import BlendingIn, PlanIn, PlanOut, VehicleIn, VehicleOut
+from trackbench.api.schemas import BlendingIn, VehicleIn, VehicleOut
 from trackbench.contracts.channels import CHANNELS as RECORDED
-from trackbench.contracts.plans import PlanError
 from trackbench.physics.contract import ContractError, evaluate_request, parse_vehicle
 from trackbench.physics.parameters import TABLE2_ROADS, Vehicle
-from trackbench.store.models import PlanRow, VehicleVersion
-from trackbench.worker.plan import STEP_RANGES, parse_plan, plan_body, road_body
+from trackbench.store.models import VehicleVersion
+from trackbench.worker.plan import STEP_RANGES, road_body, step_defaults
 
 router = APIRouter(tags=["catalog"])
 
@@ -27,11 +26,6 @@ router = APIRouter(tags=["catalog"])
 def contract_error(exc: ContractError) -> Exception:
     """The physics contract's error as a 422 naming the same field."""
     return unprocessable(exc.field or "body", exc.reason)
-
-
-def plan_error(exc: PlanError, prefix: str = "") -> Exception:
-    """A plan's error as a 422; `prefix` is where the plan sits in the body ("plan")."""
-    return unprocessable(f"{prefix}.{exc.field}" if prefix else exc.field, exc.reason)
 
 
 # -- vehicles ---------------------------------------------------------------------------------
@@ -100,66 +94,6 @@ def roads(_: Reader) -> dict[str, Any]:
     }
 
 
-# -- plans ------------------------------------------------------------------------------------
-def _plan_out(p: PlanRow) -> PlanOut:
-    return PlanOut(
-        id=p.id,
-        name=p.name,
-        builtin=p.builtin,
-        body=p.body,
-        stops=sum(1 for step in p.body.get("steps", []) if step.get("kind") == "brake"),
-    )
-
-
-@router.get("/plans", response_model=list[PlanOut])
-def plans(_: Reader, db: StoreDep) -> list[PlanOut]:
-    with db.session() as s:
-        return [
-            _plan_out(p)
-            for p in s.scalars(select(PlanRow).order_by(PlanRow.builtin.desc(), PlanRow.name))
-        ]
-
-
-@router.get("/plans/{name}", response_model=PlanOut)
-def plan(name: str, _: Reader, db: StoreDep) -> PlanOut:
-    with db.session() as s:
-        row = s.scalar(select(PlanRow).where(PlanRow.name == name))
-        if row is None:
-            raise not_found("plan", name)
-        return _plan_out(row)
-
-
-@router.put("/plans/{name}", response_model=PlanOut, responses={409: {"description": "built in"}})
-def save_plan(name: str, body: PlanIn, who: Configurer, db: StoreDep) -> PlanOut:
-    """Create or replace a plan (runs keep their own copy); built-in plans cannot change, and
-    another's plan only an admin may replace. Every save is audited with the version it
-    replaced."""
-    if body.name != name:
-        raise unprocessable("name", f"must equal the plan in the path ({name!r})")
-    try:
-        parsed = parse_plan(body.model_dump(), name)
-    except PlanError as exc:
-        raise plan_error(exc) from None
-    with db.session() as s:
-        row = s.scalar(select(PlanRow).where(PlanRow.name == name))
-        if row is not None and row.builtin:
-            raise HTTPException(409, f"The plan {name} is built in; save it under another name.")
-        if row is not None and not who.owns(row.created_by):
-            raise HTTPException(
-                403, f"The plan {name} is {row.created_by}'s: save yours under another name."
-            )
-        previous = None if row is None else row.body
-        if row is None:
-            row = PlanRow(name=name, body={}, created_by=who.username)
-            s.add(row)
-        row.body = plan_body(parsed)
-        s.flush()
-        out = _plan_out(row)
-    # the previous version is kept in the audit log: a replaced plan can be restored
-    audit(db, who.username, "plan_saved", name, previous=previous)
-    return out
-
-
 # -- the model and health ---------------------------------------------------------------------
 @router.post("/model/evaluate")
 def model_evaluate(_: Reader, request: Annotated[dict[str, Any], Body()]) -> dict[str, Any]:
@@ -174,8 +108,8 @@ def model_evaluate(_: Reader, request: Annotated[dict[str, Any], Body()]) -> dic
 def constants(_: Reader) -> dict[str, Any]:
     """What a client needs to draw and check a run as the server does, from the modules that
     own each figure: the acceptance limit and the paper's Table 3 (physics.md §5), the error
-    and verdict channels, the default blending (paper Section 5.3), the ranges of plan steps,
-    and every recorded channel with its unit."""
+    and verdict channels, the default blending (paper Section 5.3), the ranges of plan steps
+    and a new step of each kind, and every recorded channel with its unit."""
     return {
         "acceptance_limit": ACCEPTANCE_LIMIT,
         "table3": TABLE3,
@@ -183,6 +117,7 @@ def constants(_: Reader) -> dict[str, Any]:
         "verdict_channels": list(VERDICT_CHANNELS),
         "blending": BlendingIn().model_dump(),
         "step_ranges": {name: list(bounds) for name, bounds in STEP_RANGES.items()},
+        "step_defaults": step_defaults(),
         "channels": {name: unit_of(name) for name in RECORDED},
     }
 
