@@ -88,3 +88,31 @@ def test_bad_arguments_exit_2_with_one_line(trackbench, args):
     assert done.returncode == 2
     assert done.stdout == ""
     assert len(done.stderr.strip().splitlines()) == 1 and done.stderr.startswith("trackbench")
+
+
+def test_a_sweep_prints_a_table_with_the_papers_figure_and_no_none(trackbench):
+    done = trackbench("loadsim", "--pressure-mpa", "1,2")
+    assert done.returncode == 0, done.stderr
+    assert done.stderr == ""  # not a terminal: no progress line
+    lines = done.stdout.splitlines()
+    assert "Table 3" in lines[0] and lines[1].split()[:3] == ["p/MPa", "speed", "E_max"]
+    one, two = lines[2:]
+    assert one.split()[0] == "1.0" and "(0.90%)" in one and "n/a" in one  # no side saturates
+    assert two.split()[0] == "2.0" and "n/a" not in two  # the low side at its limit: chamber E
+    assert "None" not in done.stdout
+    listed = json.loads(trackbench("loadsim", "--pressure-mpa", "1,2", "--json").stdout)
+    assert [r["pressure_mpa"] for r in listed] == [1.0, 2.0]
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("--pressure-mpa", "1,4"),
+        ("--pressure-mpa", "all", "--out", "x.csv"),
+        ("--pressure-mpa", "1,2", "--input", "ramp"),
+    ],
+)
+def test_a_bad_sweep_exits_2_with_one_line(trackbench, args):
+    done = trackbench("loadsim", *args)
+    assert done.returncode == 2 and done.stdout == ""
+    assert len(done.stderr.strip().splitlines()) == 1

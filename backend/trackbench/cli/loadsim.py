@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -18,10 +17,10 @@ from trackbench.analysis import relative_error
 from trackbench.analysis.offline import axle_summary, summary
 from trackbench.cli.bench_args import add_variant
 from trackbench.cli.errors import UsageError
+from trackbench.cli.loadsim_sweep import SweepProgress, pressures, sweep_table
 from trackbench.loadsim import INPUTS, LoadSimRun, RunConfig, simulate
 from trackbench.loadsim.runner import AxleRun, simulate_axle
 
-PRESSURES_MPA = (1.0, 2.0, 3.0)  # Section 5.3
 CSV_COLUMNS = (
     "t_s",
     "brake_torque_nm",
@@ -53,7 +52,13 @@ def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
     )
     add_variant(parser)
     parser.add_argument(
-        "--pressure-mpa", default="1", help="brake line pressure of the stop: 1, 2 or 3 (default 1)"
+        "--pressure-mpa",
+        default="1",
+        help="brake line pressure of the stop: 1, 2 or 3 (default 1); a list (1,3) or all "
+        "sweeps them, with a table (or --json, a list of summaries)",
+    )
+    parser.add_argument(
+        "--json", action="store_true", help="a sweep's summaries as JSON (one stop: always)"
     )
     parser.add_argument(
         "--side",
@@ -79,16 +84,6 @@ def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
     parser.set_defaults(func=run, prog=parser.prog)
 
 
-def _pressure(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if value not in PRESSURES_MPA:
-        raise UsageError(f"--pressure-mpa: expected 1, 2 or 3 (Section 5.3), got {text!r}")
-    return value
-
-
 def _layout(args: argparse.Namespace) -> str:
     if args.bench is None:
         return "axle" if args.input == "stop" else "single"
@@ -97,29 +92,63 @@ def _layout(args: argparse.Namespace) -> str:
     return str(args.bench)
 
 
-def run(args: argparse.Namespace) -> int:
-    config = RunConfig(
+def _config(args: argparse.Namespace, pressure_mpa: float) -> RunConfig:
+    return RunConfig(
         input=args.input,
         variant=args.variant,
-        pressure_mpa=_pressure(args.pressure_mpa),
+        pressure_mpa=pressure_mpa,
         side=int(args.side),
         flywheels=args.flywheels,
         layout="axle" if _layout(args) == "axle" else "single",
     )
+
+
+def _simulated(config: RunConfig) -> LoadSimRun | AxleRun:
+    return simulate_axle(config) if config.layout == "axle" else simulate(config)
+
+
+def _report(result: LoadSimRun | AxleRun) -> dict[str, Any]:
+    return axle_summary(result) if isinstance(result, AxleRun) else summary(result)
+
+
+def run(args: argparse.Namespace) -> int:
+    chosen = pressures(args.pressure_mpa)
+    if len(chosen) > 1:
+        return _sweep(args, chosen)
+    config = _config(args, chosen[0])
     outputs = [Path(p) for p in (args.out, args.plot) if p]
     for path in outputs:
         if not path.parent.is_dir():
             raise UsageError(f"cannot write {str(path)!r}: its directory does not exist")
-    result: LoadSimRun | AxleRun = (
-        simulate_axle(config) if config.layout == "axle" else simulate(config)
-    )
+    result = _simulated(config)
     if args.out:
         write_csv(result, Path(args.out))
     if args.plot:
         write_plot(result, Path(args.plot))
-    report = axle_summary(result) if isinstance(result, AxleRun) else summary(result)
-    json.dump(report, sys.stdout, allow_nan=False)
+    json.dump(_report(result), sys.stdout, allow_nan=False)
     sys.stdout.write("\n")
+    return 0
+
+
+def _sweep(args: argparse.Namespace, chosen: tuple[float, ...]) -> int:
+    """The stop at each pressure: a table (progress on a terminal), or --json a list."""
+    if args.out or args.plot:
+        raise UsageError("--out and --plot write one stop: give --pressure-mpa one pressure")
+    if args.input != "stop":
+        raise UsageError(f"--pressure-mpa: a sweep runs the stop; {args.input} has no pressure")
+    shown = None if args.json or not sys.stderr.isatty() else SweepProgress(len(chosen), sys.stderr)
+    reports = []
+    for number, pressure in enumerate(chosen, start=1):
+        if shown is not None:
+            shown.stop(number, pressure)
+        reports.append(_report(_simulated(_config(args, pressure))))
+    if shown is not None:
+        shown.done()
+    if args.json:
+        json.dump(reports, sys.stdout, allow_nan=False)
+        sys.stdout.write("\n")
+    else:
+        print(sweep_table(reports))
     return 0
 
 

@@ -26,6 +26,7 @@ from trackbench.bench.embedded import embedded_twin
 from trackbench.bench.errors import BenchError, BusConfigError
 from trackbench.bench.truth import TwinTruth
 from trackbench.cli.bench_args import add_axle, add_variant
+from trackbench.cli.cells import CELL, beside_paper, percent
 from trackbench.cli.errors import UsageError
 from trackbench.cli.progress import Progress
 from trackbench.cli.truth_args import add_truth_arguments, truth_flags, truth_from_args
@@ -38,7 +39,6 @@ from trackbench.worker.run import BenchRun, RunResult, dry_run
 from trackbench.worker.settings import CLOCKS, PACES, LoopSettings
 
 EXIT_ABORTED = 1
-CELL = 14  # " 2.37% (1.70%)": E and the paper's figure
 
 
 def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
@@ -139,20 +139,13 @@ def summary(result: RunResult, stops: list[StopResult], twin: TwinTruth | None) 
     }
 
 
-def _percent(value: float | None) -> str:
-    return f"{value * 100:5.2f}%" if value is not None else "  n/a "
-
-
 def _cells(stop: dict[str, Any]) -> str:
     """E of each verdict channel with the paper's Table 3 figure for the road beside it (none
     for a road the paper did not test), then the chamber torque's E and RMS difference."""
     paper = TABLE3.get(stop["road"], {})
-    cells = [
-        f"{_percent(stop['e_max'][name])} ({_percent(paper.get(name)).strip()})".ljust(CELL)
-        for name in VERDICT_CHANNELS
-    ]
+    cells = [beside_paper(stop["e_max"][name], paper.get(name)) for name in VERDICT_CHANNELS]
     rms = stop["difference_rms"]["chamber_torque"]
-    chamber = _percent(stop["e_max"]["chamber_torque"])
+    chamber = percent(stop["e_max"]["chamber_torque"])
     cells.append(f"{chamber} {f'{rms:7.1f}' if rms is not None else '    n/a'}")
     return "  ".join(cells)
 
