@@ -1,6 +1,6 @@
 """Alarm records from a run's alarm events (service/alarms.py), against a real store: opened,
 replaced by a higher level, closed when the channel is back or the run ends; a critical one
-holds its bench until acknowledged, once."""
+holds its bench until acknowledged, once; a spike injected on the twin's wire makes one."""
 
 from __future__ import annotations
 
@@ -9,12 +9,15 @@ from collections.abc import Iterator
 import pytest
 from sqlalchemy import select
 
+from tests.plans import SHORT
 from tests.store.conftest import add_benches, new_run
 from trackbench.contracts.events import Event, EventKind
 from trackbench.service import alarms
 from trackbench.store.db import Store, upgrade
 from trackbench.store.models import AlarmRow
-from trackbench.worker.safety import CRITICAL, OK, WARNING, AlarmChange, Limit
+from trackbench.worker.run import BenchRun
+from trackbench.worker.safety import CRITICAL, OK, WARNING, AlarmChange, Limit, default_limits
+from trackbench.worker.settings import LoopSettings
 
 LIMIT = Limit("overspeed", "speed_rpm", 1700.0, 1900.0, 0.05, "rpm")
 
@@ -84,3 +87,23 @@ def test_a_critical_alarm_holds_its_bench_until_acknowledged_once(run):
             alarms.acknowledge(s, held_id, "tina", "again")
         with pytest.raises(KeyError):
             alarms.acknowledge(s, 10**6, "tina", "none")
+
+
+@pytest.mark.system
+def test_a_spike_injected_on_the_twin_is_a_critical_record_that_holds_the_bench(run, twin):
+    """The whole chain from the wire: a twin whose left brake torque meter spikes by 9.9 kN·m
+    for 0.2 s (beyond the critical limit's 20 ms delay) ends the run; its events make the
+    critical record that refuses the bench's next launch."""
+    store, bench, run_id = run
+    spike = "kind=spike,target=BrakeTorqueLeft,at=1.0,duration=0.2,value=9900"
+    settings = LoopSettings(pace="max")
+    result = BenchRun(SHORT, settings, twin("--fault", spike).config).collect()
+    assert result.outcome == "aborted"
+    assert [e.cause for e in result.events if e.kind == "safe_state"] == ["critical_limit"]
+    with store.session() as s:
+        alarms.record(s, run_id, bench, result.events, default_limits(settings.bench))
+        held = alarms.blocking(s, bench)
+        assert held is not None
+        assert (held.name, held.channel) == ("brake_over_torque", "brake_torque_nm_left")
+        assert held.value is not None and held.value > held.bound > 9000.0
+        assert 1.0 <= held.start_t_s <= 1.2
