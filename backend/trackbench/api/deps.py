@@ -3,7 +3,7 @@ admits (dependency aliases, defined here once), the audit log."""
 
 from __future__ import annotations
 
-from datetime import UTC, datetime
+from datetime import datetime
 from typing import Annotated, Any
 
 from fastapi import Depends, HTTPException, Path, Query, Request
@@ -16,7 +16,7 @@ from trackbench.service.accounts import Principal
 from trackbench.service.manager import RunManager
 from trackbench.service.scheduler import Scheduler
 from trackbench.store.db import Store
-from trackbench.store.models import AuditEntry, Run
+from trackbench.store.models import AuditEntry, Run, as_utc
 
 # SQLite's INTEGER: a larger id cannot exist, and must not reach the driver
 Id = Annotated[int, Path(ge=1, le=ID_MAX)]
@@ -26,10 +26,10 @@ IdQuery = Annotated[int | None, Query(ge=1, le=ID_MAX)]
 def _in_utc(value: datetime | None) -> datetime | None:
     """A time as the store keeps it: UTC (a naive one taken as UTC), within years 1–9999; a
     time whose UTC falls outside (0001-01-01T00:00+01:00) would overflow at the driver."""
-    if value is None or value.tzinfo is None:
-        return None if value is None else value.replace(tzinfo=UTC)
+    if value is None:
+        return None
     try:
-        return value.astimezone(UTC)
+        return as_utc(value)
     except OverflowError:
         raise ValueError("a time within the years 1 to 9999 in UTC") from None
 
