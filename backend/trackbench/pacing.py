@@ -225,6 +225,17 @@ def scheduling_for(clock: Clock, priority: int) -> str:
     return f"nice:{LOCKSTEP_NICE}"
 
 
+def normal_scheduling() -> None:
+    """The normal scheduler at nice 0, whatever the parent gave: the service's own work (live
+    streams, reports, logins) must never run ahead of its benches' loops, as a service started
+    from a real-time process would (it inherits SCHED_FIFO, and starved its lockstep workers
+    until the follower called them hung)."""
+    with contextlib.suppress(AttributeError, OSError):
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    with contextlib.suppress(OSError):  # a raised nice of the parent's is kept if need be
+        os.setpriority(os.PRIO_PROCESS, 0, 0)
+
+
 def prefer_realtime(priority: int) -> str:
     """Ask the OS for real-time scheduling (SCHED_FIFO at `priority`) for this process.
 

@@ -9,7 +9,7 @@ import os
 
 import pytest
 
-from trackbench.pacing import LOCKSTEP_NICE, scheduling_for
+from trackbench.pacing import LOCKSTEP_NICE, normal_scheduling, scheduling_for
 
 
 def _ask(clock: str, out: multiprocessing.Queue) -> None:  # type: ignore[type-arg]
@@ -17,9 +17,16 @@ def _ask(clock: str, out: multiprocessing.Queue) -> None:  # type: ignore[type-a
     out.put((granted, os.sched_getscheduler(0), os.getpriority(os.PRIO_PROCESS, 0)))
 
 
-def _granted(clock: str) -> tuple[str, int, int]:
+def _ask_then_normal(clock: str, out: multiprocessing.Queue) -> None:  # type: ignore[type-arg]
+    """A process on a loop's scheduling that then asks for the service's (`trackbench serve`)."""
+    scheduling_for(clock, 20)  # type: ignore[arg-type]
+    normal_scheduling()
+    out.put(("normal", os.sched_getscheduler(0), os.getpriority(os.PRIO_PROCESS, 0)))
+
+
+def _granted(clock: str, ask=_ask) -> tuple[str, int, int]:  # type: ignore[no-untyped-def]
     out: multiprocessing.Queue = multiprocessing.Queue()  # type: ignore[type-arg]
-    process = multiprocessing.get_context("fork").Process(target=_ask, args=(clock, out))
+    process = multiprocessing.get_context("fork").Process(target=ask, args=(clock, out))
     process.start()
     process.join(10)
     return out.get(timeout=10)  # type: ignore[no-any-return]
@@ -39,3 +46,9 @@ def test_a_realtime_loop_asks_for_fifo():
     if granted == "normal":
         pytest.skip("this user may not use SCHED_FIFO (no CAP_SYS_NICE / rtprio)")
     assert (granted, policy) == ("fifo:20", os.SCHED_FIFO)
+
+
+@pytest.mark.parametrize("clock", ["realtime", "lockstep"])
+def test_the_service_drops_an_inherited_real_time_or_raised_scheduling(clock):
+    _, policy, nice = _granted(clock, _ask_then_normal)
+    assert (policy, nice) == (os.SCHED_OTHER, 0)

@@ -23,6 +23,7 @@ from pydantic import ValidationError
 from trackbench.api.app import create_app
 from trackbench.api.settings import Settings
 from trackbench.cli.errors import UsageError
+from trackbench.pacing import normal_scheduling
 from trackbench.store.lock import DataDirBusyError, DataDirLock
 
 
@@ -83,6 +84,7 @@ def _announce(settings: Settings) -> Callable[[FastAPI], None]:
 
 def run_serve(args: argparse.Namespace) -> int:
     settings = settings_from(args)
+    normal_scheduling()  # its workers ask for theirs (pacing.py scheduling_for)
     try:  # one service per data directory: held until this process ends
         lock = DataDirLock(settings.data_dir).acquire()
     except DataDirBusyError as exc:
