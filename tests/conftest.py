@@ -15,7 +15,7 @@ import can
 import pytest
 
 from tests.postgres import Cluster, server_bin
-from tests.server import Service
+from tests.server import Service, running_service
 from trackbench.bench.bus import BusConfig, open_bus
 from trackbench.store.db import sqlite_url
 
@@ -166,9 +166,5 @@ def no_leaked_processes() -> Iterator[None]:
 @pytest.fixture(scope="module")
 def service(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Service]:
     """One real service (API, store, embedded twin) per test module, with users tech and boss."""
-    running = Service(tmp_path_factory.mktemp("service")).start()
-    try:
-        running.add_users()
+    with running_service(tmp_path_factory.mktemp("service")) as running:
         yield running
-    finally:
-        running.close()

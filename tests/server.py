@@ -11,6 +11,8 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import can
@@ -209,3 +211,15 @@ def _wait_gone(pids: list[int], timeout_s: float = 20.0) -> None:
     for p in left:
         os.kill(p, signal.SIGKILL)
     assert not left, f"processes outlived the service: {left}"
+
+
+@contextmanager
+def running_service(data_dir: Path, env: dict[str, str] | None = None) -> Iterator[Service]:
+    """A real service started on `data_dir` with users tech and boss, closed afterwards (a test
+    module's fixture)."""
+    running = Service(data_dir, env=env).start()
+    try:
+        running.add_users()
+        yield running
+    finally:
+        running.close()

@@ -19,7 +19,7 @@ from tests.api.helpers import create, launch, wait_end, wait_until
 from tests.api.test_estop import RESET
 from tests.plans import short_body
 from tests.proxy import Proxy
-from tests.server import Service
+from tests.server import Service, running_service
 
 pytestmark = pytest.mark.system
 
@@ -32,12 +32,8 @@ def _plan(wait_s: float) -> dict:
 
 @pytest.fixture(scope="module")
 def lab(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Service]:
-    running = Service(tmp_path_factory.mktemp("lab")).start()
-    try:
-        running.add_users()
+    with running_service(tmp_path_factory.mktemp("lab")) as running:
         yield running
-    finally:
-        running.close()
 
 
 @pytest.fixture

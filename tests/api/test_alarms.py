@@ -5,14 +5,11 @@ someone acknowledges it, with a comment, once; the report carries the records.""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import pytest
 
 from tests.api.helpers import create, launch, wait_end
 from tests.api.test_estop import RESET
 from tests.plans import short_body
-from tests.server import Service
 
 pytestmark = pytest.mark.system
 
@@ -20,16 +17,6 @@ API = "/api/v1"
 SHORT = {"plan": short_body(), "pace": "max"}
 LOWERED = {"limits": {"overspeed": {"warning": 400.0, "critical": 500.0}}}  # the plan: 600 rpm
 RESTORED = {"limits": {"overspeed": {"warning": 1700.0, "critical": 1900.0}}}
-
-
-@pytest.fixture(scope="module")
-def service(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Service]:
-    running = Service(tmp_path_factory.mktemp("alarms")).start()
-    try:
-        running.add_users()
-        yield running
-    finally:
-        running.close()
 
 
 def test_a_critical_alarm_is_recorded_and_holds_the_bench_until_acknowledged(service):

@@ -9,7 +9,7 @@ import pytest
 from tests.api.helpers import create, launch, wait_end, wait_until
 from tests.api.test_estop import RESET
 from tests.plans import short_body
-from tests.server import Service
+from tests.server import running_service
 
 pytestmark = pytest.mark.system
 
@@ -19,12 +19,8 @@ SHORT = {"plan": short_body(0.5)}
 
 @pytest.fixture(scope="module")
 def lab(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untyped-def]
-    running = Service(tmp_path_factory.mktemp("lab"), env={"TRACKBENCH_BENCHES": "2"}).start()
-    try:
-        running.add_users()
-        yield running
-    finally:
-        running.close()
+    with running_service(tmp_path_factory.mktemp("lab"), env={"TRACKBENCH_BENCHES": "2"}) as lab:
+        yield lab
 
 
 def _connected(client, bench_id: int) -> bool:  # type: ignore[no-untyped-def]

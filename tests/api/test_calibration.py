@@ -4,29 +4,17 @@ unless an admin overrides it with a reason (audited); the run keeps the state it
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from datetime import UTC, datetime, timedelta
 
 import pytest
 
 from tests.api.helpers import create, launch, wait_end
 from tests.plans import short_body
-from tests.server import Service
 
 pytestmark = pytest.mark.system
 
 API = "/api/v1"
 SHORT = {"plan": short_body(), "pace": "max"}
-
-
-@pytest.fixture(scope="module")
-def service(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Service]:
-    running = Service(tmp_path_factory.mktemp("calibration")).start()
-    try:
-        running.add_users()
-        yield running
-    finally:
-        running.close()
 
 
 def record_body(sensor: str, done_days_ago: float, due_in_days: float, **extra: object) -> dict:

@@ -13,7 +13,7 @@ import pytest
 
 from tests.api.helpers import create, launch, wait_until
 from tests.api.test_estop import RESET, fault_estop, latch
-from tests.server import Service
+from tests.server import Service, running_service
 
 pytestmark = pytest.mark.system
 
@@ -39,12 +39,8 @@ def small_disk(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
 
 @pytest.fixture(scope="module")
 def service_on_it(small_disk: Path) -> Iterator[Service]:
-    running = Service(small_disk / "data").start()
-    try:
-        running.add_users()
+    with running_service(small_disk / "data") as running:
         yield running
-    finally:
-        running.close()
 
 
 def fill(path: Path) -> None:

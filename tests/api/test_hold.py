@@ -5,27 +5,14 @@ be held or resumed is a 409 with the reason, and a reader may do neither."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import pytest
 
 from tests.api.helpers import create, launch, wait_end, wait_until
 from tests.plans import short_body, slow_stop_body
-from tests.server import Service
 
 pytestmark = pytest.mark.system
 
 API = "/api/v1"
-
-
-@pytest.fixture(scope="module")
-def service(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Service]:
-    running = Service(tmp_path_factory.mktemp("hold")).start()
-    try:
-        running.add_users()
-        yield running
-    finally:
-        running.close()
 
 
 def held(run: dict) -> str | None:

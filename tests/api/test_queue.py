@@ -14,7 +14,7 @@ import pytest
 from tests.api.helpers import create, launch, wait_end, wait_until
 from tests.api.test_estop import RESET
 from tests.plans import short_body
-from tests.server import PASSWORDS, Service
+from tests.server import PASSWORDS, Service, running_service
 
 pytestmark = pytest.mark.system
 
@@ -24,15 +24,11 @@ SHORT = {"plan": short_body(), "pace": "max"}  # lockstep as fast as it goes: th
 
 @pytest.fixture(scope="module")
 def lab(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Service]:
-    running = Service(tmp_path_factory.mktemp("queue"), env={"TRACKBENCH_BENCHES": "2"}).start()
-    try:
-        running.add_users()
-        with running.client("admin") as admin:
+    with running_service(tmp_path_factory.mktemp("queue"), env={"TRACKBENCH_BENCHES": "2"}) as lab:
+        with lab.client("admin") as admin:
             tina = {"username": "tina", "password": PASSWORDS["tina"], "role": "technician"}
             assert admin.post(f"{API}/users", json=tina).status_code == 201
-        yield running
-    finally:
-        running.close()
+        yield lab
 
 
 def _queue(client: httpx.Client, run_id: int, any_bench: bool = False) -> dict[str, Any]:
