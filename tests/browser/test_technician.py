@@ -333,7 +333,7 @@ def test_runs_queued_from_the_setup_wait_move_and_go_in_the_queue_panel(
                 runs.append(int(message.inner_text().split("run ")[1].split(",")[0]))
             rows = page.locator(".queue-table tbody tr")
             expect(rows).to_have_count(2)
-            expect(rows.first).to_contain_text("bench-1's e-stop is latched")
+            expect(rows.first).to_contain_text("bench bench-1: its e-stop is latched")
             expect(rows.first).to_contain_text("when an operator clears the bench")
             page.get_by_role("button", name=f"Move run {runs[1]} up").click()
             expect(rows.first).to_contain_text(f"run {runs[1]}")
