@@ -100,7 +100,12 @@ export function planEditor(body, context) {
   const previewIt = () =>
     busy(async () => {
       preview.hidden = false;
-      await dryRun({ plan: planBody() }, preview, { alive, constants });
+      try {
+        await dryRun({ plan: planBody() }, preview, { alive, constants });
+      } catch (error) {
+        preview.hidden = true; // refused: the reason is the form's message, not "creating…"
+        throw error;
+      }
     });
 
   const addStep = () => {
