@@ -3,6 +3,7 @@
 
 import { alarmsView } from "./alarms.js";
 import { api, whenSessionEnds } from "./api.js";
+import { calibrationView } from "./calibration.js";
 import { clearProblems } from "./banner.js";
 import { startPolling, stopPolling } from "./benches.js";
 import { compareView } from "./compare.js";
@@ -24,6 +25,7 @@ route("/runs", runsView);
 route("/runs/:id", reportView);
 route("/compare", compareView);
 route("/alarms", alarmsView);
+route("/benches/:id/calibration", calibrationView);
 route("/plans", plansView);
 route("/plans/:name", plansView);
 

@@ -79,6 +79,8 @@ function card(bench) {
           dataset: { field: "calibration" },
         },
         calibrationText(bench.calibration),
+        " ",
+        h("a", { href: `#/benches/${bench.id}/calibration` }, "records"),
       ),
       h("dt", null, "Axle, bus"),
       h("dd", null, `${bench.axle}; ${bench.bus}`),

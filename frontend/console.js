@@ -6,6 +6,7 @@ import { api } from "./api.js";
 import { benchStatus } from "./bench-status.js";
 import { h, replace } from "./dom.js";
 import { dryRun } from "./dryrun.js";
+import { textField } from "./fields.js";
 import { clearErrors, showError } from "./form-errors.js";
 import { limitsSection } from "./limits.js";
 import { queueSection } from "./queue.js";
@@ -13,9 +14,10 @@ import { go } from "./router.js";
 import { setupForm } from "./setup.js";
 
 /** POST the run, then `start(run)`; resolves to what `start` gives, or null (the form says
- * why). A run the server refused to start (4xx) is deleted, so that the run list holds no runs
- * that never ran; any other failure (no answer, 5xx) leaves it: the bench may be turning. */
-async function created(form, body, start, verb) {
+ * why, and `onRefused(error)` hears it). A run the server refused to start (4xx) is deleted, so
+ * that the run list holds no runs that never ran; any other failure (no answer, 5xx) leaves it:
+ * the bench may be turning. */
+async function created(form, body, start, verb, onRefused = (_error) => {}) {
   const run = await api("/runs", { method: "POST", body });
   try {
     return await start(run);
@@ -24,13 +26,40 @@ async function created(form, body, start, verb) {
       await api(`/runs/${run.id}`, { method: "DELETE" }).catch(() => null);
     }
     form.querySelector(".form-message").textContent = `Not ${verb}: ${error.message}`;
+    onRefused(error);
     return null;
   }
 }
 
-async function launch(form, body) {
-  const start = (run) => api(`/runs/${run.id}/launch`, { method: "POST" });
-  const run = await created(form, body, start, "launched");
+/** An admin's launch despite an overdue sensor (POST /runs/{id}/launch with a reason,
+ * audited): its field appears once a launch was refused for that. */
+function overrideField(mayOverride) {
+  const field = textField({
+    label: "Launch despite the overdue calibration: reason (admin)",
+    loc: "calibration_override",
+    name: "calibration_override",
+    hint: "kept in the audit log and the run's settings",
+  });
+  field.hidden = true;
+  const input = /** @type {HTMLInputElement} */ (field.querySelector("input"));
+  return {
+    field,
+    reason: () => (field.hidden || !input.value ? undefined : input.value),
+    refused: (error) => {
+      if (mayOverride && error.status === 409 && /overdue for calibration/.test(error.message))
+        field.hidden = false;
+    },
+  };
+}
+
+async function launch(form, body, override) {
+  const reason = override.reason();
+  const start = (run) =>
+    api(`/runs/${run.id}/launch`, {
+      method: "POST",
+      body: reason ? { calibration_override: reason } : undefined,
+    });
+  const run = await created(form, body, start, "launched", override.refused);
   if (run) go(`/live/${run.id}`);
 }
 
@@ -48,8 +77,9 @@ async function enqueue(form, body, refreshQueue) {
   }
 }
 
-function setupSection(catalog, { alive, constants, query }, refreshQueue) {
+function setupSection(catalog, { alive, constants, query, me }, refreshQueue) {
   const { form, body } = setupForm(catalog, constants, query.get("plan"));
+  const override = overrideField(me.rights.includes("admin"));
   const result = h("section", { class: "card dry-run", "aria-live": "polite" });
   result.hidden = true;
   const act = (what) => async () => {
@@ -62,7 +92,7 @@ function setupSection(catalog, { alive, constants, query }, refreshQueue) {
       } else if (what === "queue") {
         await enqueue(form, body(), refreshQueue);
       } else {
-        await launch(form, body());
+        await launch(form, body(), override);
       }
     } catch (error) {
       if (what === "dry") result.hidden = true;
@@ -85,6 +115,7 @@ function setupSection(catalog, { alive, constants, query }, refreshQueue) {
         "queue for any bench of this kind",
       ),
     ),
+    override.field,
     h("p", { class: "form-message", role: "alert" }),
   );
   form.addEventListener("submit", (event) => event.preventDefault());
