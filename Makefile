@@ -54,7 +54,7 @@ debian:
 # every tier (pyproject.toml's markers): unit, api, system, browser (realtime within system)
 test: lint debian
 	node --test tests/frontend/
-	TRACKBENCH_TEST_DEBIAN=required $(BIN)/python -m pytest
+	TRACKBENCH_TEST_DEBIAN=required $(BIN)/python -m pytest --durations=20
 
 # the tiers without processes or a browser, for the edit-test loop (issue 16: ≤ 2 min)
 test-fast: $(STAMP)
