@@ -98,7 +98,7 @@ export async function plansView(root, context) {
       ...context,
       roads,
       readOnly,
-      onSaved: (out) => Promise.all([drawList(), drawVersions(out.name)]),
+      onSaved: async (out) => Promise.all([drawList(await api("/plans")), drawVersions(out.name)]),
       onCopy: () => {
         open({ ...body, name: `${body.name} copy` }, false);
         replace(versionsArea);
@@ -117,7 +117,7 @@ export async function plansView(root, context) {
       versionsSection(name, versions, (n) => openVersion(name, n)),
     );
   }
-  async function drawList() {
+  function drawList(current) {
     const start = () => {
       open(newPlan(constants), false);
       replace(versionsArea);
@@ -125,14 +125,14 @@ export async function plansView(root, context) {
     replace(
       list,
       h("h2", null, "Plans"),
-      planList(await api("/plans")),
+      planList(current),
       me.rights.includes("configure")
         ? h("button", { type: "button", class: "primary", onclick: start }, "New plan")
         : null,
     );
   }
 
-  await drawList();
+  drawList(plans);
   if (params.name) {
     open((await api(path(params.name))).body, builtIn.has(params.name));
     await drawVersions(params.name);
