@@ -2,11 +2,13 @@
 // login) sent with every call; no token is ever kept by the page.
 
 export class ApiError extends Error {
-  /** status: HTTP status; detail: the 422 list of {loc, msg} (or the server's detail). */
-  constructor(status, message, detail) {
+  /** status: HTTP status; detail: the 422 list of {loc, msg} (or the server's detail); code:
+   * a refusal's kind (a 409's "latched", "calibration_overdue"…: api/errors.py), or null. */
+  constructor(status, message, detail, code = null) {
     super(message);
     this.status = status;
     this.detail = detail;
+    this.code = code;
   }
 }
 
@@ -61,7 +63,12 @@ export async function api(path, { method = "GET", body, query } = {}) {
   const data = await response.json().catch(() => null);
   if (!response.ok) {
     if (response.status === 401 && path !== "/auth/login") sessionEnded();
-    throw new ApiError(response.status, sentence(data, response), data && data.detail);
+    throw new ApiError(
+      response.status,
+      sentence(data, response),
+      data && data.detail,
+      data && data.code,
+    );
   }
   return data;
 }

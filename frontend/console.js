@@ -46,8 +46,7 @@ function overrideField(mayOverride) {
     field,
     reason: () => (field.hidden || !input.value ? undefined : input.value),
     refused: (error) => {
-      if (mayOverride && error.status === 409 && /overdue for calibration/.test(error.message))
-        field.hidden = false;
+      if (mayOverride && error.code === "calibration_overdue") field.hidden = false;
     },
   };
 }

@@ -111,7 +111,8 @@ class Service:
                 raise RuntimeError(f"the service exited: {self.output()}")
             try:
                 health = httpx.get(f"{self.url}/api/v1/health", timeout=1.0, verify=self.verify)
-                if health.status_code == 200:
+                # a launch is refused on a bench without its link: wait for its first frames
+                if health.status_code == 200 and all(health.json()["benches_connected"].values()):
                     return
             except httpx.HTTPError:
                 pass

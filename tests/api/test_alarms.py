@@ -42,6 +42,7 @@ def test_a_critical_alarm_is_recorded_and_holds_the_bench_until_acknowledged(ser
                 refused = tech.post(f"{API}/runs/{create(tech, **SHORT)}/launch")
                 assert refused.status_code == 409, refused.text
                 assert "critical alarm nobody has acknowledged" in refused.json()["detail"]
+                assert refused.json()["code"] == "alarm"
                 assert f"/alarms/{critical['id']}/ack" in refused.json()["detail"]
                 url = f"{API}/alarms/{critical['id']}/ack"
                 assert boss.post(url, json={"comment": "seen it"}).status_code == 403  # a reader

@@ -56,6 +56,7 @@ def test_sensor_states_an_overdue_refusal_and_the_admins_override(service):
         run_id = create(tech, **SHORT)
         refused = tech.post(f"{API}/runs/{run_id}/launch")
         assert refused.status_code == 409 and "speed_right" in refused.json()["detail"]
+        assert refused.json()["code"] == "calibration_overdue"
         assert "CAL-speed_right" in refused.json()["detail"]
         reason = {"calibration_override": "checked against the reference tachometer today"}
         assert tech.post(f"{API}/runs/{run_id}/launch", json=reason).status_code == 403

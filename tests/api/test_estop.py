@@ -47,7 +47,7 @@ def test_a_bench_estop_latches_blocks_launches_and_only_an_audited_reset_clears_
         assert fault_estop(service) == 1
         run_id = create(tech, plan="paper", stops=[1])
         refused = tech.post(f"/api/v1/runs/{run_id}/launch")
-        assert refused.status_code == 409
+        assert refused.status_code == 409 and refused.json()["code"] == "latched"
         assert "e-stop is latched" in refused.json()["detail"]
         assert "/benches/1/estop/reset" in refused.json()["detail"]
         assert tech.get(f"/api/v1/runs/{run_id}").json()["status"] == "created"

@@ -29,6 +29,7 @@ def test_a_hold_during_a_brake_then_resume_completes_the_run_with_the_repeat_sco
         assert order.json()["status"] == "holding"
         again = tech.post(f"{API}/runs/{run_id}/hold")
         assert again.status_code == 409 and "held already" in again.json()["detail"]
+        assert again.json()["code"] == "hold"
         at_rest = wait_until(tech, run_id, lambda r: held(r) == "held", timeout_s=30)
         assert at_rest["status"] == "running"
         # the test time stands while held

@@ -3,9 +3,13 @@ object rules (whose run), and what a created run says about itself."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from datetime import UTC, datetime
+
 import pytest
 
 from tests.routes.conftest import Api
+from trackbench.service.monitor import BenchStatus, Latch
 
 pytestmark = pytest.mark.api
 FIRST_STOP = {"plan": "paper", "stops": [1]}
@@ -85,3 +89,34 @@ def test_a_time_whose_utc_leaves_the_calendar_is_a_422_naming_it(api: Api, path:
         r = api.get("boss", path, params={name: value})
         assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["query", name], r.text
     assert api.get("boss", path, params={"since": "2026-01-01T00:00:00"}).status_code == 200
+
+
+@dataclass
+class Monitor:
+    """A bench handle as a launch reads it (service/monitor.py BenchMonitor)."""
+
+    status: BenchStatus
+    latch: Latch | None = None
+
+
+@pytest.mark.parametrize(
+    ("monitor", "code", "sentence"),
+    [
+        (Monitor(BenchStatus(connected=False, detail="no frame")), "busy", "no link to bench-1"),
+        (
+            Monitor(BenchStatus(connected=True), Latch(datetime.now(UTC), "tech: bench e-stop")),
+            "latched",
+            "its e-stop is latched (tech: bench e-stop",
+        ),
+    ],
+)
+def test_a_launch_on_an_unlinked_or_latched_bench_is_a_409_with_its_code(
+    api: Api, monitor: Monitor, code: str, sentence: str
+):
+    """The launch's bench check is the queue's (admission.py bench_refusal): nothing starts."""
+    api.client.app.state.manager.monitors[api.bench_id] = monitor  # type: ignore[attr-defined]
+    run_id = api.post("tech", "/runs", json=FIRST_STOP).json()["id"]
+    refused = api.post("tech", f"/runs/{run_id}/launch")
+    assert refused.status_code == 409 and refused.json()["code"] == code, refused.text
+    assert sentence in refused.json()["detail"]
+    assert api.get("tech", f"/runs/{run_id}").json()["status"] == "created"

@@ -2,7 +2,9 @@
 
 422 keeps FastAPI's list of `{"loc", "msg", "type"}` (loc names the field) and adds `message`,
 the first problem as one sentence. Domain checks (plans, vehicles, roads, limits) raise
-`unprocessable(field, reason)` so they look the same as pydantic's.
+`unprocessable(field, reason)` so they look the same as pydantic's. A bench that refuses a run
+(service/admission.py BusyError) is a 409 with the sentence and its `code` ("busy", "latched",
+"alarm", "hold", "calibration_overdue"): a client acts on the code, never on the words.
 """
 
 from __future__ import annotations
@@ -13,6 +15,8 @@ from fastapi import FastAPI, Request
 from fastapi.encoders import jsonable_encoder
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
+
+from trackbench.service.admission import BusyError
 
 
 class UnprocessableError(Exception):
@@ -59,3 +63,7 @@ def install(app: FastAPI) -> None:
             for location, reason in exc.problems
         ]
         return JSONResponse(status_code=422, content={"detail": errors, "message": str(exc)})
+
+    @app.exception_handler(BusyError)
+    async def _refused(_request: Request, exc: BusyError) -> JSONResponse:
+        return JSONResponse(status_code=409, content={"detail": str(exc), "code": exc.code})

@@ -55,23 +55,35 @@ class CapError(ValueError):
 
 
 class BusyError(Exception):
-    """The bench (or the service's dry-run capacity) is taken: a 409 with the sentence."""
+    """The bench (or the service's dry-run capacity) is taken: a 409 with the sentence and
+    `code`, the refusal's kind for clients that act on it (api/errors.py)."""
+
+    code = "busy"
 
 
 class LatchedError(BusyError):
     """The bench's e-stop is latched: no run until its reset."""
 
+    code = "latched"
+
 
 class AlarmError(BusyError):
     """The bench holds a critical alarm nobody has acknowledged (service/alarms.py)."""
+
+    code = "alarm"
 
 
 class HoldError(BusyError):
     """A hold or a resume that does not apply to the run as it is (worker/hold.py)."""
 
+    code = "hold"
+
 
 class CalibrationError(BusyError):
-    """A sensor of the bench is overdue for calibration (service/calibration.py)."""
+    """A sensor of the bench is overdue for calibration (service/calibration.py): an admin
+    may launch anyway with a reason."""
+
+    code = "calibration_overdue"
 
 
 def plan_time_s(plan: Plan) -> float:

@@ -219,18 +219,19 @@ class RemoteRun:
         return message
 
     def estop(self) -> None:
-        self._order("estop")
+        self.order("estop")
 
     def abort(self) -> None:
-        self._order("abort")
+        self.order("abort")
 
     def hold(self) -> None:
-        self._order("hold")
+        self.order("hold")
 
     def resume(self) -> None:
-        self._order("resume")
+        self.order("resume")
 
-    def _order(self, order: str) -> None:
+    def order(self, order: str) -> None:
+        """An order for the run's loop, through its agent (as BenchRun.order through a pipe)."""
         with contextlib.suppress(AgentGoneError):  # away: its agent keeps the bench safe
             self.bench.order({"type": "order", "run_id": self.run_id, "order": order})
 

@@ -1,7 +1,8 @@
 """The runs in progress: which run holds which bench, launching one, stopping one.
 
-A launch (`launch`) is, in order: the bench checked and reserved under the lock (free, its e-stop
-not latched, the dry-run capacity), the run's status moved from created to starting by a
+A launch (`launch`) is, in order: the bench checked as for a queued start (admission.py
+`bench_refusal`: its e-stop not latched, linked, no critical alarm unacknowledged), then reserved
+under the lock (free, the dry-run capacity), the run's status moved from created to starting by a
 conditional update committed at once (so that a DELETE racing it gets a 409, and a second launch
 too), then the worker spawned outside any lock, then `running`. Every check that is not about
 the bench happened when the run was created (admission.py). The lock guards the registry only:
@@ -23,10 +24,9 @@ from sqlalchemy.orm import Session
 
 from trackbench.bench.bus import BusConfig
 from trackbench.contracts.plans import Plan
-from trackbench.service import alarms, calibration
+from trackbench.service import calibration
 from trackbench.service.active import Active, Worker
 from trackbench.service.admission import (
-    AlarmError,
     BusyError,
     CalibrationError,
     Caps,
@@ -35,7 +35,6 @@ from trackbench.service.admission import (
     bench_refusal,
     check_hold_room,
     check_room,
-    latched_sentence,
     launch_order,
     loop_settings,
     stored_estimates,
@@ -112,8 +111,8 @@ class RunManager:
     # -- launching ------------------------------------------------------------------------
     def launch(self, run_id: int, override: str | None = None) -> None:
         """Start the run's worker. KeyError: no such run; ValueError: not a created run;
-        BusyError: the bench is taken, latched (LatchedError), holds a critical alarm nobody
-        has acknowledged (AlarmError) or an overdue sensor (CalibrationError: an admin's
+        BusyError: the bench is taken, latched (LatchedError), unlinked, holds a critical alarm
+        nobody has acknowledged (AlarmError) or an overdue sensor (CalibrationError: an admin's
         `override`, a reason, launches anyway), or the dry-run capacity is taken."""
         with self.store.session() as s:
             run = s.get(Run, run_id)
@@ -131,9 +130,9 @@ class RunManager:
             steps_s = stored_estimates(run) or self.pool.estimates(plan, settings)
             operator, name, bus = run.operator, bench.name, bench.bus
             bench_id = None if dry else bench.id
-            unseen = None if dry else alarms.blocking(s, bench.id)
-            if unseen is not None:
-                raise AlarmError(alarms.blocking_sentence(name, unseen))
+            refusal = None if dry else bench_refusal(s, bench.id, name, self.monitors.get(bench.id))
+            if refusal is not None:
+                raise refusal
         check_room(self.data_dir, plan, settings.period_s)
         self._reserve(run_id, bench_id, name, operator)
         try:
@@ -183,8 +182,6 @@ class RunManager:
                 if holder is not None:
                     raise BusyError(f"bench {name} is running run {holder}; abort it or wait")
                 monitor = self.monitors.get(bench_id)
-                if monitor is not None and monitor.latch is not None:
-                    raise LatchedError(latched_sentence(name, bench_id, monitor.latch))
                 if monitor is not None:
                     monitor.busy.set()
             self._runs[run_id] = _Reserved(run_id, bench_id, operator)

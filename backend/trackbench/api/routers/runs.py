@@ -33,7 +33,6 @@ from trackbench.api.schemas import (
 )
 from trackbench.contracts.verdict import Verdict
 from trackbench.service.accounts import Principal
-from trackbench.service.admission import BusyError
 from trackbench.service.manager import RunManager
 from trackbench.service.run_requests import FieldError, RunRequest, dry_run_of, new_run
 from trackbench.store.db import Store
@@ -152,7 +151,7 @@ def launch(
         runs.launch(run_id, override)
     except KeyError:
         raise not_found("run", run_id) from None
-    except (BusyError, ValueError) as exc:
+    except ValueError as exc:  # not a created run (a DELETE or another launch came first)
         raise HTTPException(409, str(exc)) from None
     audit(db, who.username, "launch", f"run {run_id}", calibration_override=override)
     with db.session() as s:
@@ -211,10 +210,7 @@ def resume(run_id: Id, who: Launcher, db: StoreDep, runs: ManagerDep) -> StopOrd
 def _hold_order(run_id: Id, order: str, who: Principal, db: Store, runs: RunManager) -> StopOrder:
     with db.session() as s:
         get_run(s, run_id)
-    try:
-        (runs.hold if order == "hold" else runs.resume)(run_id)
-    except BusyError as exc:
-        raise HTTPException(409, str(exc)) from None
+    (runs.hold if order == "hold" else runs.resume)(run_id)  # a BusyError is its 409
     audit(db, who.username, order, f"run {run_id}")
     detail = "hold ordered" if order == "hold" else "resume ordered"
     return StopOrder(
