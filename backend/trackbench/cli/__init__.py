@@ -1,4 +1,6 @@
-"""The `trackbench` command: one module per sub-command, each with `add_subparser`.
+"""The `trackbench` command: one module per sub-command, each with `add_subparser`; a command
+whose body needs the API, the store or the analysis keeps its arguments in `<command>_args.py`
+and is imported only when it runs (cli/lazy.py: a worker or twin process imports this package).
 
 Bad arguments or input exit 2 with one sentence on stderr; nothing else reaches stdout.
 """
@@ -11,7 +13,7 @@ from collections.abc import Sequence
 from typing import NoReturn
 
 from trackbench import __version__
-from trackbench.cli import agent, hub, loadsim, model, run, serve, twin
+from trackbench.cli import agent_args, hub, loadsim_args, model, run_args, serve_args, twin
 from trackbench.cli.errors import EXIT_USAGE, UsageError
 
 
@@ -25,12 +27,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"trackbench {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     model.add_subparser(commands)
-    loadsim.add_subparser(commands)
+    loadsim_args.add_subparser(commands)
     twin.add_subparser(commands)
-    run.add_subparser(commands)
+    run_args.add_subparser(commands)
     hub.add_subparser(commands)
-    serve.add_subparser(commands)
-    agent.add_subparser(commands)
+    serve_args.add_subparser(commands)
+    agent_args.add_subparser(commands)
     return parser
 
 

@@ -16,35 +16,16 @@ import secrets
 import signal
 import threading
 from contextlib import ExitStack
-from pathlib import Path
-from typing import Any
 from urllib.parse import urlsplit, urlunsplit
 
 from trackbench.bench.bus import HUB_SECRET_ENV, BusConfig
 from trackbench.bench.embedded import embedded_twin
 from trackbench.bench.errors import BenchError
 from trackbench.cli.errors import UsageError
-from trackbench.service.agent import SERVICE_TIMEOUT_S, Agent, AgentSettings
+from trackbench.service.agent import Agent, AgentSettings
 
 TOKEN_ENV = "TRACKBENCH_AGENT_TOKEN"
 LINK_PATH = "/api/v1/agents/link"
-
-
-def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
-    agent = commands.add_parser("agent", help="serve this PC's bench to a TrackBench service")
-    agent.add_argument("--service", required=True, help="the service's URL: https://host:port")
-    agent.add_argument("--bus", help="the bench's bus (key=value,…); unset: an embedded twin")
-    agent.add_argument("--axle", choices=("rigid", "independent"), default="rigid")
-    agent.add_argument(
-        "--spool-dir", type=Path, default=Path("agent-spool"), help="runs kept until delivered"
-    )
-    agent.add_argument(
-        "--service-timeout",
-        type=float,
-        default=SERVICE_TIMEOUT_S,
-        help=f"s without the service before a run is stopped safely (default {SERVICE_TIMEOUT_S})",
-    )
-    agent.set_defaults(func=run_agent, prog=agent.prog)
 
 
 def link_url(service: str) -> str:

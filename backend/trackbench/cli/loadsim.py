@@ -15,10 +15,9 @@ from typing import Any
 
 from trackbench.analysis import relative_error
 from trackbench.analysis.offline import axle_summary, summary
-from trackbench.cli.bench_args import add_variant
 from trackbench.cli.errors import UsageError
 from trackbench.cli.loadsim_sweep import SweepProgress, pressures, sweep_table
-from trackbench.loadsim import INPUTS, LoadSimRun, RunConfig, simulate
+from trackbench.loadsim import LoadSimRun, RunConfig, simulate
 from trackbench.loadsim.runner import AxleRun, simulate_axle
 
 CSV_COLUMNS = (
@@ -38,50 +37,6 @@ AXLE_COLUMNS = (
     "chamber_torque_nm",
     "transfer_torque_nm",
 )
-
-
-def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
-    parser = commands.add_parser(
-        "loadsim", help="simulate the bench following the vehicle (one side), print a summary"
-    )
-    parser.add_argument(
-        "--input",
-        choices=INPUTS,
-        default="stop",
-        help="ramp, square (Fig. 23) or the 1500 rpm stop (default)",
-    )
-    add_variant(parser)
-    parser.add_argument(
-        "--pressure-mpa",
-        default="1",
-        help="brake line pressure of the stop: 1, 2 or 3 (default 1); a list (1,3) or all "
-        "sweeps them, with a table (or --json, a list of summaries)",
-    )
-    parser.add_argument(
-        "--json", action="store_true", help="a sweep's summaries as JSON (one stop: always)"
-    )
-    parser.add_argument(
-        "--side",
-        choices=("1", "2"),
-        default="1",
-        help="--bench single: 1 the low-adhesion side, 2 the high (default 1)",
-    )
-    parser.add_argument(
-        "--bench",
-        choices=("axle", "single"),
-        default=None,
-        help="stop: axle, both sides on the hard-axle bench (default), or single, one side; "
-        "ramp and square run on a single spindle",
-    )
-    parser.add_argument(
-        "--flywheels",
-        choices=("auto", "none"),
-        default="auto",
-        help="auto: least motor torque; none: J0 only",
-    )
-    parser.add_argument("--out", help="write the series as CSV to this file")
-    parser.add_argument("--plot", help="write a self-contained plotly HTML figure to this file")
-    parser.set_defaults(func=run, prog=parser.prog)
 
 
 def _layout(args: argparse.Namespace) -> str:

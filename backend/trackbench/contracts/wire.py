@@ -29,6 +29,11 @@ from trackbench.contracts.plans import Plan, StopWindow
 from trackbench.pacing import PacingReport, Stalls
 
 ROWS_DTYPE = "<f8"
+# the link's timing, both ends: the service pings every PING_S; an agent that hears nothing for
+# SERVICE_TIMEOUT_S (assumption: four pings) stops its run safely (the twin's lockstep link
+# timeout is 1 s as well)
+PING_S = 0.25
+SERVICE_TIMEOUT_S = 1.0
 
 
 def encode_rows(rows: np.ndarray) -> str:

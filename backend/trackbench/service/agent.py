@@ -37,7 +37,7 @@ from trackbench.bench.errors import BenchError
 from trackbench.contracts.channels import COLUMN
 from trackbench.contracts.events import EventKind, StopCause
 from trackbench.contracts.messages import ChunkMessage, Failed, Finished, Started, WorkerMessage
-from trackbench.contracts.wire import encode
+from trackbench.contracts.wire import SERVICE_TIMEOUT_S, encode
 from trackbench.service.admission import loop_settings
 from trackbench.service.monitor import BenchMonitor
 from trackbench.worker.plan import parse_plan
@@ -45,8 +45,6 @@ from trackbench.worker.run import HUNG_S, BenchRun
 
 log = logging.getLogger(__name__)
 
-# assumption: four of the service's pings (PING_S 0.25 s); the twin's lockstep link timeout is 1 s
-SERVICE_TIMEOUT_S = 1.0
 WATCH_S = 0.01  # the watches' period: the safe state ordered ≤ 10 ms after its deadline
 STATUS_EVERY_S = 1.0  # the bench's status to the service, as the service's monitor probes it
 RECONNECT_S = (0.5, 5.0)  # the wait before connecting again: doubled from the first to the cap

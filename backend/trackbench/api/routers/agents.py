@@ -22,6 +22,7 @@ from fastapi import APIRouter, WebSocket, WebSocketDisconnect
 
 from trackbench.api.auth import websocket_principal
 from trackbench.api.routers.live import RECHECK_S, UNAUTHORIZED
+from trackbench.contracts.wire import PING_S
 from trackbench.service.accounts import Principal
 from trackbench.service.agents import RemoteBench, Send, register
 
@@ -29,7 +30,6 @@ log = logging.getLogger(__name__)
 router = APIRouter(tags=["agents"])
 BAD_MESSAGE = 4400
 CONFLICT = 4409
-PING_S = 0.25  # the agent's service timeout is 1 s by default: four pings in it
 
 
 def _bench_token(who: Principal | None) -> bool:
