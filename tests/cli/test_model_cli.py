@@ -93,55 +93,13 @@ def test_outside_the_model_range_the_output_says_so(trackbench, road, warning, n
         assert out["normal_load_n"] == [None, None] and out["locked"] == [None, None]
 
 
-BAD_INPUTS = [
-    ({"road": {"phi": [0.0, 0.8]}}, "road.phi"),
-    ({"road": {"phi": [0.45, 1.6]}}, "road.phi"),
-    ({"road": {"phi": [0.8, 0.45]}}, "road.phi"),
-    ({"vehicle": {"mass_kg": 0}}, "vehicle.mass_kg"),
-    ({"vehicle": {"mass_kg": -3e4}}, "vehicle.mass_kg"),
-    ({"vehicle": {"track_length_m": 0}}, "vehicle.track_length_m"),
-    ({"road": {"alpha_deg": 45}}, "road.alpha_deg"),
-    ({"road": {"beta_deg": 60}}, "road.beta_deg"),
-    ({"vehicle": {"mass": 3e4}}, "vehicle.mass"),
-    ({"colour": "red"}, "colour"),
-    ({"speed_mps": "fast"}, "speed_mps"),
-    ({"brake_force_n": [1, None]}, "brake_force_n[1]"),
-    ({"brake_force_n": [1, 2, 3]}, "brake_force_n"),
-    ({"vehicle": {"lateral_resistance": [0.1, True]}}, "vehicle.lateral_resistance[1]"),
-    ({"speed_mps": -1}, "speed_mps"),
-]
-
-
-@pytest.mark.parametrize(("change", "field"), BAD_INPUTS)
-def test_bad_input_exits_2_with_one_sentence_naming_the_field(trackbench, change, field):
-    request = {"brake_force_n": [1e4, 1e4], "speed_mps": 1.0} | change
+def test_bad_input_exits_2_with_one_sentence_naming_the_field(trackbench):
+    """Every refusal: tests/cli/test_refusals.py (in process); one through the console script."""
+    request = {"brake_force_n": [1e4, 1e4], "speed_mps": 1.0, "vehicle": {"mass_kg": 0}}
     done = trackbench("model", "evaluate", stdin=json.dumps(request))
-    assert done.returncode == 2
-    assert done.stdout == ""
-    lines = done.stderr.strip().splitlines()
-    assert len(lines) == 1
-    assert f": {field}: " in lines[0]
-    assert "expected" in lines[0]
-
-
-@pytest.mark.parametrize(
-    ("text", "message"),
-    [
-        ("{not json", "not valid JSON"),
-        ('{"speed_mps": NaN}', "NaN"),
-        ("[1, 2]", "JSON object"),
-        ('{"speed_mps": 1}', "brake_force_n"),
-    ],
-)
-def test_unreadable_input_exits_2(trackbench, text, message):
-    done = trackbench("model", "evaluate", stdin=text)
     assert done.returncode == 2 and done.stdout == ""
-    assert message in done.stderr and len(done.stderr.strip().splitlines()) == 1
-
-
-def test_missing_file_exits_2(trackbench, tmp_path):
-    done = trackbench("model", "evaluate", str(tmp_path / "none.json"))
-    assert done.returncode == 2 and "cannot read" in done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and ": vehicle.mass_kg: " in lines[0] and "expected" in lines[0]
 
 
 def test_simulate_writes_the_stop_as_csv(trackbench, tmp_path):
@@ -171,21 +129,3 @@ def test_simulate_json_to_stdout(trackbench):
     assert data["stopped"] is True
     assert len(data["columns"]["t_s"]) == len(data["columns"]["radius_m"]) > 100
     assert data["columns"]["radius_m"][0] is None  # straight: R = ∞ is null
-
-
-@pytest.mark.parametrize(
-    ("args", "option"),
-    [
-        (["--pressure-mpa", "-1"], "--pressure-mpa"),
-        (["--beta-deg", "50"], "--beta-deg"),
-        (["--phi", "0.9", "0.3"], "--phi"),
-        (["--initial-spindle-rpm", "0"], "--initial-spindle-rpm"),
-        (["--dt-s", "1"], "--dt-s"),
-        (["--road", "icy"], "--road"),
-        (["--beta-deg", "30"], "lateral_sliding"),
-    ],
-)
-def test_simulate_bad_arguments_exit_2(trackbench, args, option):
-    done = trackbench("model", "simulate", *args)
-    assert done.returncode == 2 and done.stdout == ""
-    assert option in done.stderr and len(done.stderr.strip().splitlines()) == 1

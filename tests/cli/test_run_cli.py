@@ -52,26 +52,9 @@ def test_trackbench_run_dry_run_json_and_bad_input(trackbench, tmp_path):
     assert out["twin"] == TwinTruth().as_json()  # the twin as built, by default
     assert set(out["loop"]) >= {"period_p50_us", "period_p99_us", "deadline_misses", "stalls"}
     assert set(out["bus"]) >= {"load", "frames_per_s"}
-    for args, word in (
-        (["--plan", "nope"], "--plan"),
-        (["--plan", "paper", "--bus", "bitrate=1"], "--bus"),
-        (["--plan", "paper", "--bus", "interface=socketcand", "--clock", "lockstep"], "--clock"),
-        (["--plan", "paper", "--stops", "1,10"], "--stops"),
-        (["--plan", "paper", "--stops", "one"], "--stops"),
-        (["--plan", "paper", "--seed", "-3"], "--seed"),
-        (["--plan", str(plan), "--reference", str(tmp_path / "none.csv")], "--reference"),
-        (["--plan", "paper", "--twin-set", "pad_mu=1.1"], "--twin-set"),
-        (["--plan", "paper", "--twin-set", "brake_mu_scale=9"], "--twin-set"),
-        (["--plan", "paper", "--twin-set", "brake_mu_scale"], "--twin-set"),
-        (["--plan", "paper", "--twin-set", "seed=1.5"], "--twin-set"),
-        (["--plan", "paper", "--seed", "3", "--twin-set", "seed=4"], "twin.seed"),
-        (
-            ["--plan", "paper", "--bus", "interface=socketcand", "--twin-set", "seed=1"],
-            "--twin-set",
-        ),
-    ):
-        bad = trackbench("run", *args, "--dry-run")
-        assert bad.returncode == 2 and word in bad.stderr and bad.stdout == "", (args, bad.stderr)
+    # every refusal: tests/cli/test_refusals.py (in process); one through the console script
+    bad = trackbench("run", "--plan", str(plan), "--stops", "1,10", "--dry-run")
+    assert bad.returncode == 2 and "--stops" in bad.stderr and bad.stdout == "", bad.stderr
 
 
 def test_trackbench_run_twin_set_injects_a_defect_the_verdict_catches(trackbench):

@@ -71,20 +71,9 @@ def test_ramp_and_square_run(trackbench):
         assert json.loads(done.stdout)["input"] == name
 
 
-@pytest.mark.parametrize(
-    "args",
-    [
-        ("--pressure-mpa", "4"),
-        ("--pressure-mpa", "x"),
-        ("--variant", "e"),
-        ("--input", "sine"),
-        ("--input", "ramp", "--bench", "axle"),
-        ("--bench", "bent"),
-        ("--out", "/nonexistent-dir/run.csv"),
-    ],
-)
-def test_bad_arguments_exit_2_with_one_line(trackbench, args):
-    done = trackbench("loadsim", *args)
+def test_a_bad_argument_exits_2_with_one_line(trackbench):
+    """Every refusal: tests/cli/test_refusals.py (in process); one through the console script."""
+    done = trackbench("loadsim", "--pressure-mpa", "4")
     assert done.returncode == 2
     assert done.stdout == ""
     assert len(done.stderr.strip().splitlines()) == 1 and done.stderr.startswith("trackbench")
@@ -102,17 +91,3 @@ def test_a_sweep_prints_a_table_with_the_papers_figure_and_no_none(trackbench):
     assert "None" not in done.stdout
     listed = json.loads(trackbench("loadsim", "--pressure-mpa", "1,2", "--json").stdout)
     assert [r["pressure_mpa"] for r in listed] == [1.0, 2.0]
-
-
-@pytest.mark.parametrize(
-    "args",
-    [
-        ("--pressure-mpa", "1,4"),
-        ("--pressure-mpa", "all", "--out", "x.csv"),
-        ("--pressure-mpa", "1,2", "--input", "ramp"),
-    ],
-)
-def test_a_bad_sweep_exits_2_with_one_line(trackbench, args):
-    done = trackbench("loadsim", *args)
-    assert done.returncode == 2 and done.stdout == ""
-    assert len(done.stderr.strip().splitlines()) == 1
