@@ -6,6 +6,7 @@ from __future__ import annotations
 import pytest
 
 from tests.api.helpers import launch, wait_until
+from tests.plans import short_body
 from tests.server import Service
 
 pytestmark = pytest.mark.system
@@ -39,7 +40,7 @@ def test_a_killed_service_keeps_the_committed_chunks_and_marks_the_run_interrupt
             report = admin.get(f"/api/v1/runs/{run_id}/report")
             assert report.status_code == 200 and report.json()["run"]["status"] == "interrupted"
             # the bench is free again: a new run starts and completes
-            again = launch(admin, plan="paper", stops=[1])
+            again = launch(admin, plan=short_body(), pace="max")
             done = wait_until(admin, again, lambda r: r["status"] not in ("created", "running"))
             assert done["status"] == "completed", done
     finally:

@@ -195,7 +195,8 @@ def test_a_worker_stopped_mid_brake_has_the_bench_estopped_and_the_run_failed(se
 
 def test_one_dry_run_per_user_at_a_time(service):
     with service.client("tech") as tech:
-        first, second = (create(tech, plan="paper", dry_run=True) for _ in range(2))
+        # the paper's first stop: ≈ 1 s of a dry run, a launch or two in it
+        first, second = (create(tech, plan="paper", stops=[1], dry_run=True) for _ in range(2))
         assert tech.post(f"{API}/runs/{first}/launch").status_code == 202
         busy = tech.post(f"{API}/runs/{second}/launch")
         assert busy.status_code == 409 and "has a dry run running already" in busy.text

@@ -10,7 +10,7 @@ import time
 import httpx
 import pytest
 
-from tests.api.helpers import launch, wait_end
+from tests.api.helpers import FIRST_STOP, launch, wait_end
 from tests.server import PASSWORDS, rss_mb
 from trackbench.service.logins import FREE_FAILURES_USER
 
@@ -78,7 +78,7 @@ def test_200_parallel_logins_beside_a_run_get_429s_and_change_nothing_of_the_run
         grown_mb = rss_mb(service.proc.pid) - before
         codes = [a.status_code for a in answers]
         run = wait_end(tech, run_id)
-        quiet = wait_end(tech, launch(tech))
+        quiet = wait_end(tech, launch(tech, **FIRST_STOP, pace="max"))  # lockstep: pace-free
         attacked, alone = (tech.get(f"{API}/runs/{r['id']}/report").json() for r in (run, quiet))
     assert set(codes) <= {401, 429} and codes.count(429) > 150, codes
     assert all("Retry-After" in a.headers for a in answers if a.status_code == 429)
