@@ -135,15 +135,19 @@ def _check_free(data_dir: Path, needed: int, what: str, instead: str) -> None:
 def bench_refusal(
     s: Session, bench_id: int, name: str, monitor: BenchHandle | None
 ) -> BusyError | None:
-    """Why the bench may take no run now, busy or not (the queue's start, a resume): its e-stop
-    latched, no link, a critical alarm nobody has acknowledged; None when it may."""
+    """Why the bench may take no run now, busy or not (a launch, the queue's start, a resume):
+    a critical alarm nobody has acknowledged, its e-stop latched, no link; None when it may.
+    In that order: a critical limit both raises the alarm and latches the e-stop, and the alarm
+    is acknowledged (what happened, said) before the latch is reset."""
+    unseen = alarms.blocking(s, bench_id)
+    if unseen is not None:
+        return AlarmError(alarms.blocking_sentence(name, unseen))
     if monitor is not None and monitor.latch is not None:
         return LatchedError(latched_sentence(name, bench_id, monitor.latch))
     if monitor is not None and not monitor.status.connected:
         detail = monitor.status.detail
         return BusyError(f"no link to {name}" + (f": {detail}" if detail else ""))
-    unseen = alarms.blocking(s, bench_id)
-    return None if unseen is None else AlarmError(alarms.blocking_sentence(name, unseen))
+    return None
 
 
 def latched_sentence(name: str, bench_id: int, latch: Latch) -> str:
