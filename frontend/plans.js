@@ -4,7 +4,8 @@
 
 import { api } from "./api.js";
 import { h, replace, table } from "./dom.js";
-import { count, dateTime, text } from "./format.js";
+import { count, dateTime } from "./format.js";
+import { changeLine } from "./plan-diff.js";
 import { planEditor } from "./plan-editor.js";
 
 const path = (name) => `/plans/${encodeURIComponent(name)}`;
@@ -29,16 +30,7 @@ function planList(plans) {
 }
 
 function diffView(diff) {
-  const changes = diff.changes.map((c) => {
-    const n = c.change === "removed" ? c.old_index + 1 : c.new_index + 1;
-    const what =
-      c.change === "changed"
-        ? c.fields.map((f) => `${f.field} ${text(f.old)} → ${text(f.new)}`).join(", ")
-        : c.fields
-            .map((f) => `${f.field} ${text(c.change === "added" ? f.new : f.old)}`)
-            .join(", ");
-    return h("li", { class: c.change }, `Step ${n} (${c.kind}) ${c.change}: ${what}`);
-  });
+  const changes = diff.changes.map((c) => h("li", { class: c.change }, changeLine(c)));
   return h(
     "div",
     { class: "plan-diff" },

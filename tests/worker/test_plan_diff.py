@@ -59,3 +59,16 @@ def test_a_step_that_changes_kind_shows_its_kind_first():
     assert change.fields[0] == FieldChange("kind", "wait", "spin_up")
     assert FieldChange("duration_s", 0.5, None) in change.fields
     assert FieldChange("speed_rpm", None, 800.0) in change.fields
+
+
+def test_a_moved_step_is_one_move_and_an_edit_beside_it_stays_a_change():
+    steps = list(PAPER["steps"])
+    brake = steps.pop(4)  # the second stop's brake, on its road
+    steps.insert(10, brake)
+    steps[1] = {**steps[1], "pressure_mpa": 1.5}
+    diff = plan_diff(PAPER, {**PAPER, "steps": steps})
+    assert [(c.change, c.old_index, c.new_index, c.kind) for c in diff] == [
+        ("changed", 1, 1, "brake"),
+        ("moved", 4, 10, "brake"),
+    ]
+    assert diff[1].fields == []

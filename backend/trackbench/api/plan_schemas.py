@@ -53,7 +53,7 @@ class FieldChangeOut(FromRow):
 
 
 class StepChangeOut(FromRow):
-    change: Literal["added", "removed", "changed"]
+    change: Literal["added", "removed", "changed", "moved"]
     old_index: int | None = Field(description="in the old version, from 0; None: added")
     new_index: int | None = Field(description="in the new version, from 0; None: removed")
     kind: str

@@ -4,8 +4,9 @@ as a list of edits rather than two bodies side by side.
 
 Steps are matched as difflib matches lines: the longest runs of identical steps stay, and what
 lies between is an edit; there a step facing a step is "changed", a step left over is "added" or
-"removed". An added step's fields go from None, a removed one's to None. Bodies are compared as
-saved (plan_body: every key of a step's kind written out).
+"removed". An added step's fields go from None, a removed one's to None. A step removed in one
+place and added, the same, in another is "moved" (no fields): the reviewer reads one edit, not
+two. Bodies are compared as saved (plan_body: every key of a step's kind written out).
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from dataclasses import dataclass
 from difflib import SequenceMatcher
 from typing import Any, Literal
 
-Change = Literal["added", "removed", "changed"]
+Change = Literal["added", "removed", "changed", "moved"]
 
 
 @dataclass(frozen=True)
@@ -57,10 +58,7 @@ def plan_diff(old: dict[str, Any], new: dict[str, Any]) -> list[StepChange]:
     before: list[dict[str, Any]] = old.get("steps", [])
     after: list[dict[str, Any]] = new.get("steps", [])
 
-    def key(step: dict[str, Any]) -> str:
-        return json.dumps(step, sort_keys=True)
-
-    matcher = SequenceMatcher(None, [key(s) for s in before], [key(s) for s in after], False)
+    matcher = SequenceMatcher(None, [_key(s) for s in before], [_key(s) for s in after], False)
     changes: list[StepChange] = []
     for tag, i1, i2, j1, j2 in matcher.get_opcodes():
         if tag == "equal":
@@ -78,4 +76,29 @@ def plan_diff(old: dict[str, Any], new: dict[str, Any]) -> list[StepChange]:
             changes.append(
                 StepChange("added", None, j, after[j]["kind"], field_changes({}, after[j]))
             )
-    return changes
+    return _moves(changes, before, after)
+
+
+def _key(step: dict[str, Any]) -> str:
+    return json.dumps(step, sort_keys=True)
+
+
+def _moves(
+    changes: list[StepChange], before: list[dict[str, Any]], after: list[dict[str, Any]]
+) -> list[StepChange]:
+    """Each added step paired with a removed one of the same body (the first still unpaired)
+    as one move, at the added step's place; the removed step's entry goes."""
+    removed: dict[str, list[int]] = {}
+    for c in changes:
+        if c.change == "removed" and c.old_index is not None:
+            removed.setdefault(_key(before[c.old_index]), []).append(c.old_index)
+    moved: set[int] = set()
+    out: list[StepChange] = []
+    for c in changes:
+        same = removed.get(_key(after[c.new_index])) if c.new_index is not None else None
+        if c.change == "added" and same:
+            moved.add(same[0])
+            out.append(StepChange("moved", same.pop(0), c.new_index, c.kind, []))
+        else:
+            out.append(c)
+    return [c for c in out if not (c.change == "removed" and c.old_index in moved)]
