@@ -25,10 +25,20 @@ async function created(form, body, start, verb, onRefused = (_error) => {}) {
     if (error.status >= 400 && error.status < 500) {
       await api(`/runs/${run.id}`, { method: "DELETE" }).catch(() => null);
     }
-    form.querySelector(".form-message").textContent = `Not ${verb}: ${error.message}`;
+    const message = form.querySelector(".form-message");
+    replace(message, `Not ${verb}: ${error.message}`, ...refusalLinks(error, run));
     onRefused(error);
     return null;
   }
+}
+
+/** Where a refusal is cleared, when it is not on this page: a critical alarm nobody has
+ * acknowledged (409 code "alarm") opens the bench's unacknowledged critical alarms. A latched
+ * e-stop needs no link: its reset panel is on every page (estop-latch.js). */
+function refusalLinks(error, run) {
+  if (error.code !== "alarm") return [];
+  const query = `bench_id=${run.bench_id}&ack=unacknowledged&level=critical`;
+  return [" ", h("a", { href: `#/alarms?${query}` }, "Acknowledge its alarms")];
 }
 
 /** An admin's launch despite an overdue sensor (POST /runs/{id}/launch with a reason,

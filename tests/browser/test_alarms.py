@@ -1,6 +1,6 @@
 """The alarm page in a real browser (issue 18): a run beyond a lowered overspeed limit raises
-critical alarms; the technician finds them filtered, acknowledges each with a comment, and the
-bench launches again."""
+critical alarms; the technician's next launch is refused with a link to them, acknowledges each
+with a comment, and the bench launches again."""
 
 from __future__ import annotations
 
@@ -27,10 +27,13 @@ def test_critical_alarms_are_found_acknowledged_and_free_the_bench(
         assert tech.post("/api/v1/benches/1/estop/reset", json=RESET).status_code == 200
         context, page = log_in(browser, service, "tech")
         try:
-            page.get_by_role("link", name="Alarms").click()
-            page.get_by_label("Acknowledged").select_option("unacknowledged")
-            page.get_by_label("Level").select_option("critical")
-            page.get_by_role("button", name="Filter").click()
+            page.get_by_role("button", name="Launch").click()
+            message = page.locator("form.setup > .form-message")
+            expect(message).to_contain_text("critical alarm nobody has acknowledged")
+            message.get_by_role("link", name="Acknowledge its alarms").click()
+            expect(page.get_by_label("Acknowledged")).to_have_value("unacknowledged")
+            expect(page.get_by_label("Level")).to_have_value("critical")
+            expect(page.get_by_label("Bench")).to_have_value("1")
             rows = page.locator(".alarms-table tbody tr")
             expect(rows.first).to_contain_text("overspeed: speed_rpm")
             count = rows.count()
