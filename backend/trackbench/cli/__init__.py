@@ -41,13 +41,12 @@ def build_parser() -> argparse.ArgumentParser:
 # on one thread: their matrices are the shaft observer's 5×5, and OpenBLAS's idle threads spin
 # for ≈ 0.1 s of a core after each call (measured: 0.103 s of CPU asleep after the observer's
 # gain, 0.001 s on one thread), the core the twin or the service needs while the loop runs.
-BLAS_THREADS = {"OPENBLAS_NUM_THREADS": "1"}
+BLAS_THREADS = "1"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the process exit code."""
-    for name, value in BLAS_THREADS.items():
-        os.environ.setdefault(name, value)  # a user's own setting stands
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", BLAS_THREADS)  # a user's own setting stands
     args = build_parser().parse_args(argv)
     try:
         code: int = args.func(args)

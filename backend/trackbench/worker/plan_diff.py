@@ -95,10 +95,13 @@ def _moves(
     moved: set[int] = set()
     out: list[StepChange] = []
     for c in changes:
-        same = removed.get(_key(after[c.new_index])) if c.new_index is not None else None
-        if c.change == "added" and same:
-            moved.add(same[0])
-            out.append(StepChange("moved", same.pop(0), c.new_index, c.kind, []))
+        same = None  # the removed steps with an added step's body
+        if c.change == "added" and c.new_index is not None:
+            same = removed.get(_key(after[c.new_index]))
+        if same:
+            old_index = same.pop(0)
+            moved.add(old_index)
+            out.append(StepChange("moved", old_index, c.new_index, c.kind, []))
         else:
             out.append(c)
     return [c for c in out if not (c.change == "removed" and c.old_index in moved)]
