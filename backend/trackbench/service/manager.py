@@ -1,7 +1,7 @@
 """The runs in progress: which run holds which bench, launching one, stopping one.
 
 A launch (`launch`) is, in order: the bench checked as for a queued start (admission.py
-`bench_refusal`: its e-stop not latched, linked, no critical alarm unacknowledged), then reserved
+`bench_refusal`: no critical alarm unacknowledged, its e-stop not latched, linked), then reserved
 under the lock (free, the dry-run capacity), the run's status moved from created to starting by a
 conditional update committed at once (so that a DELETE racing it gets a 409, and a second launch
 too), then the worker spawned outside any lock, then `running`. Every check that is not about
