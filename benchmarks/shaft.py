@@ -6,26 +6,24 @@ the loop on the shaft its first spin-up identified (what it found is in the note
 the chamber torque against T_d in N·m at 1 and 2 MPa, its E at 3 MPa twice — against the
 reference vehicle (the verdict's channel: the brakes' own truth is in it) and against the
 emulated vehicle's own T_d (the controller's share). Then the shaft's closed-loop damping,
-from the overshoot of its torque after a step in T_d on the two-spindle plant, shafts ×0.5…×2
-and ζ 0.1…0.5.
+the least damped mode fitted from its torque's response to a step in T_d on the two-spindle
+plant, shafts ×0.5…×2 and ζ 0.1…0.5, with each step's overshoot beside it.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 import statistics
 from collections.abc import Iterator
 
-import numpy as np
-
 from benchmarks.report import Figure
+from trackbench.analysis.modes import least_damped
 from trackbench.analysis.stop_result import StopResult
 from trackbench.analysis.stops import analyse_run
 from trackbench.bench.truth import TwinTruth
-from trackbench.loadsim import Axle, AxleBench, AxleLoop, Bench, Sensors
-from trackbench.loadsim.axle_loop import SHAFT_MODEL
-from trackbench.loadsim.shaft_identification import identify_offline
-from trackbench.physics import TABLE2_ROADS, Vehicle
+from trackbench.loadsim import Axle, Bench
+from trackbench.loadsim.shaft_step import overshoot, shaft_step
 from trackbench.worker.plan import paper_plan, select_stops
 from trackbench.worker.run import dry_run
 from trackbench.worker.settings import LoopSettings
@@ -33,7 +31,7 @@ from trackbench.worker.settings import LoopSettings
 SEEDS = 20  # issue 14: robustness over ≥ 20 seeds
 STIFFNESS = (0.5, 1.0, 2.0)  # × the loop's model of the shaft
 DAMPING_RATIOS = (0.1, 0.3, 0.5)  # issue 14: ζ 0.1–0.5
-STEP_NM = 200.0  # the step in T_d/i_r: 400 N·m more brake on the right
+SHAFT_PERIOD_S = Bench().period_s
 
 
 def stops(numbers: tuple[int, ...], seed: int, **changes: float) -> tuple[list[StopResult], float]:
@@ -94,59 +92,26 @@ def chamber_e() -> Iterator[Figure]:
         )
 
 
-def step_overshoot(stiffness_scale: float, damping_ratio: float) -> float:
-    """The shaft torque's overshoot after a step in T_d (a fraction of the step), on the
-    two-spindle plant without noise, the loop on the shaft it identified there first."""
-    quiet = Bench(sensors=Sensors.ideal())
-    axle = Axle(
-        stiffness_nm_rad=2e5 * stiffness_scale, damping_ratio=damping_ratio, meter_noise_nm=0.0
-    )
-    j, w0, h = 97.5, 120.0, quiet.period_s
-    fit, _ = identify_offline(AxleBench.at_speed(quiet, axle, (j, j), w0), j / 2, SHAFT_MODEL)
-    rig = AxleBench.at_speed(quiet, axle, (j, j), w0)
-    shaft = fit.axle(SHAFT_MODEL)
-    loop = AxleLoop(Vehicle(), TABLE2_ROADS["horizontal"], quiet, "d", w0, h, j, shaft)
-    carried = []
-    for k in range(600):
-        brakes = (-1000.0, -1000.0 - (2 * STEP_NM if k >= 200 else 0.0))
-        rig.sense(*brakes)
-        left, right = rig.left, rig.right
-        u = loop.step(
-            left.measured_torque,
-            right.measured_torque,
-            left.measured_speed,
-            right.measured_speed,
-            rig.shaft.measured_torque_nm,
-        )
-        carried.append(rig.shaft.torque_nm)
-        rig.step(*u, *brakes)
-    final = float(np.mean(carried[-100:]))
-    return max(float(np.max(carried[200:])) - final, 0.0) / STEP_NM
-
-
-def equivalent_damping(overshoot: float) -> float:
-    """ζ of the second-order step response with this overshoot: e^(−ζπ/√(1−ζ²)) = OS."""
-    if overshoot <= 1e-3:
-        return 1.0
-    if overshoot >= 1.0:
-        return 0.0
-    log = math.log(overshoot)
-    return -log / math.sqrt(math.pi**2 + log**2)
-
-
 def damping() -> Figure:
-    cases = {(k, z): step_overshoot(k, z) for k in STIFFNESS for z in DAMPING_RATIOS}
-    worst = max(cases, key=lambda c: cases[c])
+    """The least damped closed-loop mode fitted from the shaft torque's step (analysis/modes),
+    worst over the shafts; beside it each shaft's overshoot, which is the feed-forward's."""
+    cases = {}
+    for k, z in itertools.product(STIFFNESS, DAMPING_RATIOS):
+        response = shaft_step(Axle(stiffness_nm_rad=2e5 * k, damping_ratio=z, meter_noise_nm=0.0))
+        mode = least_damped(response, SHAFT_PERIOD_S)
+        cases[k, z] = (1.0 if mode is None else mode.damping_ratio, overshoot(response))
+    worst = min(cases, key=lambda c: cases[c][0])
     return Figure(
         "shaft's closed-loop ζ from a step in T_d, worst",
-        equivalent_damping(cases[worst]),
+        cases[worst][0],
         "",
         0.5,
         better="higher",
-        note=f"at k ×{worst[0]:g}, ζ {worst[1]:g}; overshoot per k ×/ζ: "
-        + " ".join(f"{k:g}/{z:g}:{100 * o:.0f} %" for (k, z), o in cases.items())
-        + "; one overshoot, no second swing: the shaft lags its reference on the step and the "
-        "feedback's catch-up overshoots (docs/load-simulation.md)",
+        note=f"the least damped mode of the step's response (matrix pencil), at k ×{worst[0]:g},"
+        f" ζ {worst[1]:g}; ζ and overshoot per k ×/ζ: "
+        + " ".join(f"{k:g}/{z:g}:{d:.2f},{100 * o:.0f} %" for (k, z), (d, o) in cases.items())
+        + "; the overshoot is the feed-forward's lead on a step faster than any brake"
+        " (docs/load-simulation.md)",
     )
 
 
