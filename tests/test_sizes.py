@@ -17,8 +17,6 @@ MAX_MODULE_LINES = 400
 MAX_FUNCTION_LINES = 60
 LONG_MODULES: dict[str, int] = {}  # every module is within the limit
 LONG_FUNCTIONS = {
-    # one period of the hard axle's loop: the reference, the observer and the command in order
-    "backend/trackbench/loadsim/axle_loop.py:AxleLoop.step": 63,
     # the stop's integration loop: each state equation of physics.md §3 once per step
     "backend/trackbench/physics/simulation.py:simulate_stop": 114,
     # the quasi-static balance of a block of states, vectorised: physics.md §2 in its order

@@ -26,12 +26,13 @@ T_d/i_r one period ahead:
    disturbance torque (the friction difference, unequal flywheels, a shaft unlike its model).
    On the raw speed difference the damping put the speed sensors' noise on the motors: the
    chamber torque read 12 N·m RMS from T_d at every pressure; on the estimate 0.7 N·m at 1 MPa.
-4. D = D_r − K_φ·(φ̂ − φ_r) − K_ω·(φ̂̇ − φ̇_r) places the error's mode at ω_cl = 1.1·ω_n,
-   ζ_cl = 1 (K_φ = J_red·ω_cl² − k, K_ω = 2·ζ_cl·ω_cl·J_red − c), and
+4. D = D_r − K·(x̂ − x_r) on the error of the twist, its rate and the feedback's own part of the
+   motors' torque acting and on its way, K placed through the motors' delay and lag
+   (`shaft_feedback`) with the error's mode at ω_cl = 1.5·ω_n, ζ_cl = 1.3, and
    Δ = D − ŵ − d̂: the disturbance is taken out as the filter sees it, and the brakes'
    w = (b_R − b_L)/2 where the command will act, ŵ = w + (H + τ_m)·ẇ (through the same delay
    and lag as D_r; cancelling the present w drove the shaft with (H + τ_m)·ẇ too much on
-   every ramp: a 7.5 N·m/ms ramp of T_d overshot by 30 %, now 24 %, a step 66 %, now 52 %).
+   every ramp: a 7.5 N·m/ms ramp of T_d overshot by 30 %, then 24 %, a step 66 %, then 52 %).
 
 k and ζ are the shaft identified at the run's first spin-up (`shaft_identification`: a
 differential multisine, k and c fitted from the chamber meter and ω_L − ω_R), or the bench's
@@ -50,6 +51,7 @@ from trackbench.loadsim.axle import Axle
 from trackbench.loadsim.controllers import Controller, Variant, make_controller
 from trackbench.loadsim.coupled_vehicle import CoupledVehicle, Turning
 from trackbench.loadsim.plant import Bench, Motor, engaged
+from trackbench.loadsim.shaft_feedback import shaft_gains
 from trackbench.loadsim.shaft_observer import ObserverModel, ShaftObserver, steady_gain
 from trackbench.loadsim.tuning import design
 from trackbench.physics.parameters import Road, Vehicle
@@ -57,15 +59,17 @@ from trackbench.physics.parameters import Road, Vehicle
 # the loop's model of the shaft: the bench's configured axle (k = 200 kN·m/rad, ζ = 0.3, its
 # datasheet); the twin as built differs from it (bench/truth.py: k ×0.9, ζ ×1.2)
 SHAFT_MODEL = Axle()
-# assumption: the differential mode's closed loop, placed by the gains on the estimated twist and
-# twist rate at ω_cl = 1.1·ω_n of the shaft model (ω_n = sqrt(k/J_red), 61 rad/s for the twin as
-# built), ζ_cl = 1.0. Measured in dry runs of the 3 MPa stop, the loop on the shaft identified at
-# spin-up, against twins with k ×0.5, ×1 (as built), ×2 and ζ ×1/3 (worst chamber E of 3 seeds,
-# docs/load-simulation.md): ×1.1 ω_n 6.8 / 5.0 / 2.8 %, ζ 0.1 17 %; a fixed 70 rad/s 7.5 / 4.9 / 7.4
-# %, 15 %; ×1.3 and ×1.6 ω_n worse everywhere; ×0.9 ω_n 9.9 / 6.9 / 4.0; ζ_cl = 0.7 at ω_n 12.9 /
-# 10.1 / 6.9
-SHAFT_LOOP_RATIO = 1.1
-SHAFT_LOOP_DAMPING = 1.0
+# assumption: the differential mode's closed loop, placed through the motors (shaft_feedback) at
+# ω_cl = 1.5·ω_n of the shaft model (ω_n = sqrt(k/J_red), 61 rad/s for the twin as built),
+# ζ_cl = 1.3 (two real poles, 0.47 and 2.1 × ω_cl). Measured in dry runs of the 3 MPa stop, the
+# loop on the shaft identified at spin-up, against twins as built, k ×0.5, k ×2, ζ 0.1, ζ 0.5
+# (chamber E against the vehicle's own T_d, median / worst of 3 seeds, %): 1.5·ω_n, ζ_cl 1.3
+# 4.4/4.9, 5.8/6.2, 1.9/2.8, 15.8/16.0, 4.2/5.1; ζ_cl 1 4.5/5.0, 5.9/6.2, 1.9/2.9, 16.2/16.3,
+# 5.2/6.2; ζ_cl 1.6 4.4/4.9, 5.9/6.2, 2.2/2.7, 15.5/15.9, 3.4/4.4; 1.2·ω_n and 1.35·ω_n worse at
+# k ×0.5 (7.1/9.0, 5.7/7.2); 1.7, 2, 2.5, 3 × ω_n worse as built (5.2, 6.0, 6.9, 7.5 median;
+# faster loops lower the RMS, not the E at the brake's onset); ζ_cl 0.7 and 0.85 worse
+SHAFT_LOOP_RATIO = 1.5
+SHAFT_LOOP_DAMPING = 1.3
 # assumption: what the filter allows for the shaft model's own error, as a torque on the mode
 # (N·m RMS a period). In the same dry runs with the datasheet's shaft, at 100 rad/s: with 0
 # every shaft damped at ζ 0.1 diverged, and k ×2 at ζ 0.3; with 500 only k ×2 at ζ 0.1. On the
@@ -103,10 +107,19 @@ def observer_model(
 def prepare_axle(
     bench: Bench, period_s: float, shaft: Axle = SHAFT_MODEL, inertia_kgm2: float | None = None
 ) -> None:
-    """Solve the shaft filter's gain for a run's hard axle now (1–5 ms), so that no brake
-    step's first period pays for it (a real bench's clock does not wait)."""
+    """Solve the shaft filter's and feedback's gains for a run's hard axle now (1–5 ms), so
+    that no brake step's first period pays for them (a real bench's clock does not wait)."""
     bench, j = engaged(bench, period_s, inertia_kgm2)
-    steady_gain(observer_model(bench, shaft, j, period_s))
+    model = observer_model(bench, shaft, j, period_s)
+    steady_gain(model)
+    feedback_gains(model)
+
+
+def feedback_gains(model: ObserverModel) -> tuple[float, float, float, float]:
+    """The shaft feedback's K: the error's mode at ω_cl = SHAFT_LOOP_RATIO·ω_n of the model's
+    shaft, ζ_cl = SHAFT_LOOP_DAMPING, placed through the motors (shaft_feedback)."""
+    natural = math.sqrt(model.stiffness_nm_rad / model.reduced_inertia_kgm2)
+    return shaft_gains(model, SHAFT_LOOP_RATIO * natural, SHAFT_LOOP_DAMPING)
 
 
 def pair_bench(bench: Bench) -> Bench:
@@ -130,19 +143,20 @@ class AxleLoop:
         "_brake_left",
         "_brake_right",
         "_damping",
+        "_gains",
+        "_in_flight",
+        "_lag",
         "_lead_s",
         "_limit",
         "_observer",
         "_period",
         "_primed",
-        "_rate_gain",
         "_reduced",
         "_stiffness",
         "_trend_gain",
         "_trend_left",
         "_trend_right",
         "_twist",
-        "_twist_gain",
         "command_left",
         "command_right",
         "controller",
@@ -180,12 +194,12 @@ class AxleLoop:
         # the differential mode's model: J_red = J/2, the shaft's k and c (module docstring)
         self._reduced = reduced = 0.5 * j
         self._stiffness = k = shaft.stiffness_nm_rad
-        self._damping = c = 2.0 * shaft.damping_ratio * math.sqrt(k * reduced)
-        # J_red·ë = −(k + K_φ)·e − (c + K_ω)·ė placed at ω_cl = SHAFT_LOOP_RATIO·ω_n, ζ_cl
-        w_cl = SHAFT_LOOP_RATIO * math.sqrt(k / reduced)
-        self._twist_gain = max(reduced * w_cl * w_cl - k, 0.0)
-        self._rate_gain = max(2.0 * SHAFT_LOOP_DAMPING * w_cl * reduced - c, 0.0)
-        self._observer = ShaftObserver(observer_model(bench, shaft, j, period_s))
+        self._damping = 2.0 * shaft.damping_ratio * math.sqrt(k * reduced)
+        model = observer_model(bench, shaft, j, period_s)
+        self._gains = feedback_gains(model)
+        self._lag = math.exp(-period_s / model.motor_lag_s)
+        self._in_flight = (0.0, 0.0)  # the command's deviation from D_r acting, and queued
+        self._observer = ShaftObserver(model)
         self._lead_s = bench.motor.lag_s
         self._ahead = Turning(vehicle, road)  # T_d of the predicted brakes (own state)
         self._ahead_s = PREDICTION_PERIODS * period_s
@@ -223,6 +237,44 @@ class AxleLoop:
             0.5 * (speed_left_rad_s + speed_right_rad_s),
             torque_left_nm + torque_right_nm,
         )
+        # w = (b_R − b_L)/2 = (T_L − T_R)/2 with b = −T, the brakes' own differential torque
+        brakes = 0.5 * (torque_left_nm - torque_right_nm)
+        rolling = not (target.pair_locked or speed == 0.0)  # else no trend to follow
+        ref, ref_rate, cancel = self._reference(torque_left_nm, torque_right_nm, brakes, rolling)
+        h = self._period
+        observer = self._observer
+        observer.correct(chamber_torque_nm, speed_left_rad_s - speed_right_rad_s)
+        k, c = self._stiffness, self._damping
+        twist = self._twist
+        twist_rate = (ref - k * twist) / c  # φ̇_r: k·φ_r + c·φ̇_r = r
+        self._twist += h * twist_rate
+        # Δ_ff = D_r − ŵ − d̂: D_r with the motors' lag τ_m inverted and J_red·φ̈_r; d̂ the filter's
+        forward = (
+            ref
+            + self._lead_s * ref_rate
+            + self._reduced / c * (ref_rate - k * twist_rate)
+            - cancel
+            - observer.disturbance_nm
+        )
+        acting, queued = self._in_flight  # what of the feedback is acting, and on its way
+        feedback = self._feedback(twist, twist_rate, acting, queued)
+        limit = self._limit
+        left = limit(0.5 * u + forward - feedback, speed_left_rad_s)
+        right = limit(u - left, speed_right_rad_s)
+        if right != u - left:  # the right drive is at its limit: give the rest back to the left
+            left = limit(u - right, speed_left_rad_s)
+        sent = 0.5 * (left - right)
+        observer.predict(sent, brakes)  # what was sent, limits and all
+        lag = self._lag
+        self._in_flight = (lag * acting + (1.0 - lag) * queued, sent - forward)
+        self.command_left, self.command_right = left, right
+        return left, right
+
+    def _reference(
+        self, torque_left_nm: float, torque_right_nm: float, brakes_nm: float, rolling: bool
+    ) -> tuple[float, float, float]:
+        """(r, ṙ, ŵ): T_d/i_r of the brakes one period on and its rate, and the brakes'
+        differential w where the command will act; the brakes' trends updated first."""
         b_l, b_r = -torque_left_nm, -torque_right_nm
         h = self._period
         if not self._primed:
@@ -231,38 +283,29 @@ class AxleLoop:
         self._trend_left += gain * ((b_l - self._brake_left) / h - self._trend_left)
         self._trend_right += gain * ((b_r - self._brake_right) / h - self._trend_right)
         self._brake_left, self._brake_right = b_l, b_r
-        # w = (b_R − b_L)/2 = (T_L − T_R)/2 with b = −T, the brakes' own differential torque
-        brakes = 0.5 * (torque_left_nm - torque_right_nm)
-        if target.pair_locked or speed == 0.0:  # nothing rolls: no trend to follow
-            ref, ref_rate, cancel = wanted, 0.0, brakes
-        else:
-            ahead = self._ahead_s
-            ref = self._predicted(b_l, b_r, ahead)
-            ref_rate = (self._predicted(b_l, b_r, ahead + h) - ref) / h
-            # ŵ: w where the command will act, through the same delay and lag as D_r
-            cancel = brakes + (ahead + self._lead_s) * 0.5 * (self._trend_right - self._trend_left)
-        observer = self._observer
-        observer.correct(chamber_torque_nm, speed_left_rad_s - speed_right_rad_s)
-        k, c = self._stiffness, self._damping
-        twist = self._twist
-        twist_rate = (ref - k * twist) / c  # φ̇_r: k·φ_r + c·φ̇_r = r
-        self._twist += h * twist_rate
-        shaft = (
-            ref
-            + self._lead_s * ref_rate  # the motors' lag τ_m, inverted
-            + self._reduced / c * (ref_rate - k * twist_rate)
-            - self._twist_gain * (observer.twist_rad - twist)
-            - self._rate_gain * (observer.twist_rate_rad_s - twist_rate)
+        if not rolling:
+            return self.transfer_torque_nm, 0.0, brakes_nm
+        ahead = self._ahead_s
+        ref = self._predicted(b_l, b_r, ahead)
+        ref_rate = (self._predicted(b_l, b_r, ahead + h) - ref) / h
+        # ŵ: w where the command will act, through the same delay and lag as D_r
+        return (
+            ref,
+            ref_rate,
+            brakes_nm + (ahead + self._lead_s) * 0.5 * (self._trend_right - self._trend_left),
         )
-        # Δ = D − ŵ − d̂; d̂ the observer's
-        limit = self._limit
-        left = limit(0.5 * u + shaft - cancel - observer.disturbance_nm, speed_left_rad_s)
-        right = limit(u - left, speed_right_rad_s)
-        if right != u - left:  # the right drive is at its limit: give the rest back to the left
-            left = limit(u - right, speed_left_rad_s)
-        observer.predict(0.5 * (left - right), brakes)  # what was sent, limits and all
-        self.command_left, self.command_right = left, right
-        return left, right
+
+    def _feedback(self, twist: float, twist_rate: float, acting: float, queued: float) -> float:
+        """K·(x̂ − x_r): the twist's and its rate's error from the filter's estimate, and the
+        feedback's own torque acting and queued in the motors."""
+        k_twist, k_rate, k_acting, k_queued = self._gains
+        observer = self._observer
+        return (
+            k_twist * (observer.twist_rad - twist)
+            + k_rate * (observer.twist_rate_rad_s - twist_rate)
+            + k_acting * acting
+            + k_queued * queued
+        )
 
     def _predicted(self, brake_left_nm: float, brake_right_nm: float, ahead_s: float) -> float:
         """T_d/i_r of the brakes extrapolated by their trend `ahead_s` on, saturation included."""
