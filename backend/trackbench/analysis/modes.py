@@ -9,7 +9,7 @@ follow by least squares. Each mode's natural frequency is |s| and its damping ra
 
 Why (issue 14): the damping of the shaft's closed loop is that of its poles. A second-order
 formula from a step's overshoot reads the feed-forward's lead as ringing: the loop whose fitted
-poles all have ζ ≥ 0.95 overshoots a step in T_d by 15–39 % without a second swing.
+poles all have ζ ≥ 0.99 overshoots a step in T_d by 12–40 % without a second swing.
 """
 
 from __future__ import annotations

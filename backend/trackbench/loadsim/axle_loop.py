@@ -28,7 +28,7 @@ T_d/i_r one period ahead:
    chamber torque read 12 N·m RMS from T_d at every pressure; on the estimate 0.7 N·m at 1 MPa.
 4. D = D_r − K·(x̂ − x_r) on the error of the twist, its rate and the feedback's own part of the
    motors' torque acting and on its way, K placed through the motors' delay and lag
-   (`shaft_feedback`) with the error's mode at ω_cl = 1.5·ω_n, ζ_cl = 1.3, and
+   (`shaft_feedback`) with the error's mode at ω_cl = 1.5·ω_n, ζ_cl = 1.6, and
    Δ = D − ŵ − d̂: the disturbance is taken out as the filter sees it, and the brakes'
    w = (b_R − b_L)/2 where the command will act, ŵ = w + (H + τ_m)·ẇ (through the same delay
    and lag as D_r; cancelling the present w drove the shaft with (H + τ_m)·ẇ too much on
@@ -61,15 +61,17 @@ from trackbench.physics.parameters import Road, Vehicle
 SHAFT_MODEL = Axle()
 # assumption: the differential mode's closed loop, placed through the motors (shaft_feedback) at
 # ω_cl = 1.5·ω_n of the shaft model (ω_n = sqrt(k/J_red), 61 rad/s for the twin as built),
-# ζ_cl = 1.3 (two real poles, 0.47 and 2.1 × ω_cl). Measured in dry runs of the 3 MPa stop, the
-# loop on the shaft identified at spin-up, against twins as built, k ×0.5, k ×2, ζ 0.1, ζ 0.5
-# (chamber E against the vehicle's own T_d, median / worst of 3 seeds, %): 1.5·ω_n, ζ_cl 1.3
-# 4.4/4.9, 5.8/6.2, 1.9/2.8, 15.8/16.0, 4.2/5.1; ζ_cl 1 4.5/5.0, 5.9/6.2, 1.9/2.9, 16.2/16.3,
-# 5.2/6.2; ζ_cl 1.6 4.4/4.9, 5.9/6.2, 2.2/2.7, 15.5/15.9, 3.4/4.4; 1.2·ω_n and 1.35·ω_n worse at
-# k ×0.5 (7.1/9.0, 5.7/7.2); 1.7, 2, 2.5, 3 × ω_n worse as built (5.2, 6.0, 6.9, 7.5 median;
-# faster loops lower the RMS, not the E at the brake's onset); ζ_cl 0.7 and 0.85 worse
+# ζ_cl = 1.6 (two real poles, 0.35 and 2.8 × ω_cl). Chosen in dry runs of the 3 MPa stop, the
+# loop on the shaft identified at spin-up, 20 seeds (chamber E against the vehicle's own T_d,
+# median / worst %, as built, k ×0.5, k ×2): 1.5·ω_n, ζ_cl 1.6 3.7/4.9, 5.2/6.2, 2.9/4.7;
+# ζ_cl 1.0 4.4/5.5, 6.5/8.0, 3.2/5.1; ζ_cl 1.3 4.0/4.9, 5.4/6.2, 3.1/4.9; ζ_cl 2.0 3.7/4.9,
+# 5.2/6.2, 2.7/4.6; 1.35·ω_n, ζ_cl 1.3 4.4/5.6, 6.1/7.7, 4.3/6.3; 1.7·ω_n, ζ_cl 1.3 / 1.6 / 2.0
+# 4.4/5.4, 5.7/6.6, 1.7/3.3 / 4.3/5.4, 5.6/6.6, 1.8/3.4 / 4.1/5.3, 5.6/6.5, 2.1/3.5; 2·ω_n,
+# ζ_cl 2 4.7/5.7, 6.0/6.9, 1.6/2.5 (faster loops lower the RMS and raise the E at the brake's
+# onset on soft shafts). Three seeds were too few to choose by: they ranked a 1 ms trend filter
+# first, which 20 seeds put last (BRAKE_TREND_FILTER_S)
 SHAFT_LOOP_RATIO = 1.5
-SHAFT_LOOP_DAMPING = 1.3
+SHAFT_LOOP_DAMPING = 1.6
 # assumption: what the filter allows for the shaft model's own error, as a torque on the mode
 # (N·m RMS a period). In the same dry runs with the datasheet's shaft, at 100 rad/s: with 0
 # every shaft damped at ζ 0.1 diverged, and k ×2 at ζ 0.3; with 500 only k ×2 at ζ 0.1. On the
@@ -81,7 +83,11 @@ MODEL_TORQUE_NM = 500.0
 # motors lag 3 ms) H = 0 gives 11.3 %, H = 1 4.6 %: the hardware is slower than its model
 PREDICTION_PERIODS = 1
 # assumption: the brakes' trend ḃ through a first-order filter of 3 ms: long enough that the
-# torque meters' 5 N·m noise adds < 2 N·m to r, short enough to follow the pressure lag
+# torque meters' 5 N·m noise adds < 2 N·m to r, short enough to follow the pressure lag.
+# Shorter filters follow the brake's onset sooner and let more noise in: 3 MPa chamber E,
+# median / worst of 20 seeds (as built, k ×0.5, k ×2), 3 ms 4.0/4.9, 5.4/6.2, 3.1/4.9 %; 2 ms
+# 3.9/5.1, 5.6/7.1, 3.8/5.9; 1 ms 4.7/6.3, 6.3/8.4, 4.7/7.0 (3 seeds had 1 ms best: the worst
+# case is the noise's)
 BRAKE_TREND_FILTER_S = 0.003
 
 

@@ -11,7 +11,7 @@ Why the motors are in it (issue 14): gains for the mode alone (K_φ = J_red·ω_
 K_ω = 2·ζ_cl·ω_cl·J_red − c) ignore the 1 ms delay and 2 ms lag the feedback acts through. On the
 exact discrete plant with them, those gains left a second pair at 220–280 rad/s damped down to
 ζ 0.52 over shafts k ×0.5…×2, ζ 0.1…0.5 (0.41 fitted from a step), and 0.40 at 3 ms of lag.
-Placed with the motors, every pole of the same loops has ζ ≥ 0.99, and ≥ 0.88 at 3 ms of lag
+Placed with the motors, every pole of the same loops has ζ ≥ 0.99, and ≥ 0.86 at 3 ms of lag
 (tests/loadsim/test_shaft_feedback.py; docs/load-simulation.md).
 """
 
