@@ -85,9 +85,12 @@ PREDICTION_PERIODS = 1
 # assumption: the brakes' trend ḃ through a first-order filter of 3 ms: long enough that the
 # torque meters' 5 N·m noise adds < 2 N·m to r, short enough to follow the pressure lag.
 # Shorter filters follow the brake's onset sooner and let more noise in: 3 MPa chamber E,
-# median / worst of 20 seeds (as built, k ×0.5, k ×2), 3 ms 4.0/4.9, 5.4/6.2, 3.1/4.9 %; 2 ms
-# 3.9/5.1, 5.6/7.1, 3.8/5.9; 1 ms 4.7/6.3, 6.3/8.4, 4.7/7.0 (3 seeds had 1 ms best: the worst
-# case is the noise's)
+# median / worst of 20 seeds (as built, k ×0.5, k ×2; at ζ_cl 1.3), 3 ms 4.0/4.9, 5.4/6.2,
+# 3.1/4.9 %; 2 ms 3.9/5.1, 5.6/7.1, 3.8/5.9; 1 ms 4.7/6.3, 6.3/8.4, 4.7/7.0 (3 seeds had 1 ms
+# best: the worst case is the noise's). A least-squares slope over the last n samples instead
+# (less noise for its lag; at ζ_cl 1.6): n = 5 3.5/4.7, 4.8/6.1, 4.1/6.0; 7 3.5/4.6, 5.0/5.9,
+# 3.2/5.3; 9 4.1/5.2, 5.5/6.5, 2.6/4.6 against 3.7/4.9, 5.2/6.2, 2.9/4.7: what the soft shaft
+# gains the stiff one loses, so not taken
 BRAKE_TREND_FILTER_S = 0.003
 
 
