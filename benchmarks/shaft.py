@@ -22,8 +22,8 @@ from trackbench.analysis.modes import least_damped
 from trackbench.analysis.stop_result import StopResult
 from trackbench.analysis.stops import analyse_run
 from trackbench.bench.truth import TwinTruth
-from trackbench.loadsim import Axle, Bench
-from trackbench.loadsim.shaft_step import overshoot, shaft_step
+from trackbench.loadsim import Axle
+from trackbench.loadsim.shaft_step import PERIOD_S, overshoot, shaft_step
 from trackbench.worker.plan import paper_plan, select_stops
 from trackbench.worker.run import dry_run
 from trackbench.worker.settings import LoopSettings
@@ -31,7 +31,6 @@ from trackbench.worker.settings import LoopSettings
 SEEDS = 20  # issue 14: robustness over ≥ 20 seeds
 STIFFNESS = (0.5, 1.0, 2.0)  # × the loop's model of the shaft
 DAMPING_RATIOS = (0.1, 0.3, 0.5)  # issue 14: ζ 0.1–0.5
-SHAFT_PERIOD_S = Bench().period_s
 
 
 def stops(numbers: tuple[int, ...], seed: int, **changes: float) -> tuple[list[StopResult], float]:
@@ -98,7 +97,7 @@ def damping() -> Figure:
     cases = {}
     for k, z in itertools.product(STIFFNESS, DAMPING_RATIOS):
         response = shaft_step(Axle(stiffness_nm_rad=2e5 * k, damping_ratio=z, meter_noise_nm=0.0))
-        mode = least_damped(response, SHAFT_PERIOD_S)
+        mode = least_damped(response, PERIOD_S)
         cases[k, z] = (1.0 if mode is None else mode.damping_ratio, overshoot(response))
     worst = min(cases, key=lambda c: cases[c][0])
     return Figure(

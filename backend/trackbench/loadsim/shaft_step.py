@@ -24,13 +24,14 @@ AFTER = 400  # periods of the response: the slowest placed pole has decayed to <
 SETTLED = 100  # then this many more, whose mean is where it settles
 INERTIA_KGM2 = 97.5  # each side, every flywheel engaged
 SPEED_RAD_S = 120.0
+QUIET = Bench(sensors=Sensors.ideal())  # no sensor noise: the response is the loop's alone
+PERIOD_S = QUIET.period_s  # the response's sampling
 
 
 def shaft_step(axle: Axle) -> Array:
     """(T_s − T_s,settled)/STEP_NM from the step's period on (−1 at first, 0 once settled):
     AFTER samples, on a plant whose shaft is `axle`."""
-    quiet = Bench(sensors=Sensors.ideal())
-    j = INERTIA_KGM2
+    quiet, j = QUIET, INERTIA_KGM2
     rig = AxleBench.at_speed(quiet, axle, (j, j), SPEED_RAD_S)
     fit, _ = identify_offline(rig, j / 2, SHAFT_MODEL)
     rig = AxleBench.at_speed(quiet, axle, (j, j), SPEED_RAD_S)
