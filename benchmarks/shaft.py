@@ -23,7 +23,7 @@ from trackbench.analysis.stop_result import StopResult
 from trackbench.analysis.stops import analyse_run
 from trackbench.bench.truth import TwinTruth
 from trackbench.loadsim import Axle
-from trackbench.loadsim.shaft_step import PERIOD_S, overshoot, shaft_step
+from trackbench.loadsim.shaft_step import PERIOD_S, free_response, overshoot, shaft_step
 from trackbench.worker.plan import paper_plan, select_stops
 from trackbench.worker.run import dry_run
 from trackbench.worker.settings import LoopSettings
@@ -92,12 +92,13 @@ def chamber_e() -> Iterator[Figure]:
 
 
 def damping() -> Figure:
-    """The least damped closed-loop mode fitted from the shaft torque's step (analysis/modes),
-    worst over the shafts; beside it each shaft's overshoot, which is the feed-forward's."""
+    """The least damped closed-loop mode fitted from the shaft torque's free response after a
+    step (analysis/modes, shaft_step.free_response), worst over the shafts; beside it each
+    shaft's overshoot, which is the feed-forward's and the brakes' trend's."""
     cases = {}
     for k, z in itertools.product(STIFFNESS, DAMPING_RATIOS):
         response = shaft_step(Axle(stiffness_nm_rad=2e5 * k, damping_ratio=z, meter_noise_nm=0.0))
-        mode = least_damped(response, PERIOD_S)
+        mode = least_damped(free_response(response), PERIOD_S)
         cases[k, z] = (1.0 if mode is None else mode.damping_ratio, overshoot(response))
     worst = min(cases, key=lambda c: cases[c][0])
     return Figure(
@@ -106,11 +107,12 @@ def damping() -> Figure:
         "",
         0.5,
         better="higher",
-        note=f"the least damped mode of the step's response (matrix pencil), at k ×{worst[0]:g},"
+        note=f"the least damped mode of the free response after the step (matrix pencil, from"
+        f" the trend's window on), at k ×{worst[0]:g},"
         f" ζ {worst[1]:g}; ζ and overshoot per k ×/ζ: "
         + " ".join(f"{k:g}/{z:g}:{d:.2f},{100 * o:.0f} %" for (k, z), (d, o) in cases.items())
-        + "; the overshoot is the feed-forward's lead on a step faster than any brake"
-        " (docs/load-simulation.md)",
+        + "; the overshoot is the feed-forward's on a step faster than any brake, through the"
+        " brakes' 41 ms trend (docs/load-simulation.md)",
     )
 
 

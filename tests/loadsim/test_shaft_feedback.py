@@ -16,8 +16,8 @@ from tests.loadsim.test_shaft_observer import J, model
 from trackbench.analysis.modes import least_damped
 from trackbench.loadsim import Axle, axle_loop
 from trackbench.loadsim.axle_loop import SHAFT_LOOP_DAMPING, SHAFT_LOOP_RATIO, feedback_gains
-from trackbench.loadsim.shaft_feedback import MODE_STATES, wanted_poles
-from trackbench.loadsim.shaft_step import shaft_step
+from trackbench.loadsim.shaft_feedback import mode_states, wanted_poles
+from trackbench.loadsim.shaft_step import free_response, shaft_step
 
 H = 0.001
 REDUCED = J / 2
@@ -28,19 +28,24 @@ SHAFTS = [
 ]
 
 
-def exact_damping(axle: Axle, gains: tuple[float, float, float, float], lag_s: float) -> float:
+def exact_damping(
+    axle: Axle, gains: tuple[float, ...], lag_s: float, delay_periods: int = 1
+) -> float:
     """The least ζ of the exact closed loop: the mode and a first-order motor of `lag_s` held
-    over each period (zero-order hold, not the filter's discretisation), one period's delay,
-    state (φ, ω_d, Δ_m, Δ_z) fed back by `gains` (its estimate is the filter's task); poles
-    that decay within a period are left out, as `least_damped` leaves them."""
+    over each period (zero-order hold, not the filter's discretisation), `delay_periods` of
+    delay, state (φ, ω_d, Δ_m, q_1…q_n) fed back by `gains` (its estimate is the filter's
+    task); poles that decay within a period are left out, as `least_damped` leaves them."""
     k = axle.stiffness_nm_rad
     c = 2.0 * axle.damping_ratio * math.sqrt(k * REDUCED)
     a = np.array([[0, 1, 0], [-k / REDUCED, -c / REDUCED, 1 / REDUCED], [0, 0, -1 / lag_s]])
     b = np.array([[0.0], [0.0], [1.0 / lag_s]])
     held = expm(np.block([[a, b], [np.zeros((1, 4))]]) * H)
-    loop = np.zeros((4, 4))
-    loop[:3, :3], loop[:3, 3:] = held[:3, :3], held[:3, 3:]
-    loop[3] = [-g for g in gains]  # the command, applied a period later
+    size = 3 + delay_periods
+    loop = np.zeros((size, size))
+    loop[:3, :3], loop[:3, 3:4] = held[:3, :3], held[:3, 3:]
+    for i in range(3, size - 1):
+        loop[i, i + 1] = 1.0  # the queue moves on
+    loop[size - 1] = [-g for g in gains]  # the command, applied n periods later
     poles = np.linalg.eigvals(loop).astype(complex)
     s = np.log(poles[np.abs(poles) > math.exp(-1.0)]) / H  # gone within a period: no mode
     return float(np.min(-s.real / np.abs(s)))
@@ -49,7 +54,8 @@ def exact_damping(axle: Axle, gains: tuple[float, float, float, float], lag_s: f
 def test_the_gains_place_the_poles_asked_for():
     m = model()
     a, b, _, _ = m.matrices()
-    a, b = a[:MODE_STATES, :MODE_STATES], b[:MODE_STATES, np.newaxis]
+    size = mode_states(m)
+    a, b = a[:size, :size], b[:size, np.newaxis]
     natural = math.sqrt(m.stiffness_nm_rad / m.reduced_inertia_kgm2)
     wanted = wanted_poles(m, SHAFT_LOOP_RATIO * natural, SHAFT_LOOP_DAMPING)
     placed = np.linalg.eigvals(a - b @ np.array([feedback_gains(m)]))
@@ -66,6 +72,19 @@ def test_every_pole_of_the_exact_loop_is_damped_with_the_motors_in_the_design(ax
     assert exact_damping(axle, gains, 0.003) >= 0.85
 
 
+@pytest.mark.parametrize(
+    "axle", SHAFTS, ids=lambda a: f"k{a.stiffness_nm_rad:.0f}-z{a.damping_ratio}"
+)
+def test_placed_for_two_periods_of_delay_the_loop_is_damped_there(axle):
+    """The twin in lockstep: the drives' 3 ms behind the plant's period and the link's. The
+    gains placed for that model damp the exact loop to ζ ≥ 0.8 (measured: 0.81 at k ×2, ζ 0.1,
+    where the filter's Euler steps and the zero-order hold differ most; ≥ 0.95 on soft shafts)."""
+    m = model(axle, motor_lag_s=0.003, delay_periods=2)
+    gains = feedback_gains(m)
+    assert len(gains) == mode_states(m) == 5
+    assert exact_damping(axle, gains, 0.003, delay_periods=2) >= 0.8
+
+
 def test_gains_for_the_mode_alone_ring_through_the_motors():
     """The rule before (K_φ = J_red·ω_cl² − k, K_ω = 2·ζ_cl·ω_cl·J_red − c at 1.1·ω_n, ζ_cl 1)
     left a pair at ≈ 280 rad/s damped at 0.52 on the stiff, lightly damped shaft."""
@@ -79,10 +98,11 @@ def test_gains_for_the_mode_alone_ring_through_the_motors():
 
 def test_a_step_in_t_d_reads_the_damping_placed(monkeypatch):
     """On the two-spindle plant, the loop on the shaft it identified: the least damped mode of
-    the shaft torque's step response; placed at ζ_cl 0.25, it reads 0.25 (the check fails)."""
-    mode = least_damped(shaft_step(SHAFTS[4]), H)
-    assert mode is not None and mode.damping_ratio >= 0.9
+    the shaft torque's free response after a step; placed at ζ_cl 0.25, it reads 0.25 (the
+    check fails)."""
+    mode = least_damped(free_response(shaft_step(SHAFTS[4])), H)
+    assert mode is None or mode.damping_ratio >= 0.9
     monkeypatch.setattr(axle_loop, "SHAFT_LOOP_DAMPING", 0.25)
-    mode = least_damped(shaft_step(SHAFTS[4]), H)
+    mode = least_damped(free_response(shaft_step(SHAFTS[4])), H)
     assert mode is not None
     assert_allclose(mode.damping_ratio, 0.25, atol=0.01)

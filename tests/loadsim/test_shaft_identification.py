@@ -5,6 +5,7 @@ hold a shaft."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -14,7 +15,10 @@ from trackbench.loadsim.shaft_identification import (
     AVERAGED_PERIODS,
     EXCITATION_RMS_NM,
     LINES,
+    DriveFit,
+    ShaftIdentification,
     excitation,
+    fit_drive_lag,
     fit_shaft,
     identify_offline,
     periods_in_samples,
@@ -29,8 +33,27 @@ CONFIGURED = Axle()
 def identify(axle: Axle, seed: int) -> tuple[float, float, object]:
     """The experiment on the plant at 1500 rpm, open loop; the fit and the peak shaft torque."""
     rig = AxleBench.at_speed(Bench(), axle, (J, J), 157.0, seed=seed)
-    fit, peak = identify_offline(rig, REDUCED, CONFIGURED)
+    fit, _, peak = identify_offline(rig, REDUCED, CONFIGURED)
     return fit.stiffness_nm_rad, fit.damping_nm_s, (fit, peak)
+
+
+def drive_fit(lag_s: float, axle: Axle, seed: int, stale: int = 0) -> DriveFit:
+    """The experiment on a plant whose drives lag `lag_s`, its measurements read `stale`
+    periods late (the lockstep link: 1), the command sent recorded as the worker does."""
+    bench = Bench()
+    bench = replace(bench, motor=replace(bench.motor, lag_s=lag_s))
+    rig = AxleBench.at_speed(bench, axle, (J, J), 157.0, seed=seed)
+    ident = ShaftIdentification(H, REDUCED, CONFIGURED)
+    readings: list[tuple[float, float]] = []
+    while not ident.done:
+        rig.sense(0.0, 0.0)
+        readings.append(
+            (rig.shaft.measured_torque_nm, rig.left.measured_speed - rig.right.measured_speed)
+        )
+        x = ident.torque()
+        ident.record(*readings[max(len(readings) - 1 - stale, 0)], x)
+        rig.step(30.0 + x, 30.0 - x, 0.0, 0.0)
+    return ident.fit(1 + stale)[1]
 
 
 def test_the_excitation_has_its_lines_and_its_rms():
@@ -101,3 +124,36 @@ def test_a_stiffness_outside_the_plausible_range_is_refused():
 def test_a_negative_damping_is_refused():
     fit = fit_shaft(*exact(2e5, -500.0), H, REDUCED, CONFIGURED)
     assert not fit.accepted and "negative" in fit.reason
+
+
+@pytest.mark.parametrize("lag_s", [0.002, 0.003, 0.005])
+@pytest.mark.parametrize("stale", [0, 1])
+def test_the_drives_lag_is_found_behind_the_delay_given(lag_s, stale):
+    """Three seeds on shafts k ×0.5…×2: τ_m within 0.15 ms (measured: within 0.11 ms), with
+    the plant's own period of delay and with the lockstep link's one more."""
+    for seed, scale in enumerate((0.5, 1.0, 2.0)):
+        drive = drive_fit(
+            lag_s, Axle(stiffness_nm_rad=2e5 * scale, damping_ratio=0.36), seed, stale
+        )
+        assert drive.accepted, drive.reason
+        assert drive.delay_periods == 1 + stale
+        assert abs(drive.lag_s - lag_s) < 1.5e-4
+        lagged = drive.bench(Bench())
+        assert lagged.motor.lag_s == drive.lag_s and "behind" in drive.describe(0.002)
+
+
+def test_a_drive_lag_from_data_without_a_drive_is_refused():
+    """Independent sides hold no shaft to carry the motors' torque to the meter: refused, and
+    the configured bench is kept."""
+    n = periods_in_samples(H) * AVERAGED_PERIODS
+    rng = np.random.default_rng(1)
+    drive = fit_drive_lag(
+        rng.normal(0, 5, n),
+        rng.normal(0, 0.01, n),
+        np.tile(excitation(H), AVERAGED_PERIODS),
+        H,
+        REDUCED,
+    )
+    assert not drive.accepted and drive.reason
+    assert drive.bench(Bench()) == Bench()
+    assert "not used" in drive.describe(0.002)

@@ -42,7 +42,7 @@ def test_the_filter_is_stable():
     for m in (model(), model(model_torque_nm=500.0)):
         A, _, _, C = m.matrices()
         L = m.gain()
-        assert max(abs(np.linalg.eigvals((np.eye(5) - L @ C) @ A))) < 1.0
+        assert max(abs(np.linalg.eigvals((np.eye(m.states) - L @ C) @ A))) < 1.0
 
 
 def test_it_sees_the_twist_rate_through_the_speed_sensors_noise():

@@ -12,31 +12,30 @@ spindle balances give, for the twist φ and the shaft torque T_s = k·φ + c·φ
     J_red·φ̈ = D − T_s,   D = (b_R − b_L)/2 + Δ + (M0_L − M0_R)/2,   J_red = J/2
 
 (a rigid shaft would carry T_s = D; the real one is a ~10 Hz mode with ζ = 0.3 behind the
-motors' 3.5 ms, and its ringing and lag were the chamber error). Per period, with r the model's
-T_d/i_r one period ahead:
+motors' lag and delay, and its ringing and lag were the chamber error). Per period:
 
-1. Prediction: each brake's trend ḃ (its backward difference through a 3 ms first-order
-   filter) gives b̂ = b + H·ḃ, and r = T_d/i_r of min(b̂_i, T_φi) (`Turning`, so the kink at
-   the onset of saturation is predicted as well), H = Ts; ṙ from r at H + Ts.
-2. Shaft inversion: the reference twist φ_r with k·φ_r + c·φ̇_r = r (φ̇_r = (r − k·φ_r)/c) is
-   the twist that carries r exactly; its differential torque is D_r = r + τ_m·ṙ +
-   J_red·φ̈_r = r + τ_m·ṙ + (J_red/c)·(ṙ − k·φ̇_r), τ_m·ṙ inverting the motors' lag.
-3. The shaft's state estimated (`shaft_observer`, issue 14): a steady-state Kalman filter of
-   the mode fuses the chamber torque meter with ω_L − ω_R and gives φ̂, φ̂̇ and d̂, a
+1. Targets: each brake's level and slope now (`trend`: a quadratic least-squares fit over its
+   last TREND_SAMPLES samples) give b̂ = b_fit + m·Ts·ḃ, and y[k+m] = T_d/i_r of min(b̂_i, T_φi)
+   (`Turning`, so the kink at the onset of saturation is predicted as well), m = 1 … n + 2: a
+   command first moves the shaft's torque n + 2 periods on.
+2. The shaft's state estimated (`shaft_observer`, issue 14): a steady-state Kalman filter of
+   the mode fuses the chamber torque meter with ω_L − ω_R and gives φ̂, ω̂_d and d̂, a
    disturbance torque (the friction difference, unequal flywheels, a shaft unlike its model).
    On the raw speed difference the damping put the speed sensors' noise on the motors: the
    chamber torque read 12 N·m RMS from T_d at every pressure; on the estimate 0.7 N·m at 1 MPa.
-4. D = D_r − K·(x̂ − x_r) on the error of the twist, its rate and the feedback's own part of the
-   motors' torque acting and on its way, K placed through the motors' delay and lag
-   (`shaft_feedback`) with the error's mode at ω_cl = 1.5·ω_n, ζ_cl = 1.6, and
-   Δ = D − ŵ − d̂: the disturbance is taken out as the filter sees it, and the brakes'
-   w = (b_R − b_L)/2 where the command will act, ŵ = w + (H + τ_m)·ẇ (through the same delay
-   and lag as D_r; cancelling the present w drove the shaft with (H + τ_m)·ẇ too much on
-   every ramp: a 7.5 N·m/ms ramp of T_d overshot by 30 %, then 24 %, a step 66 %, then 52 %).
+3. The feed-forward (`shaft_reference`): the filter's own discrete model inverted, delay and
+   lag included, so that on the model the shaft carries the targets exactly; Δ_ff takes out
+   d̂ and the brakes' w = (b_R − b_L)/2 where the command will act, ŵ = w + (n + 1)·Ts·ẇ.
+4. Δ = Δ_ff − K·(x̂ − x_r) on the error of the twist, its rate and the feedback's own part of
+   the motors' torque acting and on its way, x_r the reference's state, K placed through the
+   motors' delay and lag (`shaft_feedback`) with the error's mode at ω_cl = 1.5·ω_n,
+   ζ_cl = 1.6.
 
 k and ζ are the shaft identified at the run's first spin-up (`shaft_identification`: a
 differential multisine, k and c fitted from the chamber meter and ω_L − ω_R), or the bench's
 configured one (`SHAFT_MODEL`, the datasheet's) when the fit is refused; c = 2·ζ·sqrt(k·J_red);
+the drives' lag τ_m is identified from the same multisine, their delay n is the plant's period
+plus the link's measured latency (one more period in lockstep);
 the filter is told the differential command that was actually sent. Speed has priority over the
 chamber torque: when a side's drive limits its command, Δ is cut so that u_L + u_R = u still
 holds where the other side can take it.
@@ -53,6 +52,8 @@ from trackbench.loadsim.coupled_vehicle import CoupledVehicle, Turning
 from trackbench.loadsim.plant import Bench, Motor, engaged
 from trackbench.loadsim.shaft_feedback import shaft_gains
 from trackbench.loadsim.shaft_observer import ObserverModel, ShaftObserver, steady_gain
+from trackbench.loadsim.shaft_reference import ShaftReference
+from trackbench.loadsim.trend import Trend
 from trackbench.loadsim.tuning import design
 from trackbench.physics.parameters import Road, Vehicle
 
@@ -62,14 +63,10 @@ SHAFT_MODEL = Axle()
 # assumption: the differential mode's closed loop, placed through the motors (shaft_feedback) at
 # ω_cl = 1.5·ω_n of the shaft model (ω_n = sqrt(k/J_red), 61 rad/s for the twin as built),
 # ζ_cl = 1.6 (two real poles, 0.35 and 2.8 × ω_cl). Chosen in dry runs of the 3 MPa stop, the
-# loop on the shaft identified at spin-up, 20 seeds (chamber E against the vehicle's own T_d,
-# median / worst %, as built, k ×0.5, k ×2): 1.5·ω_n, ζ_cl 1.6 3.7/4.9, 5.2/6.2, 2.9/4.7;
-# ζ_cl 1.0 4.4/5.5, 6.5/8.0, 3.2/5.1; ζ_cl 1.3 4.0/4.9, 5.4/6.2, 3.1/4.9; ζ_cl 2.0 3.7/4.9,
-# 5.2/6.2, 2.7/4.6; 1.35·ω_n, ζ_cl 1.3 4.4/5.6, 6.1/7.7, 4.3/6.3; 1.7·ω_n, ζ_cl 1.3 / 1.6 / 2.0
-# 4.4/5.4, 5.7/6.6, 1.7/3.3 / 4.3/5.4, 5.6/6.6, 1.8/3.4 / 4.1/5.3, 5.6/6.5, 2.1/3.5; 2·ω_n,
-# ζ_cl 2 4.7/5.7, 6.0/6.9, 1.6/2.5 (faster loops lower the RMS and raise the E at the brake's
-# onset on soft shafts). Three seeds were too few to choose by: they ranked a 1 ms trend filter
-# first, which 20 seeds put last (BRAKE_TREND_FILTER_S)
+# loop on the shaft and drive lag identified at spin-up, 20 seeds (chamber E against the
+# vehicle's own T_d, median / worst %, as built, k ×0.5, k ×2): ω_cl 1.5·ω_n 2.3/2.4, 2.4/2.4,
+# 2.2/3.5. The earlier continuous reference chose it among 1.35–2·ω_n and ζ_cl 1.0–2.0 (its
+# best 3.7/4.9, 5.2/6.2, 2.9/4.7; docs/load-simulation.md)
 SHAFT_LOOP_RATIO = 1.5
 SHAFT_LOOP_DAMPING = 1.6
 # assumption: what the filter allows for the shaft model's own error, as a torque on the mode
@@ -77,27 +74,24 @@ SHAFT_LOOP_DAMPING = 1.6
 # every shaft damped at ζ 0.1 diverged, and k ×2 at ζ 0.3; with 500 only k ×2 at ζ 0.1. On the
 # identified shaft 200 gives 6.5 / 5.5 / 3.3 %, no better than 500
 MODEL_TORQUE_NM = 500.0
-# assumption: T_d is predicted one period ahead, with the motors' lag inverted in D_r. Measured
-# on the 3 MPa axle stop (chamber E_max): offline, the plant's motors as the model's (2 ms),
-# H = 0, 1, 2 periods give 3.8 %, 8.8 %, 16.4 %; in dry runs against the twin as built (its
-# motors lag 3 ms) H = 0 gives 11.3 %, H = 1 4.6 %: the hardware is slower than its model
-PREDICTION_PERIODS = 1
-# assumption: the brakes' trend ḃ through a first-order filter of 3 ms: long enough that the
-# torque meters' 5 N·m noise adds < 2 N·m to r, short enough to follow the pressure lag.
-# Shorter filters follow the brake's onset sooner and let more noise in: 3 MPa chamber E,
-# median / worst of 20 seeds (as built, k ×0.5, k ×2; at ζ_cl 1.3), 3 ms 4.0/4.9, 5.4/6.2,
-# 3.1/4.9 %; 2 ms 3.9/5.1, 5.6/7.1, 3.8/5.9; 1 ms 4.7/6.3, 6.3/8.4, 4.7/7.0 (3 seeds had 1 ms
-# best: the worst case is the noise's). A least-squares slope over the last n samples instead
-# (less noise for its lag; at ζ_cl 1.6): n = 5 3.5/4.7, 4.8/6.1, 4.1/6.0; 7 3.5/4.6, 5.0/5.9,
-# 3.2/5.3; 9 4.1/5.2, 5.5/6.5, 2.6/4.6 against 3.7/4.9, 5.2/6.2, 2.9/4.7: what the soft shaft
-# gains the stiff one loses, so not taken
-BRAKE_TREND_FILTER_S = 0.003
+# assumption: the brakes' level and slope from a quadratic fit over their last 41 samples
+# (trend.py; 41 ms at 1 ms): the torque meters' 5 N·m noise reaches the slope as 0.05·σ/Ts, and
+# a rise that slows over 0.1 s (the line pressure) is still a parabola over the window. Chosen
+# in the same dry runs (median / worst %, as built, k ×0.5, k ×2): 21 samples 2.1/5.1, 2.2/4.7,
+# 2.3/6.3; 31 1.8/3.8, 1.8/3.4, 1.7/5.0; 41 2.3/2.4, 2.4/2.4, 2.2/3.5; 51 3.0/3.2, 3.1/3.3,
+# 3.1/3.3 (11 samples, the raw b as the level: 3.1/8.6, 3.2/8.3, 3.5/9.5). Shorter windows let
+# the noise move the predicted kink of saturation a period early (the worst seed's chamber ran
+# 12 N·m ahead of T_d), longer ones read the slope of a curve as a parabola's. The cost: a step
+# in a brake, faster than any, is followed through the window (shaft_step: 70–90 % overshoot).
+# The 3 ms first-order filter of the backward difference it replaced read the slope 3.5 ms late
+TREND_SAMPLES = 41
 
 
 def observer_model(
-    bench: Bench, shaft: Axle, inertia_kgm2: float, period_s: float
+    bench: Bench, shaft: Axle, inertia_kgm2: float, period_s: float, delay_periods: int = 1
 ) -> ObserverModel:
-    """The shaft filter's model for sides of `inertia_kgm2` each, on `shaft` (as configured)."""
+    """The shaft filter's model for sides of `inertia_kgm2` each, on `shaft` and the drives'
+    lag and delay (as configured or identified)."""
     reduced = 0.5 * inertia_kgm2
     k = shaft.stiffness_nm_rad
     return ObserverModel(
@@ -110,21 +104,26 @@ def observer_model(
         speed_noise_rad_s=bench.sensors.speed_noise_rad_s,
         brake_noise_nm=bench.sensors.torque_noise_nm,
         model_torque_nm=MODEL_TORQUE_NM,
+        delay_periods=delay_periods,
     )
 
 
 def prepare_axle(
-    bench: Bench, period_s: float, shaft: Axle = SHAFT_MODEL, inertia_kgm2: float | None = None
+    bench: Bench,
+    period_s: float,
+    shaft: Axle = SHAFT_MODEL,
+    inertia_kgm2: float | None = None,
+    delay_periods: int = 1,
 ) -> None:
     """Solve the shaft filter's and feedback's gains for a run's hard axle now (1–5 ms), so
     that no brake step's first period pays for them (a real bench's clock does not wait)."""
     bench, j = engaged(bench, period_s, inertia_kgm2)
-    model = observer_model(bench, shaft, j, period_s)
+    model = observer_model(bench, shaft, j, period_s, delay_periods)
     steady_gain(model)
     feedback_gains(model)
 
 
-def feedback_gains(model: ObserverModel) -> tuple[float, float, float, float]:
+def feedback_gains(model: ObserverModel) -> tuple[float, ...]:
     """The shaft feedback's K: the error's mode at ω_cl = SHAFT_LOOP_RATIO·ω_n of the model's
     shaft, ζ_cl = SHAFT_LOOP_DAMPING, placed through the motors (shaft_feedback)."""
     natural = math.sqrt(model.stiffness_nm_rad / model.reduced_inertia_kgm2)
@@ -148,24 +147,16 @@ class AxleLoop:
 
     __slots__ = (
         "_ahead",
-        "_ahead_s",
-        "_brake_left",
-        "_brake_right",
-        "_damping",
+        "_ahead_periods",
         "_gains",
         "_in_flight",
         "_lag",
-        "_lead_s",
         "_limit",
         "_observer",
         "_period",
-        "_primed",
-        "_reduced",
-        "_stiffness",
-        "_trend_gain",
+        "_reference",
         "_trend_left",
         "_trend_right",
-        "_twist",
         "command_left",
         "command_right",
         "controller",
@@ -189,9 +180,11 @@ class AxleLoop:
         period_s: float,
         inertia_kgm2: float | None = None,
         shaft: Axle = SHAFT_MODEL,
+        delay_periods: int = 1,
     ) -> None:
         """`inertia_kgm2`: J0 + engaged flywheels of each side (nominal; None: all engaged);
-        `shaft`: the bench's axle as configured or identified (not the twin's own)."""
+        `shaft`, `bench`'s drives' lag and `delay_periods`: as configured or identified (not the
+        twin's own)."""
         bench, j = engaged(bench, period_s, inertia_kgm2)
         self.target = CoupledVehicle(vehicle, road, speed_rad_s, period_s)
         self.controller: Controller = make_controller(
@@ -200,23 +193,17 @@ class AxleLoop:
         self._limit = bench.motor.limit
         self._period = period_s
         self.shaft = shaft
-        # the differential mode's model: J_red = J/2, the shaft's k and c (module docstring)
-        self._reduced = reduced = 0.5 * j
-        self._stiffness = k = shaft.stiffness_nm_rad
-        self._damping = 2.0 * shaft.damping_ratio * math.sqrt(k * reduced)
-        model = observer_model(bench, shaft, j, period_s)
+        model = observer_model(bench, shaft, j, period_s, delay_periods)
         self._gains = feedback_gains(model)
         self._lag = math.exp(-period_s / model.motor_lag_s)
-        self._in_flight = (0.0, 0.0)  # the command's deviation from D_r acting, and queued
+        # the command's deviation from the feed-forward: acting, then queued (oldest first)
+        self._in_flight = [0.0] * (1 + delay_periods)
         self._observer = ShaftObserver(model)
-        self._lead_s = bench.motor.lag_s
+        self._reference = ShaftReference(model)
+        self._ahead_periods = delay_periods + 2  # a command moves the shaft's torque this late
         self._ahead = Turning(vehicle, road)  # T_d of the predicted brakes (own state)
-        self._ahead_s = PREDICTION_PERIODS * period_s
-        self._trend_gain = period_s / (BRAKE_TREND_FILTER_S + period_s)
-        self._brake_left = self._brake_right = 0.0
-        self._trend_left = self._trend_right = 0.0
-        self._primed = False
-        self._twist = 0.0  # φ_r, the twist that carries the reference r
+        self._trend_left = Trend(TREND_SAMPLES, period_s)  # the brakes' slopes ḃ
+        self._trend_right = Trend(TREND_SAMPLES, period_s)
         self.target_speed_left = self.target_speed_right = speed_rad_s
         self.transfer_torque_nm = 0.0
         self.radius_m = math.inf
@@ -249,24 +236,13 @@ class AxleLoop:
         # w = (b_R − b_L)/2 = (T_L − T_R)/2 with b = −T, the brakes' own differential torque
         brakes = 0.5 * (torque_left_nm - torque_right_nm)
         rolling = not (target.pair_locked or speed == 0.0)  # else no trend to follow
-        ref, ref_rate, cancel = self._reference(torque_left_nm, torque_right_nm, brakes, rolling)
-        h = self._period
+        targets, brakes_ahead = self._targets(torque_left_nm, torque_right_nm, brakes, rolling)
         observer = self._observer
         observer.correct(chamber_torque_nm, speed_left_rad_s - speed_right_rad_s)
-        k, c = self._stiffness, self._damping
-        twist = self._twist
-        twist_rate = (ref - k * twist) / c  # φ̇_r: k·φ_r + c·φ̇_r = r
-        self._twist += h * twist_rate
-        # Δ_ff = D_r − ŵ − d̂: D_r with the motors' lag τ_m inverted and J_red·φ̈_r; d̂ the filter's
-        forward = (
-            ref
-            + self._lead_s * ref_rate
-            + self._reduced / c * (ref_rate - k * twist_rate)
-            - cancel
-            - observer.disturbance_nm
-        )
-        acting, queued = self._in_flight  # what of the feedback is acting, and on its way
-        feedback = self._feedback(twist, twist_rate, acting, queued)
+        reference = self._reference
+        twist, twist_rate = reference.twist_rad, reference.twist_rate_rad_s  # x_r[k]
+        forward = reference.step(targets, brakes_ahead, observer.disturbance_nm)
+        feedback = self._feedback(twist, twist_rate)
         limit = self._limit
         left = limit(0.5 * u + forward - feedback, speed_left_rad_s)
         right = limit(u - left, speed_right_rad_s)
@@ -274,53 +250,42 @@ class AxleLoop:
             left = limit(u - right, speed_left_rad_s)
         sent = 0.5 * (left - right)
         observer.predict(sent, brakes)  # what was sent, limits and all
-        lag = self._lag
-        self._in_flight = (lag * acting + (1.0 - lag) * queued, sent - forward)
+        lag, flight = self._lag, self._in_flight
+        self._in_flight = [lag * flight[0] + (1.0 - lag) * flight[1], *flight[2:], sent - forward]
         self.command_left, self.command_right = left, right
         return left, right
 
-    def _reference(
+    def _targets(
         self, torque_left_nm: float, torque_right_nm: float, brakes_nm: float, rolling: bool
-    ) -> tuple[float, float, float]:
-        """(r, ṙ, ŵ): T_d/i_r of the brakes one period on and its rate, and the brakes'
-        differential w where the command will act; the brakes' trends updated first."""
+    ) -> tuple[list[float], float]:
+        """(y[k+1 … k+n+2], ŵ[k+n+1]): T_d/i_r of the brakes predicted by their trends, and
+        the brakes' differential where the command acts; the trends updated first."""
         b_l, b_r = -torque_left_nm, -torque_right_nm
         h = self._period
-        if not self._primed:
-            self._brake_left, self._brake_right, self._primed = b_l, b_r, True
-        gain = self._trend_gain
-        self._trend_left += gain * ((b_l - self._brake_left) / h - self._trend_left)
-        self._trend_right += gain * ((b_r - self._brake_right) / h - self._trend_right)
-        self._brake_left, self._brake_right = b_l, b_r
+        slope_left, slope_right = self._trend_left.update(b_l), self._trend_right.update(b_r)
         if not rolling:
-            return self.transfer_torque_nm, 0.0, brakes_nm
-        ahead = self._ahead_s
-        ref = self._predicted(b_l, b_r, ahead)
-        ref_rate = (self._predicted(b_l, b_r, ahead + h) - ref) / h
-        # ŵ: w where the command will act, through the same delay and lag as D_r
-        return (
-            ref,
-            ref_rate,
-            brakes_nm + (ahead + self._lead_s) * 0.5 * (self._trend_right - self._trend_left),
-        )
+            return [self.transfer_torque_nm] * self._ahead_periods, brakes_nm
+        predicted, ahead = self._predicted, self._ahead_periods
+        level_l, level_r = self._trend_left.level, self._trend_right.level
+        targets = [predicted(level_l, level_r, n * h) for n in range(1, ahead + 1)]
+        trend = 0.5 * (slope_right - slope_left)
+        return targets, brakes_nm + (ahead - 1) * h * trend
 
-    def _feedback(self, twist: float, twist_rate: float, acting: float, queued: float) -> float:
+    def _feedback(self, twist: float, twist_rate: float) -> float:
         """K·(x̂ − x_r): the twist's and its rate's error from the filter's estimate, and the
         feedback's own torque acting and queued in the motors."""
-        k_twist, k_rate, k_acting, k_queued = self._gains
-        observer = self._observer
-        return (
-            k_twist * (observer.twist_rad - twist)
-            + k_rate * (observer.twist_rate_rad_s - twist_rate)
-            + k_acting * acting
-            + k_queued * queued
-        )
+        gains, observer = self._gains, self._observer
+        error = gains[0] * (observer.twist_rad - twist)
+        error += gains[1] * (observer.twist_rate_rad_s - twist_rate)
+        for gain, torque in zip(gains[2:], self._in_flight, strict=True):
+            error += gain * torque
+        return error
 
     def _predicted(self, brake_left_nm: float, brake_right_nm: float, ahead_s: float) -> float:
         """T_d/i_r of the brakes extrapolated by their trend `ahead_s` on, saturation included."""
         target = self.target
-        left = brake_left_nm + ahead_s * self._trend_left
-        right = brake_right_nm + ahead_s * self._trend_right
+        left = brake_left_nm + ahead_s * self._trend_left.slope
+        right = brake_right_nm + ahead_s * self._trend_right.slope
         limit_l, limit_r = target.left.adhesion_torque_nm, target.right.adhesion_torque_nm
         return self._ahead.update(
             limit_l if left > limit_l else left,

@@ -124,11 +124,14 @@ def make_pair(
     period_s: float,
     inertia_kgm2: float | None = None,
     shaft: Axle = SHAFT_MODEL,
+    delay_periods: int = 1,
 ) -> Pair:
-    """The loop body for the bench's axle: `AxleLoop` (rigid, on `shaft` as configured or
-    identified) or `IndependentPair`."""
+    """The loop body for the bench's axle: `AxleLoop` (rigid, on `shaft` and the drives' delay
+    as configured or identified) or `IndependentPair`."""
     if axle == "rigid":
-        return AxleLoop(vehicle, road, bench, variant, speed_rad_s, period_s, inertia_kgm2, shaft)
+        return AxleLoop(
+            vehicle, road, bench, variant, speed_rad_s, period_s, inertia_kgm2, shaft, delay_periods
+        )
     if axle == "independent":
         return IndependentPair(vehicle, road, bench, variant, speed_rad_s, period_s, inertia_kgm2)
     raise ParameterError("axle", f"one of {', '.join(AXLE_LAYOUTS)}", axle)

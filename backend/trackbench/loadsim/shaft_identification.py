@@ -26,6 +26,16 @@ chamber read up to 69 N·m on the twin as built and 276 N·m on a shaft damped a
 Fit: linear least squares of T̄_h = c·W̄_h + k·G_h·W̄_h over the lines (real and imaginary
 parts stacked); the residual relative to |T̄| and the parameters' standard errors are reported,
 and a fit is accepted only inside ACCEPTANCE's bounds.
+
+The drives' lag and delay from the same periods (`fit_drive_lag`): the mode's balance with the
+brakes off gives the differential torque acting, M = J_red·(z − 1)/Ts·Ω_d + T_s
+(z = e^{jωTs}), and the differential command sent U reaches it through n periods of delay and
+the lag, M = (1 − a)·z⁻ⁿ⁻¹/(1 − a·z⁻¹)·U with a = e^(−Ts/τ_m): linear in a as
+M − z⁻ⁿ⁻¹·U = a·(z⁻¹·M − z⁻ⁿ⁻¹·U). The drive's datasheet bounds τ_m only (< 5 ms, ABB); the
+delay n is not fitted but measured: the plant's own period plus the link's latency
+(`BenchLoop.link_lag_s`: one more period in lockstep, where period k reads the answer to command
+k − 1). Fitted alongside τ_m on 20 seeds, n came out 1, 2 or 3 (a period of delay and a
+millisecond of lag look alike over 4–28 Hz), and the seeds that found 3 read 10 % chamber E.
 """
 
 from __future__ import annotations
@@ -36,6 +46,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from trackbench.loadsim.axle import Axle, AxleBench
+from trackbench.loadsim.plant import Bench
 from trackbench.physics.validation import positive
 
 # assumption: 0.25 s periods put lines every 4 Hz; LINES = 7 spans 4–28 Hz, around the shaft
@@ -56,6 +67,10 @@ EXCITATION_RMS_NM = 250.0
 # stiffness lies within the twin's own bounds of a shaft (bench/truth.py: k ×0.1…×10)
 MAX_RESIDUAL = 0.1
 STIFFNESS_RANGE = (0.1, 10.0)
+# assumption: a drive's lag is believed between 0.1 and 20 ms (F: ABB Technical Guide No. 1, DTC
+# drives reach their torque in < 5 ms; bench/truth.py's twin lags 3 ms); outside, or with a
+# residual above MAX_RESIDUAL, the loop keeps the configured lag
+DRIVE_LAG_RANGE_S = (1e-4, 0.02)
 
 
 def periods_in_samples(period_s: float) -> int:
@@ -79,6 +94,30 @@ def excitation(period_s: float) -> np.ndarray:
     lines = np.arange(1, LINES + 1)[:, None]
     phases = -math.pi * lines * (lines - 1) / LINES
     return np.asarray(amplitude * np.cos(2.0 * math.pi * lines * n / samples + phases).sum(0))
+
+
+@dataclass(frozen=True, slots=True)
+class DriveFit:
+    """The drives' lag the identification found, and whether the loop may use it."""
+
+    lag_s: float
+    delay_periods: int  # n: the periods between a command and the motors' lag (given)
+    residual: float  # ||M̄ − H·Ū|| / ||M̄|| over the lines
+    accepted: bool
+    reason: str = ""
+
+    def bench(self, configured: Bench) -> Bench:
+        """The configured bench with its drives' identified lag; unchanged if rejected."""
+        if not self.accepted:
+            return configured
+        return replace(configured, motor=replace(configured.motor, lag_s=self.lag_s))
+
+    def describe(self, configured_s: float) -> str:
+        found = (
+            f"the drives' lag τ_m = {1e3 * self.lag_s:.2f} ms (configured {1e3 * configured_s:g})"
+            f" behind {self.delay_periods} period(s) of delay, residual {100 * self.residual:.1f} %"
+        )
+        return found if self.accepted else f"{found}; not used ({self.reason})"
 
 
 @dataclass(frozen=True, slots=True)
@@ -112,9 +151,21 @@ class ShaftFit:
             f"{self.damping_se:.0f} N·m·s/rad, residual {100 * self.residual:.1f} % over "
             f"{LINES} lines {lo:g}–{hi:g} Hz"
         )
-        if self.accepted:
-            return found
-        return f"{found}; not used ({self.reason}): the loop keeps the configured shaft"
+        if not self.accepted:
+            found = f"{found}; not used ({self.reason}): the loop keeps the configured shaft"
+        return found
+
+
+def line_frequencies(period_s: float) -> np.ndarray:
+    """The excitation's lines ω_h = 2π·h/(N·Ts), h = 1…LINES (rad/s)."""
+    return 2.0 * math.pi * np.arange(1, LINES + 1) / (periods_in_samples(period_s) * period_s)
+
+
+def lines(signal: np.ndarray, period_s: float) -> np.ndarray:
+    """The averaged periods' spectrum at the excitation's lines (the samples after the dropped
+    period, AVERAGED_PERIODS of them)."""
+    shape = (AVERAGED_PERIODS, periods_in_samples(period_s))
+    return np.asarray(np.fft.rfft(np.reshape(signal, shape), axis=1)[:, 1 : LINES + 1].mean(0))
 
 
 def fit_shaft(
@@ -125,12 +176,9 @@ def fit_shaft(
     configured: Axle,
 ) -> ShaftFit:
     """k and c from the averaged periods (the samples after the dropped one), module docstring."""
-    samples = periods_in_samples(period_s)
     positive("reduced_inertia_kgm2", reduced_inertia_kgm2)
-    shape = (AVERAGED_PERIODS, samples)
-    torque = np.fft.rfft(np.reshape(chamber_torque_nm, shape), axis=1)[:, 1 : LINES + 1].mean(0)
-    rate = np.fft.rfft(np.reshape(speed_difference_rad_s, shape), axis=1)[:, 1 : LINES + 1].mean(0)
-    omega = 2.0 * math.pi * np.arange(1, LINES + 1) / (samples * period_s)
+    torque, rate = lines(chamber_torque_nm, period_s), lines(speed_difference_rad_s, period_s)
+    omega = line_frequencies(period_s)
     integrator = period_s / (1.0 - np.exp(-1j * omega * period_s))
     regressors = np.column_stack([rate, integrator * rate])  # T = c·W + k·G·W
     a = np.vstack([regressors.real, regressors.imag])
@@ -164,17 +212,57 @@ def fit_shaft(
     )
 
 
+def fit_drive_lag(
+    chamber_torque_nm: np.ndarray,
+    speed_difference_rad_s: np.ndarray,
+    command_nm: np.ndarray,
+    period_s: float,
+    reduced_inertia_kgm2: float,
+    delay_periods: int = 1,
+) -> DriveFit:
+    """τ_m from the averaged periods behind a delay of `delay_periods` (n, measured by the link,
+    not fitted): a of M − z⁻ⁿ⁻¹·U = a·(z⁻¹·M − z⁻ⁿ⁻¹·U) by least squares (module docstring), U
+    the differential command sent in each period."""
+    positive("reduced_inertia_kgm2", reduced_inertia_kgm2)
+    z = np.exp(1j * line_frequencies(period_s) * period_s)
+    rate, sent = lines(speed_difference_rad_s, period_s), lines(command_nm, period_s)
+    acting = reduced_inertia_kgm2 * (z - 1.0) / period_s * rate + lines(chamber_torque_nm, period_s)
+    delayed = sent / z ** (delay_periods + 1)
+    p, q = acting - delayed, acting / z - delayed
+    a = float(np.real(np.vdot(q, p)) / np.real(np.vdot(q, q)))
+    model = (1.0 - a) * delayed / (1.0 - a / z)
+    residual = float(np.linalg.norm(acting - model) / np.linalg.norm(acting))
+    lag = -period_s / math.log(a) if 0.0 < a < 1.0 else math.nan
+    low, high = DRIVE_LAG_RANGE_S
+    reason = ""
+    if not residual <= MAX_RESIDUAL:
+        reason = f"its residual is above {100 * MAX_RESIDUAL:g} %"
+    elif not low <= lag <= high:
+        reason = f"τ_m outside {1e3 * low:g}–{1e3 * high:g} ms"
+    return DriveFit(lag, delay_periods, residual, accepted=not reason, reason=reason)
+
+
 class ShaftIdentification:
     """The experiment, one period at a time: `torque(n)` to add (+ left, − right), `record`
     the period's measurements, then `fit` once `done`."""
 
-    __slots__ = ("_chamber", "_configured", "_period", "_reduced", "_signal", "_speed", "sample")
+    __slots__ = (
+        "_chamber",
+        "_command",
+        "_configured",
+        "_period",
+        "_reduced",
+        "_signal",
+        "_speed",
+        "sample",
+    )
 
     def __init__(self, period_s: float, reduced_inertia_kgm2: float, configured: Axle) -> None:
         self._signal = excitation(period_s)
         self._period, self._reduced, self._configured = period_s, reduced_inertia_kgm2, configured
         self._chamber: list[float] = []
         self._speed: list[float] = []
+        self._command: list[float] = []
         self.sample = 0
 
     @property
@@ -191,29 +279,33 @@ class ShaftIdentification:
             x *= 0.5 * (1.0 + math.cos(math.pi * min(fading / n, 1.0)))
         return x
 
-    def record(self, chamber_torque_nm: float, speed_difference_rad_s: float) -> None:
-        """This period's chamber torque and ω_L − ω_R (kept for the averaged periods only)."""
+    def record(
+        self, chamber_torque_nm: float, speed_difference_rad_s: float, command_nm: float
+    ) -> None:
+        """This period's chamber torque and ω_L − ω_R, and the differential command (u_L − u_R)/2
+        sent after them, the excitation and the speed loops' own (kept for the averaged periods
+        only)."""
         n = len(self._signal)
         if n <= self.sample < (1 + AVERAGED_PERIODS) * n:
             self._chamber.append(chamber_torque_nm)
             self._speed.append(speed_difference_rad_s)
+            self._command.append(command_nm)
         self.sample += 1
 
-    def fit(self) -> ShaftFit:
-        return fit_shaft(
-            np.asarray(self._chamber),
-            np.asarray(self._speed),
-            self._period,
-            self._reduced,
-            self._configured,
+    def fit(self, delay_periods: int = 1) -> tuple[ShaftFit, DriveFit]:
+        """The shaft's fit, and the drives' lag from the same periods behind `delay_periods`."""
+        chamber, speed, sent = (np.asarray(x) for x in (self._chamber, self._speed, self._command))
+        return (
+            fit_shaft(chamber, speed, self._period, self._reduced, self._configured),
+            fit_drive_lag(chamber, speed, sent, self._period, self._reduced, delay_periods),
         )
 
 
 def identify_offline(
     rig: AxleBench, reduced_inertia_kgm2: float, configured: Axle, hold_nm: float = 30.0
-) -> tuple[ShaftFit, float]:
+) -> tuple[ShaftFit, DriveFit, float]:
     """The experiment on an offline two-spindle plant (tests, benchmarks), brakes off, each
-    motor holding `hold_nm` against its side's friction: the fit, and the largest torque the
+    motor holding `hold_nm` against its side's friction: both fits, and the largest torque the
     shaft carried meanwhile (N·m)."""
     ident = ShaftIdentification(rig.period_s, reduced_inertia_kgm2, configured)
     peak = 0.0
@@ -221,7 +313,8 @@ def identify_offline(
         rig.sense(0.0, 0.0)
         peak = max(peak, abs(rig.shaft.torque_nm))
         left, right = rig.left, rig.right
-        ident.record(rig.shaft.measured_torque_nm, left.measured_speed - right.measured_speed)
         x = ident.torque()
+        ident.record(rig.shaft.measured_torque_nm, left.measured_speed - right.measured_speed, x)
         rig.step(hold_nm + x, hold_nm - x, 0.0, 0.0)
-    return ident.fit(), peak
+    shaft, drive = ident.fit()
+    return shaft, drive, peak

@@ -8,8 +8,8 @@ mode's own model, per period Ts (the plant's discretisation: loadsim.plant, load
 
     ω_d[k+1] = ω_d[k] + Ts/J_red·(w[k] + Δ_m[k] + d[k] − k_s·φ[k] − c·ω_d[k])
     φ[k+1]   = φ[k] + Ts·ω_d[k+1]
-    Δ_m[k+1] = a·Δ_m[k] + (1 − a)·Δ_z[k],   a = exp(−Ts/τ_m)    (the motors' lag)
-    Δ_z[k+1] = Δ[k]                                             (their one-period delay)
+    Δ_m[k+1] = a·Δ_m[k] + (1 − a)·q_1[k],   a = exp(−Ts/τ_m)    (the motors' lag)
+    q_i[k+1] = q_{i+1}[k],  q_n[k+1] = Δ[k]                      (n periods of delay)
     d[k+1]   = d[k] + (a random walk)
     y[k]     = (k_s·φ[k] + c·ω_d[k] + meter noise,  ω_d[k] + the two speed sensors' noise)
 
@@ -17,8 +17,11 @@ with φ the twist, ω_d = ω_L − ω_R, Δ = (u_L − u_R)/2 the motors' differ
 acts of it, w = (T_L − T_R)/2 the brakes' differential torque (measured: its meters' noise is
 process noise), d what the model does not know (the spindles' friction difference, unequal
 flywheels, and a shaft stiffer or softer than its model: the filter takes it out as a
-disturbance). `design` solves the discrete Riccati equation once; `step` is scalar arithmetic
-(a 5-state filter in numpy would cost ~20 µs a period, this ~4 µs).
+disturbance). The delay n is what the loop sees from a command to the drive: one period on
+the plant, two against the twin, whose sensors sample at the start of the period the command
+then runs (identified at spin-up: `shaft_identification.fit_drive_lag`). `gain` solves the discrete
+Riccati equation once; `predict` and `correct` are scalar arithmetic (a 5-state filter in numpy
+would cost ~20 µs a period, this ~4 µs).
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg
 
-from trackbench.physics.validation import positive
+from trackbench.physics.validation import ParameterError, positive
 
 # assumption: the disturbance's random walk per period (N·m). Larger follows a model error
 # sooner, smaller keeps more of the meters' noise out. Measured with the loop's model (its
@@ -47,34 +50,50 @@ class ObserverModel:
     reduced_inertia_kgm2: float  # J_red = J_L·J_R/(J_L + J_R)
     stiffness_nm_rad: float  # k_s of the bench's configured (or identified) shaft
     damping_nm_s: float  # c
-    motor_lag_s: float  # τ_m behind one period's delay
+    motor_lag_s: float  # τ_m behind the delay
     period_s: float
     meter_noise_nm: float  # the chamber torque meter, RMS
     speed_noise_rad_s: float  # one speed sensor, RMS (the difference has √2 of it)
     brake_noise_nm: float  # one brake torque meter, RMS (w = (T_L − T_R)/2 has 1/√2 of it)
     disturbance_walk_nm: float = DISTURBANCE_WALK_NM
     model_torque_nm: float = 0.0  # the model's own error as a torque on the mode, RMS
+    delay_periods: int = 1  # n: a command reaches the motors' lag n periods after it is sent
 
     def __post_init__(self) -> None:
         for name in ("reduced_inertia_kgm2", "stiffness_nm_rad", "motor_lag_s", "period_s"):
             positive(name, getattr(self, name))
+        if not (isinstance(self.delay_periods, int) and self.delay_periods >= 1):
+            raise ParameterError(
+                "delay_periods", "a whole number of periods ≥ 1", self.delay_periods
+            )
+
+    @property
+    def states(self) -> int:
+        """φ, ω_d, Δ_m, q_1…q_n, d."""
+        return 4 + self.delay_periods
 
     def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(A, B, G, C) of x[k+1] = A·x + B·Δ + G·w, y = C·x; x = (φ, ω_d, Δ_m, Δ_z, d) as in
-        the module docstring."""
-        h, j = self.period_s, self.reduced_inertia_kgm2
+        """(A, B, G, C) of x[k+1] = A·x + B·Δ + G·w, y = C·x; x = (φ, ω_d, Δ_m, q_1…q_n, d) as
+        in the module docstring."""
+        h, j, size = self.period_s, self.reduced_inertia_kgm2, self.states
         k, c = self.stiffness_nm_rad, self.damping_nm_s
         a = math.exp(-h / self.motor_lag_s)
-        rate = np.array([-h * k / j, 1.0 - h * c / j, h / j, 0.0, h / j])  # ω_d[k+1]
-        A = np.zeros((5, 5))
+        rate = np.zeros(size)  # ω_d[k+1]
+        rate[:3], rate[-1] = (-h * k / j, 1.0 - h * c / j, h / j), h / j
+        A = np.zeros((size, size))
         A[1] = rate
         A[0] = h * rate
         A[0, 0] += 1.0  # φ[k+1] = φ + Ts·ω_d[k+1]
         A[2, 2], A[2, 3] = a, 1.0 - a
-        A[4, 4] = 1.0
-        B = np.array([0.0, 0.0, 0.0, 1.0, 0.0])
-        G = np.array([h * h / j, h / j, 0.0, 0.0, 0.0])
-        C = np.array([[k, c, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0, 0.0]])
+        for i in range(3, size - 2):
+            A[i, i + 1] = 1.0  # q_i[k+1] = q_{i+1}[k]
+        A[-1, -1] = 1.0
+        B = np.zeros(size)
+        B[size - 2] = 1.0  # q_n[k+1] = Δ[k]
+        G = np.zeros(size)
+        G[:2] = h * h / j, h / j
+        C = np.zeros((2, size))
+        C[0, :2], C[1, 1] = (k, c), 1.0
         return A, B, G, C
 
     def gain(self) -> np.ndarray:
@@ -83,8 +102,8 @@ class ObserverModel:
         A, _, G, C = self.matrices()
         torque = math.hypot(self.brake_noise_nm / math.sqrt(2.0), self.model_torque_nm)
         Q = np.outer(G, G) * torque**2
-        Q[4, 4] += self.disturbance_walk_nm**2
-        Q += np.eye(5) * 1e-12  # keeps the Riccati solve regular for the delay states
+        Q[-1, -1] += self.disturbance_walk_nm**2
+        Q += np.eye(self.states) * 1e-12  # keeps the Riccati solve regular for the delay states
         R = np.diag([self.meter_noise_nm**2, 2.0 * self.speed_noise_rad_s**2])
         P = linalg.solve_discrete_are(A.T, C.T, Q, R)
         return np.asarray(P @ C.T @ np.linalg.inv(C @ P @ C.T + R))
@@ -108,7 +127,7 @@ class ShaftObserver:
         self._h, self._j = model.period_s, model.reduced_inertia_kgm2
         self._k, self._c = model.stiffness_nm_rad, model.damping_nm_s
         self._a = math.exp(-model.period_s / model.motor_lag_s)
-        self._x = [0.0] * 5
+        self._x = [0.0] * model.states
 
     @property
     def twist_rad(self) -> float:
@@ -125,7 +144,7 @@ class ShaftObserver:
 
     @property
     def disturbance_nm(self) -> float:
-        return self._x[4]
+        return self._x[-1]
 
     def correct(self, chamber_torque_nm: float, speed_difference_rad_s: float) -> None:
         """x̂ += L·(y − C·x̂): the period's chamber torque and ω_L − ω_R."""
@@ -137,13 +156,14 @@ class ShaftObserver:
 
     def predict(self, command_nm: float, brakes_nm: float) -> None:
         """x̂ ← A·x̂ + B·Δ + G·w: Δ the differential command sent, w = (T_L − T_R)/2."""
-        phi, rate, motor, queued, dist = self._x
+        x = self._x
+        phi, rate, motor, dist = x[0], x[1], x[2], x[-1]
         h, j = self._h, self._j
         rate += h / j * (brakes_nm + motor + dist - self._k * phi - self._c * rate)
         phi += h * rate
-        motor = self._a * motor + (1.0 - self._a) * queued
-        self._x = [phi, rate, motor, command_nm, dist]
+        motor = self._a * motor + (1.0 - self._a) * x[3]
+        self._x = [phi, rate, motor, *x[4:-1], command_nm, dist]
 
     def reset(self, twist_rad: float, twist_rate_rad_s: float) -> None:
         """Start from a known twist and rate (a shaft at rest, untwisted: zeros)."""
-        self._x = [twist_rad, twist_rate_rad_s, 0.0, 0.0, 0.0]
+        self._x = [twist_rad, twist_rate_rad_s] + [0.0] * (len(self._x) - 2)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from trackbench.arrays import Array
+from trackbench.loadsim import axle_loop
 from trackbench.loadsim.axle import Axle, AxleBench
 from trackbench.loadsim.axle_loop import SHAFT_MODEL, AxleLoop
 from trackbench.loadsim.plant import Bench, Sensors
@@ -33,7 +34,7 @@ def shaft_step(axle: Axle) -> Array:
     AFTER samples, on a plant whose shaft is `axle`."""
     quiet, j = QUIET, INERTIA_KGM2
     rig = AxleBench.at_speed(quiet, axle, (j, j), SPEED_RAD_S)
-    fit, _ = identify_offline(rig, j / 2, SHAFT_MODEL)
+    fit, _, _ = identify_offline(rig, j / 2, SHAFT_MODEL)
     rig = AxleBench.at_speed(quiet, axle, (j, j), SPEED_RAD_S)
     loop = AxleLoop(
         Vehicle(),
@@ -62,6 +63,15 @@ def shaft_step(axle: Axle) -> Array:
     torque = np.asarray(carried)
     settled = float(np.mean(torque[-SETTLED:]))
     return (torque[STEP_AT : STEP_AT + AFTER] - settled) / STEP_NM
+
+
+def free_response(response: Array) -> Array:
+    """The step's response once the loop's inputs hold still again: after the brakes' trend
+    window (axle_loop.TREND_SAMPLES) and the command's n + 2 = 3 periods on this plant. Its
+    modes are the closed loop's own; within the window the trend's finite fit shapes the
+    response, a transient no sum of damped exponentials draws (fitted whole, it read spurious
+    modes of ζ ≈ 0.1 near the Nyquist frequency)."""
+    return response[axle_loop.TREND_SAMPLES + 3 :]
 
 
 def overshoot(response: Array) -> float:

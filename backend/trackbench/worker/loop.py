@@ -68,7 +68,7 @@ class BenchLoop:
         ]
         self._stuck_names: set[str] = set()
         self.events: list[Event] = []
-        self._spin_up = SpinUp(settings, self.commands, self.events)
+        self._spin_up = SpinUp(settings, self.commands, self.events, self._link_periods)
         self._steps = {"spin_up": self._spin_up.step, "brake": self._brake, "wait": self._wait}
         self.stops: list[StopWindow] = []
         self.frame_age = Histogram()  # the fast frames' age when read: the link's latency
@@ -94,6 +94,10 @@ class BenchLoop:
         # the median's bin by its lower edge: exactly 0 in lockstep
         age_us = max(self.frame_age.percentile_us(0.5) - BIN_US, 0.0)
         return self.settings.period_s + age_us * 1e-6
+
+    def _link_periods(self) -> int:
+        """The link's latency beyond the bench's own period, in whole periods (1 in lockstep)."""
+        return round(self.link_lag_s / self.settings.period_s)
 
     @property
     def held_s(self) -> float:
@@ -332,11 +336,12 @@ class BenchLoop:
                 s.axle,
                 s.vehicle,
                 step.road,
-                s.bench,
+                self._spin_up.bench,  # its drives' lag as the first spin-up found it
                 s.variant,
                 initial,
                 s.period_s,
                 shaft=self._spin_up.shaft,
+                delay_periods=self._spin_up.delay_periods,
             )
             self.stops.append(
                 StopWindow(

@@ -1,14 +1,18 @@
 """The plan's spin-up step: a slow PI speed loop on each spindle brings both to the step's speed;
-on the run's first spin-up the hard axle's identification rides on top, and the shaft it finds is
-the one the brake steps' load simulation uses (loadsim.shaft_identification).
+on the run's first spin-up the hard axle's identification rides on top, and the shaft and the
+drives' lag it finds are the ones the brake steps' load simulation uses
+(loadsim.shaft_identification), behind the delay the link measured.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 from trackbench.contracts.events import Event, EventKind
 from trackbench.contracts.plans import Step
 from trackbench.loadsim.axle import Axle
 from trackbench.loadsim.axle_loop import SHAFT_MODEL, prepare_axle
+from trackbench.loadsim.plant import Bench
 from trackbench.loadsim.shaft_identification import ShaftIdentification
 from trackbench.physics.brakes import RPM_PER_RAD_S
 from trackbench.worker.link import Commands, Measurements
@@ -37,10 +41,21 @@ class SpinUp:
     """A run's spin-up steps, each through `step()`, into `commands`; the identification's event
     goes to `events`."""
 
-    def __init__(self, settings: LoopSettings, commands: Commands, events: list[Event]) -> None:
+    def __init__(
+        self,
+        settings: LoopSettings,
+        commands: Commands,
+        events: list[Event],
+        link_periods: Callable[[], int],
+    ) -> None:
+        """`link_periods`: the link's latency in whole periods, as the loop measures it."""
         self.settings, self.commands, self.events = settings, commands, events
+        self._link_periods = link_periods
         # the hard axle as the loop knows it: configured, until the first spin-up identifies it
         self.shaft: Axle = SHAFT_MODEL
+        # the drives as the loop sees them: their lag as identified, once it is, and the delay
+        self.bench: Bench = settings.bench
+        self.delay_periods = 1
         self._identification: ShaftIdentification | None = None
         self._identified = settings.axle != "rigid"  # independent sides: no shaft to identify
         self._speed_loops: list[SpeedLoop] = []
@@ -77,10 +92,11 @@ class SpinUp:
         return False
 
     def _identify_shaft(self, m: Measurements, t: float) -> bool:
-        """The hard axle's stiffness and damping from a differential multisine on top of the
-        speed loops, once per run at the first spin-up's speed (loadsim.shaft_identification);
-        True when done, or when there is nothing to identify. The fit and the filter's solve
-        (≈ 2 ms, once) fall in a period where the brakes are off and the speed loops slow."""
+        """The hard axle's stiffness and damping, and the drives' lag, from a differential
+        multisine on top of the speed loops, once per run at the first spin-up's speed
+        (loadsim.shaft_identification); True when done, or when there is nothing to identify.
+        The fits and the filter's solve (≈ 2 ms, once) fall in a period where the brakes are off
+        and the speed loops slow."""
         if self._identified:
             return True
         s, c = self.settings, self.commands
@@ -88,18 +104,19 @@ class SpinUp:
         if ident is None:
             j = s.bench.inertia((True,) * len(s.bench.flywheels_kgm2))
             ident = self._identification = ShaftIdentification(s.period_s, 0.5 * j, SHAFT_MODEL)
-        difference = (m.speed_rpm_left - m.speed_rpm_right) / RPM_PER_RAD_S
-        ident.record(m.chamber_torque_nm, difference)
         if not ident.done:
             x, cap = ident.torque(), s.bench.motor.torque_limit_nm
             left, right = c.motor_torque_nm
-            c.motor_torque_nm[:] = [min(max(left + x, -cap), cap), min(max(right - x, -cap), cap)]
+            left, right = min(max(left + x, -cap), cap), min(max(right - x, -cap), cap)
+            c.motor_torque_nm[:] = [left, right]
+            difference = (m.speed_rpm_left - m.speed_rpm_right) / RPM_PER_RAD_S
+            ident.record(m.chamber_torque_nm, difference, 0.5 * (left - right))
             return False
-        fit = ident.fit()
-        self.shaft = fit.axle(SHAFT_MODEL)
-        prepare_axle(s.bench, s.period_s, self.shaft)
-        self.events.append(
-            Event(t, EventKind.IDENTIFIED, "shaft", fit.describe(SHAFT_MODEL), fit.stiffness_nm_rad)
-        )
+        self.delay_periods = 1 + self._link_periods()  # the plant's own period and the link's
+        fit, drive = ident.fit(self.delay_periods)
+        self.shaft, self.bench = fit.axle(SHAFT_MODEL), drive.bench(s.bench)
+        prepare_axle(self.bench, s.period_s, self.shaft, delay_periods=self.delay_periods)
+        found = f"{fit.describe(SHAFT_MODEL)}; {drive.describe(s.bench.motor.lag_s)}"
+        self.events.append(Event(t, EventKind.IDENTIFIED, "shaft", found, fit.stiffness_nm_rad))
         self._identification, self._identified = None, True
         return True
