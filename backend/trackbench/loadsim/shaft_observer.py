@@ -18,10 +18,11 @@ acts of it, w = (T_L − T_R)/2 the brakes' differential torque (measured: its m
 process noise), d what the model does not know (the spindles' friction difference, unequal
 flywheels, and a shaft stiffer or softer than its model: the filter takes it out as a
 disturbance). The delay n is what the loop sees from a command to the drive: one period on
-the plant, two against the twin, whose sensors sample at the start of the period the command
-then runs (identified at spin-up: `shaft_identification.fit_drive_lag`). `gain` solves the discrete
-Riccati equation once; `predict` and `correct` are scalar arithmetic (a 5-state filter in numpy
-would cost ~20 µs a period, this ~4 µs).
+the plant, two against the twin in lockstep, where period k reads the answer to command k − 1
+(measured by the link, not fitted: worker/spin_up.py; the lag τ_m is identified at spin-up,
+`shaft_identification.fit_drive_lag`). `gain` solves the discrete Riccati equation once;
+`predict` and `correct` are scalar arithmetic (a 5-state filter in numpy would cost ~20 µs a
+period, this ~4 µs).
 """
 
 from __future__ import annotations
