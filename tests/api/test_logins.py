@@ -32,8 +32,10 @@ def wait_out(response: httpx.Response) -> None:
 
 
 def test_wrong_passwords_back_off_and_even_the_right_one_waits(service):
-    for _ in range(FREE_FAILURES_USER + 1):
-        assert attempt(service, "boss", "wrong").status_code == 401
+    failures = [attempt(service, "boss", "wrong") for _ in range(FREE_FAILURES_USER + 1)]
+    assert [f.status_code for f in failures] == [401] * (FREE_FAILURES_USER + 1)
+    # the failure that starts the wait says so; the free ones do not
+    assert [f.headers.get("Retry-After") for f in failures] == [None] * FREE_FAILURES_USER + ["1"]
     refused = attempt(service, "boss", PASSWORDS["boss"])
     assert refused.status_code == 429
     assert refused.headers["Retry-After"] == "1" and "failed logins" in refused.json()["detail"]
@@ -86,5 +88,7 @@ def test_200_parallel_logins_beside_a_run_get_429s_and_change_nothing_of_the_run
     assert attacked["run"]["bench_sha256"] == alone["run"]["bench_sha256"]
     assert attacked["summary"]["loop"]["periods"] == alone["summary"]["loop"]["periods"]
     assert grown_mb < 300, grown_mb  # 40 argon2 hashes at once held ≈ 2.5 GiB
+    # the longest wait any answer gave: hashes still running when the first 429s went out end
+    # later as 401s that lengthen the wait, and say so
     wait_out(max(answers, key=lambda a: float(a.headers.get("Retry-After", 0))))
     assert attempt(service, "admin", PASSWORDS["admin"]).status_code == 200

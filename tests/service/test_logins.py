@@ -56,6 +56,25 @@ def test_a_user_waits_after_the_free_failures_and_even_the_right_password_waits(
     throttle.check("ana", "10.0.0.3")  # a success starts the count again
 
 
+def test_a_failure_ending_inside_a_wait_lengthens_it_and_the_wait_reads_so():
+    """Attempts already hashing when the wait starts end later (200 parallel logins in CI):
+    the wait a 429 gave is then too short, and the last failure's own wait is the one to keep."""
+    clock = Clock()
+    throttle = LoginThrottle(clock)
+    for _ in range(FREE_FAILURES_USER + 1):
+        throttle.failed("ana", "10.0.0.1")
+    with pytest.raises(TooManyAttemptsError) as refused:
+        throttle.check("ana", "10.0.0.1")
+    clock.now += 0.5
+    throttle.failed("ana", "10.0.0.1")  # checked before the wait began, hashed until now
+    assert throttle.wait_s("ana", "10.0.0.1") == pytest.approx(2 * BASE_DELAY_S)
+    clock.now += refused.value.retry_after_s
+    with pytest.raises(TooManyAttemptsError):
+        throttle.check("ana", "10.0.0.1")  # the 429's wait alone was not enough
+    assert throttle.wait_s("ana", "10.0.0.2") == pytest.approx(BASE_DELAY_S)  # the user key
+    assert throttle.wait_s("bob", "10.0.0.2") == 0.0
+
+
 def test_a_client_guessing_many_names_waits_too():
     clock = Clock()
     throttle = LoginThrottle(clock)

@@ -7,9 +7,11 @@ and every CPU, beside the 1 kHz loop, and each failure wrote an audit row.
 - **Back-off.** Each key (the user name, lower-cased; the client's address) counts its failures;
   beyond its free ones every further failure doubles the wait before the next attempt, from
   BASE_DELAY_S up to MAX_DELAY_S (OWASP Authentication Cheat Sheet: exponential back-off rather
-  than a lockout an attacker could impose). An attempt inside the wait is answered 429 with
-  Retry-After and costs no hash. A success clears both keys; a key forgotten after FORGET_S
-  without failure. At most MAX_KEYS keys are kept (the oldest go first): bounded memory.
+  than a lockout an attacker could impose). A failure that starts a wait is answered 401 with
+  Retry-After; an attempt inside the wait is answered 429 with Retry-After and costs no hash
+  (attempts already hashing when a wait starts end later and lengthen it: their 401s say so).
+  A success clears both keys; a key forgotten after FORGET_S without failure. At most MAX_KEYS
+  keys are kept (the oldest go first): bounded memory.
 - **Hash slots.** At most HASH_SLOTS password hashes run at once; an attempt that finds none
   free within SLOT_WAIT_S is answered 429 too.
 - **Audit.** A key's 1st, 2nd, 4th, 8th … failure is audited (with the count), not every one:
@@ -67,17 +69,18 @@ class LoginThrottle:
         """The keys held (bounded by MAX_KEYS)."""
         return len(self._records)
 
-    def check(self, username: str, client: str) -> None:
-        """Raise TooManyAttemptsError while either key must wait."""
+    def wait_s(self, username: str, client: str) -> float:
+        """The wait either key is under now (0 when none)."""
         now = self._clock()
         with self._lock:
-            waits = [
-                r.blocked_until - now
-                for r in (self._records.get(k) for k in _keys(username, client))
-                if r is not None and r.blocked_until > now
-            ]
-        if waits:
-            raise TooManyAttemptsError(max(waits), "Too many failed logins: wait before the next.")
+            records = [self._records.get(k) for k in _keys(username, client)]
+        return max([r.blocked_until - now for r in records if r is not None] + [0.0])
+
+    def check(self, username: str, client: str) -> None:
+        """Raise TooManyAttemptsError while either key must wait."""
+        wait = self.wait_s(username, client)
+        if wait > 0.0:
+            raise TooManyAttemptsError(wait, "Too many failed logins: wait before the next.")
 
     @contextmanager
     def hash_slot(self) -> Iterator[None]:

@@ -33,7 +33,7 @@ router = APIRouter(tags=["auth"])
     "/auth/login",
     response_model=LoginOut,
     responses={
-        401: {"description": "wrong credentials"},
+        401: {"description": "wrong credentials; Retry-After when the failure started a wait"},
         429: {"description": "too many failed logins, or logins at once: see Retry-After"},
     },
 )
@@ -51,13 +51,13 @@ def login(body: LoginIn, request: Request, response: Response, db: StoreDep) -> 
             matches = accounts.verify_password(stored, body.password)
     except TooManyAttemptsError as exc:
         raise HTTPException(
-            429, str(exc), headers={"Retry-After": str(math.ceil(exc.retry_after_s))}
+            429, str(exc), headers={"Retry-After": _retry_after(exc.retry_after_s)}
         ) from None
     if user is None or not user.active or not matches:
         for key, failures in throttle.failed(body.username, client):
             audit(db, body.username, "login_failed", key, failures=failures)
         raise HTTPException(
-            401, "Wrong user name or password.", headers={"WWW-Authenticate": "Bearer"}
+            401, "Wrong user name or password.", headers=_failed_headers(throttle, body, client)
         )
     throttle.succeeded(body.username, client)
     accounts.purge_expired(db)
@@ -73,6 +73,20 @@ def login(body: LoginIn, request: Request, response: Response, db: StoreDep) -> 
     )
     audit(db, user.username, "login")
     return LoginOut(access_token=secret, username=user.username, role=user.role, expires_at=expires)
+
+
+def _retry_after(wait_s: float) -> str:
+    """Whole seconds, rounded up: a client that waits them is not refused again."""
+    return str(math.ceil(wait_s))
+
+
+def _failed_headers(throttle: LoginThrottle, body: LoginIn, client: str) -> dict[str, str]:
+    """A failure that started (or lengthened) a wait says how long, as a 429 would."""
+    headers = {"WWW-Authenticate": "Bearer"}
+    wait = throttle.wait_s(body.username, client)
+    if wait > 0.0:
+        headers["Retry-After"] = _retry_after(wait)
+    return headers
 
 
 @router.post("/auth/logout", status_code=204)
