@@ -16,7 +16,6 @@ from trackbench.loadsim.shaft_identification import (
     EXCITATION_RMS_NM,
     LINES,
     DriveFit,
-    ShaftIdentification,
     excitation,
     fit_drive_lag,
     fit_shaft,
@@ -39,21 +38,11 @@ def identify(axle: Axle, seed: int) -> tuple[float, float, object]:
 
 def drive_fit(lag_s: float, axle: Axle, seed: int, stale: int = 0) -> DriveFit:
     """The experiment on a plant whose drives lag `lag_s`, its measurements read `stale`
-    periods late (the lockstep link: 1), the command sent recorded as the worker does."""
+    periods late (the lockstep link: 1)."""
     bench = Bench()
     bench = replace(bench, motor=replace(bench.motor, lag_s=lag_s))
     rig = AxleBench.at_speed(bench, axle, (J, J), 157.0, seed=seed)
-    ident = ShaftIdentification(H, REDUCED, CONFIGURED)
-    readings: list[tuple[float, float]] = []
-    while not ident.done:
-        rig.sense(0.0, 0.0)
-        readings.append(
-            (rig.shaft.measured_torque_nm, rig.left.measured_speed - rig.right.measured_speed)
-        )
-        x = ident.torque()
-        ident.record(*readings[max(len(readings) - 1 - stale, 0)], x)
-        rig.step(30.0 + x, 30.0 - x, 0.0, 0.0)
-    return ident.fit(1 + stale)[1]
+    return identify_offline(rig, REDUCED, CONFIGURED, stale_periods=stale)[1]
 
 
 def test_the_excitation_has_its_lines_and_its_rms():

@@ -40,6 +40,7 @@ millisecond of lag look alike over 4–28 Hz), and the seeds that found 3 read 1
 
 from __future__ import annotations
 
+import collections
 import math
 from dataclasses import dataclass, replace
 
@@ -302,19 +303,26 @@ class ShaftIdentification:
 
 
 def identify_offline(
-    rig: AxleBench, reduced_inertia_kgm2: float, configured: Axle, hold_nm: float = 30.0
+    rig: AxleBench,
+    reduced_inertia_kgm2: float,
+    configured: Axle,
+    hold_nm: float = 30.0,
+    stale_periods: int = 0,
 ) -> tuple[ShaftFit, DriveFit, float]:
     """The experiment on an offline two-spindle plant (tests, benchmarks), brakes off, each
-    motor holding `hold_nm` against its side's friction: both fits, and the largest torque the
-    shaft carried meanwhile (N·m)."""
+    motor holding `hold_nm` against its side's friction, its measurements read `stale_periods`
+    late (the lockstep link: 1): both fits, and the largest torque the shaft carried meanwhile
+    (N·m)."""
     ident = ShaftIdentification(rig.period_s, reduced_inertia_kgm2, configured)
     peak = 0.0
+    readings: collections.deque[tuple[float, float]] = collections.deque(maxlen=stale_periods + 1)
     while not ident.done:
         rig.sense(0.0, 0.0)
         peak = max(peak, abs(rig.shaft.torque_nm))
         left, right = rig.left, rig.right
+        readings.append((rig.shaft.measured_torque_nm, left.measured_speed - right.measured_speed))
         x = ident.torque()
-        ident.record(rig.shaft.measured_torque_nm, left.measured_speed - right.measured_speed, x)
+        ident.record(*readings[0], x)
         rig.step(hold_nm + x, hold_nm - x, 0.0, 0.0)
-    shaft, drive = ident.fit()
+    shaft, drive = ident.fit(1 + stale_periods)
     return shaft, drive, peak
