@@ -13,7 +13,6 @@ import numpy as np
 from trackbench.arrays import Array
 from trackbench.loadsim import axle_loop
 from trackbench.loadsim.axle import Axle, AxleBench
-from trackbench.loadsim.axle_loop import SHAFT_MODEL, AxleLoop
 from trackbench.loadsim.plant import Bench, Sensors
 from trackbench.loadsim.shaft_identification import identify_offline
 from trackbench.physics import TABLE2_ROADS, Vehicle
@@ -34,9 +33,9 @@ def shaft_step(axle: Axle) -> Array:
     AFTER samples, on a plant whose shaft is `axle`."""
     quiet, j = QUIET, INERTIA_KGM2
     rig = AxleBench.at_speed(quiet, axle, (j, j), SPEED_RAD_S)
-    fit, _, _ = identify_offline(rig, j / 2, SHAFT_MODEL)
+    fit, _, _ = identify_offline(rig, j / 2, axle_loop.SHAFT_MODEL)
     rig = AxleBench.at_speed(quiet, axle, (j, j), SPEED_RAD_S)
-    loop = AxleLoop(
+    loop = axle_loop.AxleLoop(
         Vehicle(),
         TABLE2_ROADS["horizontal"],
         quiet,
@@ -44,7 +43,7 @@ def shaft_step(axle: Axle) -> Array:
         SPEED_RAD_S,
         quiet.period_s,
         j,
-        fit.axle(SHAFT_MODEL),
+        fit.axle(axle_loop.SHAFT_MODEL),
     )
     carried = []
     for k in range(STEP_AT + AFTER + SETTLED):
