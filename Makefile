@@ -51,10 +51,11 @@ debian:
 		$(APT_GET) install -y -qq chromium openssl postgresql && \
 		$(APT_GET) install -y -qq --no-install-recommends docker-compose)
 
-# every tier (pyproject.toml's markers): unit, api, system, browser (realtime within system)
+# every tier (pyproject.toml's markers): unit, api, system, browser (realtime within system);
+# every test's outcome and duration also in artifacts/pytest.xml (JUnit), for the suite's budget
 test: lint debian
 	node --test tests/frontend/
-	TRACKBENCH_TEST_DEBIAN=required $(BIN)/python -m pytest --durations=20
+	TRACKBENCH_TEST_DEBIAN=required $(BIN)/python -m pytest --durations=20 --junitxml=artifacts/pytest.xml
 
 # the tiers without processes or a browser, for the edit-test loop (issue 16: ≤ 2 min)
 test-fast: $(STAMP)
