@@ -88,9 +88,8 @@ class Trend:
         """The slope with `value` the newest sample; 0 until the window is full (a signal seen
         for the first time is taken as having held its first value)."""
         samples = self._samples
-        if not samples:
+        if not samples:  # the moments are summed afresh below: _count starts at 0
             samples.extend([value] * (samples.maxlen or 0))
-            self._count = 0
         rest = self._m0 - samples[0]
         samples.append(value)
         self._count -= 1
