@@ -112,3 +112,26 @@ def test_a_hub_with_a_secret_admits_only_clients_that_know_it(monkeypatch):
                 sender.shutdown()
         finally:
             listener.shutdown()
+
+
+def test_what_a_client_sends_with_its_rawmode_waits_until_it_can_hear_the_answer():
+    """A worker asks for lockstep the moment its bus is open, and the twin answers at once: the
+    hub holds a client's commands after `rawmode` for the grace in which it does not listen yet,
+    or the answer would go to a client not yet hearing (a run would wait 5 s and give up)."""
+    protocol = Protocol()
+    with HubThread() as hub:
+        answerer = open_bus(BusConfig.hub(hub.port))
+        try:
+            time.sleep(0.05)
+            with socket.create_connection(("127.0.0.1", hub.port), timeout=2.0) as asker:
+                asker.recv(64)  # < hi >
+                asker.sendall(b"< open trackbench0 >< rawmode >< send 700 1 05 >")
+                question = answerer.recv(2.0)
+                assert question is not None and question.arbitration_id == 0x700
+                answer = protocol.encode("HEARTBEAT_BENCH", {"BenchAlive": 9})
+                answerer.send(answer)  # within the grace had the question not waited
+                heard = b""
+                while b"< frame 701" not in heard:
+                    heard += asker.recv(256)  # a timeout here fails the test
+        finally:
+            answerer.shutdown()

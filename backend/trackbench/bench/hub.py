@@ -1,7 +1,8 @@
 """A CAN bus between OS processes on 127.0.0.1: a small hub speaking the socketcand protocol.
 
 This machine has no kernel vcan and python-can's `virtual` bus stays inside one process, so the
-default link between worker and twin is python-can's own `socketcand` client against this hub.
+default link between worker and twin is this hub: the worker reaches it through python-can's own
+`socketcand` client, the twin through ours (bench/hub_client.py, a period's frames in one write).
 It was chosen on the numbers in ../shared/design/architecture.md (0.23 ms median round trip,
 ≈ 87 000 frames/s, against ≈ 25 000 for python-can-remote; the bench needs ≈ 4 000 frames/s) and
 because a real bench reached over the network through socketcand is then the same client.
@@ -30,6 +31,7 @@ from dataclasses import dataclass, field
 
 from trackbench.bench.bus import hub_channel
 from trackbench.bench.errors import BusConfigError
+from trackbench.bench.hub_client import split_commands
 from trackbench.pacing import prefer_realtime
 
 RAW_MODE_GRACE_S = 0.02  # python-can's client reads "< ok >" alone: no frame may share its segment
@@ -58,10 +60,10 @@ def _check_loopback(host: str) -> None:
         raise BusConfigError(f"hub host: expected a loopback address (127.0.0.1), got {host!r}")
 
 
-def _parse_send(line: str) -> tuple[str, bytes] | None:
-    """'< send 110 6 f0 49 32 ee f0 3 >' → ('110', bytes); None if malformed."""
+def _parse_send(line: bytes) -> tuple[bytes, bytes] | None:
+    """b'< send 110 6 f0 49 32 ee f0 3 >' → (b'110', data); None if malformed."""
     parts = line[1:-1].split()
-    if len(parts) < 3 or parts[0] != "send":
+    if len(parts) < 3 or parts[0] != b"send":
         return None
     try:
         length = int(parts[2], 16)
@@ -74,13 +76,83 @@ def _parse_send(line: str) -> tuple[str, bytes] | None:
     return parts[1], data
 
 
-class _Client:
-    __slots__ = ("opened", "raw", "task", "writer")
+class _Client(asyncio.Protocol):
+    """One connection: its commands in as they arrive, the other clients' frames out.
 
-    def __init__(self, writer: asyncio.StreamWriter) -> None:
-        self.writer = writer
-        self.opened = self.raw = False
-        self.task = asyncio.current_task()
+    A protocol's callbacks, not a stream reader's coroutine and an await per command: in
+    lockstep at max pace the hub's CPU time a period fell from ≈ 280 to ≈ 190 µs (user time
+    over 5000 periods, slow host), which a loaded machine gives to the loop instead.
+    """
+
+    def __init__(self, hub: Hub) -> None:
+        self.hub = hub
+        self.opened = self.raw = self._entering_raw = False
+        self.transport: asyncio.Transport | None = None
+        self._pending = b""
+
+    def connection_made(self, transport: asyncio.BaseTransport) -> None:
+        assert isinstance(transport, asyncio.Transport)
+        self.transport = transport
+        self.hub.join(self)
+        transport.write(b"< hi >")
+
+    def connection_lost(self, exc: Exception | None) -> None:
+        self.hub.leave(self)
+
+    def data_received(self, data: bytes) -> None:
+        self._pending += data
+        if not self._entering_raw:
+            self._take_commands()
+
+    def _take_commands(self) -> None:
+        """The complete commands received; after `rawmode` the rest waits out the grace, so
+        that nothing this client sends is answered before it can hear the answer."""
+        commands, self._pending = split_commands(self._pending)
+        stamp = f"{time.time():.6f}".encode("ascii")  # what one read brought arrived together
+        frames = []
+        for index, line in enumerate(commands):
+            frame = self._command(line, stamp)
+            if frame is not None:
+                frames.append(frame)
+            if self._entering_raw:
+                self._pending = b"".join(commands[index + 1 :]) + self._pending
+                break
+        if frames:  # … and goes out in one write per client
+            self.hub.broadcast(self, b"".join(frames), len(frames))
+
+    def write(self, data: bytes) -> None:
+        assert self.transport is not None
+        self.transport.write(data)
+
+    def _command(self, line: bytes, stamp: bytes) -> bytes | None:
+        """One command; a `send` on an open channel gives the frame to pass on."""
+        words = line[1:-1].split()
+        if not words:
+            return None
+        if words[0] != b"open" and not self.opened:
+            self.write(b"< error open a channel first >")
+        elif words[0] == b"send":  # raw mode, or socketcand's BCM mode: one frame out
+            parsed = _parse_send(line)
+            if parsed is not None:
+                can_id, data = parsed
+                self.hub.stats.data_bytes += len(data)
+                return b"< frame %s %s %s >" % (can_id, stamp, data.hex().upper().encode())
+        elif words[0] == b"open":
+            named = words[1] if len(words) == 2 else b""
+            self.opened = self.hub.admits(named)
+            self.write(b"< ok >" if self.opened else b"< error unknown channel >")
+        elif words[0] == b"rawmode":
+            self.write(b"< ok >")
+            self._entering_raw = True
+            asyncio.get_running_loop().call_later(RAW_MODE_GRACE_S, self._listen)
+        else:
+            self.write(b"< error unknown command >")
+        return None
+
+    def _listen(self) -> None:
+        self.raw, self._entering_raw = True, False
+        if self.transport is not None and not self.transport.is_closing():
+            self._take_commands()
 
 
 class Hub:
@@ -102,90 +174,45 @@ class Hub:
 
     async def serve(self) -> None:
         """Bind and accept clients until cancelled; `port` is the bound port afterwards."""
-        self._server = await asyncio.start_server(self._handle, self.host, self.port)
+        loop = asyncio.get_running_loop()
+        self._server = await loop.create_server(lambda: _Client(self), self.host, self.port)
         self.port = self._server.sockets[0].getsockname()[1]
 
     async def close(self) -> None:
         if self._server is not None:
             self._server.close()
-            await self._server.wait_closed()
         for client in list(self._clients):
-            client.writer.close()
-            if client.task is not None:
-                client.task.cancel()
-        await asyncio.sleep(0)  # let the cancelled handlers finish
+            assert client.transport is not None
+            client.transport.close()
+        if self._server is not None:
+            await self._server.wait_closed()
+        await asyncio.sleep(0)  # let the closed connections report it
 
-    async def _handle(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
-        client = _Client(writer)
+    def join(self, client: _Client) -> None:
         self._clients.append(client)
         self.stats.clients += 1
-        writer.write(b"< hi >")
-        pending = ""
-        try:
-            while chunk := await reader.read(READ_BYTES):
-                pending += chunk.decode("ascii", "replace")
-                commands, pending = _split(pending)
-                frames = []
-                for line in commands:
-                    frame = await self._command(client, line)
-                    if frame is not None:
-                        frames.append(frame)
-                if frames:  # what one read brought goes out in one write per client
-                    self._broadcast(client, b"".join(frames), len(frames))
-        except (ConnectionError, asyncio.CancelledError):
-            pass
-        finally:
+
+    def leave(self, client: _Client) -> None:
+        if client in self._clients:
             self._clients.remove(client)
-            writer.close()
 
-    async def _command(self, client: _Client, line: str) -> bytes | None:
-        """One command; a `send` in raw mode gives the frame to pass on."""
-        words = line[1:-1].split()
-        if not words:
-            return None
-        if words[0] != "open" and not client.opened:
-            client.writer.write(b"< error open a channel first >")
-            return None
-        if words[0] == "send":  # raw mode, or socketcand's BCM mode: one frame out
-            parsed = _parse_send(line)
-            if parsed is not None:
-                can_id, data = parsed
-                self.stats.data_bytes += len(data)
-                return f"< frame {can_id} {time.time():.6f} {data.hex().upper()} >".encode("ascii")
-        elif words[0] == "open":
-            named = words[1].encode() if len(words) == 2 else b""
-            client.opened = hmac.compare_digest(named, self._expected)  # no timing hint
-            client.writer.write(b"< ok >" if client.opened else b"< error unknown channel >")
-        elif words[0] == "rawmode":
-            client.writer.write(b"< ok >")
-            await client.writer.drain()
-            await asyncio.sleep(RAW_MODE_GRACE_S)
-            client.raw = True
-        else:
-            client.writer.write(b"< error unknown command >")
-        return None
+    def admits(self, channel: bytes) -> bool:
+        """The channel named is this hub's (with its secret), compared without a timing hint."""
+        return hmac.compare_digest(channel, self._expected)
 
-    def _broadcast(self, sender: _Client, frames: bytes, count: int) -> None:
+    def broadcast(self, sender: _Client, frames: bytes, count: int) -> None:
+        """`frames` to every client in raw mode but the sender; one too far behind is dropped."""
         self.stats.frames += count
         for client in self._clients:
-            if client is sender or not client.raw:
+            if client is sender or not client.raw or client.transport is None:
                 continue
-            transport = client.writer.transport
+            transport = client.transport
             if transport.get_write_buffer_size() > MAX_CLIENT_BACKLOG:
                 self.stats.dropped_clients += 1
                 client.raw = False
                 transport.abort()
                 continue
-            client.writer.write(frames)
-
-
-def _split(text: str) -> tuple[list[str], str]:
-    """Complete `< … >` commands in `text`, and the incomplete rest to wait for."""
-    commands = []
-    while (start := text.find("<")) >= 0 and (end := text.find(">", start)) >= 0:
-        commands.append(text[start : end + 1])
-        text = text[end + 1 :]
-    return commands, text if "<" in text else ""
+            transport.write(frames)
 
 
 class HubThread:

@@ -343,5 +343,6 @@ class TwinNode:
                     self.take(frame)
                 elif time.perf_counter() - self._last_command_wall > LOCKSTEP_IDLE_S:
                     self._leave_lockstep(idle=True)
+                self.port.flush()  # a period's frames (or an answer's) in one write
         finally:
             gc.enable()

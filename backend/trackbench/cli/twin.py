@@ -1,4 +1,8 @@
-"""`trackbench twin`: the bench digital twin as its own process; it starts the loopback CAN hub."""
+"""`trackbench twin`: the bench digital twin as its own process; it starts the loopback CAN hub.
+
+On its own hub the twin speaks through bench/hub_client.py's HubPort (a period's frames in one
+write); on any other bus (`--bus`) through python-can, as every other node.
+"""
 
 from __future__ import annotations
 
@@ -13,6 +17,7 @@ from typing import Any
 
 from trackbench.bench.bus import DEFAULT_HUB_PORT, BusConfig, open_bus
 from trackbench.bench.errors import BenchError, BusConfigError
+from trackbench.bench.hub_client import HubPort
 from trackbench.bench.port import CanPort
 from trackbench.bench.twin import TwinNode
 from trackbench.bench.twin_faults import Fault
@@ -86,6 +91,13 @@ def _stop(hub: subprocess.Popen[str] | None) -> None:
         hub.wait()
 
 
+def _close(port: CanPort | HubPort) -> None:
+    if isinstance(port, CanPort):
+        port.bus.shutdown()
+    else:
+        port.close()
+
+
 def _watch_parent(stop: threading.Event) -> None:
     """Set `stop` when this process is orphaned (its parent died, even by SIGKILL)."""
     parent = os.getppid()
@@ -114,22 +126,23 @@ def run_twin(args: argparse.Namespace) -> int:
     try:
         if args.bus:
             config = BusConfig.parse(args.bus)
+            port: CanPort | HubPort = CanPort(open_bus(config))
         else:
-            hub, port = _start_hub(args.host, args.port)
-            config = BusConfig.hub(port, args.host)
-        bus = open_bus(config)
+            hub, hub_port = _start_hub(args.host, args.port)
+            config = BusConfig.hub(hub_port, args.host)
+            port = HubPort(args.host, hub_port, config.opened_channel())
     except BenchError as exc:
         _stop(hub)
         raise UsageError(str(exc)) from None
     print(json.dumps({"twin": "ready", "bus": config.describe()}), flush=True)
-    node = TwinNode(CanPort(bus), TwinModel(params), faults, lockstep=args.clock == "lockstep")
+    node = TwinNode(port, TwinModel(params), faults, lockstep=args.clock == "lockstep")
     try:
         if args.duration_s:
             node.run_for(args.duration_s, stop.is_set)
         else:
             node.run_until(stop.is_set)
     finally:
-        bus.shutdown()
+        _close(port)
         _stop(hub)
     stats = node.stats
     print(
