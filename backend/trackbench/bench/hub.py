@@ -1,8 +1,8 @@
 """A CAN bus between OS processes on 127.0.0.1: a small hub speaking the socketcand protocol.
 
 This machine has no kernel vcan and python-can's `virtual` bus stays inside one process, so the
-default link between worker and twin is this hub: the worker reaches it through python-can's own
-`socketcand` client, the twin through ours (bench/hub_client.py, a period's frames in one write).
+default link between worker and twin is python-can's own `socketcand` client against this hub,
+which the twin hosts in its own process (bench/twin_host.py: the twin is the hub's local node).
 It was chosen on the numbers in ../shared/design/architecture.md (0.23 ms median round trip,
 ≈ 87 000 frames/s, against ≈ 25 000 for python-can-remote; the bench needs ≈ 4 000 frames/s) and
 because a real bench reached over the network through socketcand is then the same client.
@@ -28,10 +28,10 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Protocol as Interface
 
 from trackbench.bench.bus import hub_channel
 from trackbench.bench.errors import BusConfigError
-from trackbench.bench.hub_client import split_commands
 from trackbench.pacing import prefer_realtime
 
 RAW_MODE_GRACE_S = 0.02  # python-can's client reads "< ok >" alone: no frame may share its segment
@@ -51,6 +51,17 @@ class HubStats:
     started: float = field(default_factory=time.monotonic)
 
 
+Frame = tuple[bytes, bytes]  # (the id as the sender wrote it in hex, the data)
+
+
+class LocalNode(Interface):
+    """A node on the bus in the hub's own process (bench/twin_host.py)."""
+
+    def deliver(self, frames: list[Frame], stamp: float) -> None:
+        """Frames another client sent, arrived at `stamp` (time.time())."""
+        ...
+
+
 def _check_loopback(host: str) -> None:
     try:
         loopback = ipaddress.ip_address(host).is_loopback
@@ -60,7 +71,7 @@ def _check_loopback(host: str) -> None:
         raise BusConfigError(f"hub host: expected a loopback address (127.0.0.1), got {host!r}")
 
 
-def _parse_send(line: bytes) -> tuple[bytes, bytes] | None:
+def _parse_send(line: bytes) -> Frame | None:
     """b'< send 110 6 f0 49 32 ee f0 3 >' → (b'110', data); None if malformed."""
     parts = line[1:-1].split()
     if len(parts) < 3 or parts[0] != b"send":
@@ -74,6 +85,13 @@ def _parse_send(line: bytes) -> tuple[bytes, bytes] | None:
     if len(data) != length or length > 8:
         return None
     return parts[1], data
+
+
+def _split(data: bytes) -> tuple[list[bytes], bytes]:
+    """Complete `< … >` commands in `data`, and the incomplete rest to wait for."""
+    *complete, rest = data.split(b">")
+    commands = [piece[piece.find(b"<") :] + b">" for piece in complete if b"<" in piece]
+    return commands, rest if b"<" in rest else b""
 
 
 class _Client(asyncio.Protocol):
@@ -107,24 +125,23 @@ class _Client(asyncio.Protocol):
     def _take_commands(self) -> None:
         """The complete commands received; after `rawmode` the rest waits out the grace, so
         that nothing this client sends is answered before it can hear the answer."""
-        commands, self._pending = split_commands(self._pending)
-        stamp = f"{time.time():.6f}".encode("ascii")  # what one read brought arrived together
+        commands, self._pending = _split(self._pending)
         frames = []
         for index, line in enumerate(commands):
-            frame = self._command(line, stamp)
+            frame = self._command(line)
             if frame is not None:
                 frames.append(frame)
             if self._entering_raw:
                 self._pending = b"".join(commands[index + 1 :]) + self._pending
                 break
-        if frames:  # … and goes out in one write per client
-            self.hub.broadcast(self, b"".join(frames), len(frames))
+        if frames:  # what one read brought goes out in one write per client
+            self.hub.broadcast(self, frames)
 
     def write(self, data: bytes) -> None:
         assert self.transport is not None
         self.transport.write(data)
 
-    def _command(self, line: bytes, stamp: bytes) -> bytes | None:
+    def _command(self, line: bytes) -> Frame | None:
         """One command; a `send` on an open channel gives the frame to pass on."""
         words = line[1:-1].split()
         if not words:
@@ -132,11 +149,7 @@ class _Client(asyncio.Protocol):
         if words[0] != b"open" and not self.opened:
             self.write(b"< error open a channel first >")
         elif words[0] == b"send":  # raw mode, or socketcand's BCM mode: one frame out
-            parsed = _parse_send(line)
-            if parsed is not None:
-                can_id, data = parsed
-                self.hub.stats.data_bytes += len(data)
-                return b"< frame %s %s %s >" % (can_id, stamp, data.hex().upper().encode())
+            return _parse_send(line)
         elif words[0] == b"open":
             named = words[1] if len(words) == 2 else b""
             self.opened = self.hub.admits(named)
@@ -170,6 +183,7 @@ class Hub:
         self._expected = hub_channel(channel, secret).encode()
         self.stats = HubStats()
         self._clients: list[_Client] = []
+        self._nodes: list[LocalNode] = []
         self._server: asyncio.Server | None = None
 
     async def serve(self) -> None:
@@ -200,9 +214,22 @@ class Hub:
         """The channel named is this hub's (with its secret), compared without a timing hint."""
         return hmac.compare_digest(channel, self._expected)
 
-    def broadcast(self, sender: _Client, frames: bytes, count: int) -> None:
-        """`frames` to every client in raw mode but the sender; one too far behind is dropped."""
-        self.stats.frames += count
+    def attach(self, node: LocalNode) -> None:
+        """A node in this process (the twin) on the bus: it hears every client, they hear it."""
+        self._nodes.append(node)
+
+    def broadcast(self, sender: object, frames: list[Frame]) -> None:
+        """`frames` to every client in raw mode and every local node but the sender, stamped
+        now; a client too far behind is dropped. The clients first: a node may answer at once
+        (the twin in lockstep), and no client may hear the answer before the question."""
+        stamp = time.time()
+        self.stats.frames += len(frames)
+        self.stats.data_bytes += sum(len(data) for _, data in frames)
+        text = f"{stamp:.6f}".encode("ascii")
+        lines = b"".join(
+            b"< frame %s %s %s >" % (can_id, text, data.hex().upper().encode())
+            for can_id, data in frames
+        )
         for client in self._clients:
             if client is sender or not client.raw or client.transport is None:
                 continue
@@ -212,7 +239,10 @@ class Hub:
                 client.raw = False
                 transport.abort()
                 continue
-            transport.write(frames)
+            transport.write(lines)
+        for node in self._nodes:
+            if node is not sender:
+                node.deliver(frames, stamp)
 
 
 class HubThread:
@@ -266,11 +296,8 @@ class HubThread:
 def serve(
     host: str, port: int, channel: str, ready: Callable[[int], None], secret: str | None = None
 ) -> None:
-    """Run the hub in this process's main thread until SIGTERM or SIGINT; `ready(port)` once bound.
-
-    The twin starts the hub as its own process this way: in a thread of the twin's interpreter
-    it competed with the twin's 1 kHz loop for the interpreter lock.
-    """
+    """Run the hub in this process's main thread until SIGTERM or SIGINT; `ready(port)` once bound
+    (`trackbench hub`: a bus that every node joins with `--bus`; the twin hosts its own)."""
     prefer_realtime(HUB_PRIORITY)
 
     async def main() -> None:
@@ -282,7 +309,7 @@ def serve(
             loop.add_signal_handler(signum, stop.set)
         ready(hub.port)
         parent = os.getppid()
-        while not stop.is_set():  # a hub whose twin has died (even by SIGKILL) goes too
+        while not stop.is_set():  # a hub whose parent has died (even by SIGKILL) goes too
             with contextlib.suppress(TimeoutError):
                 await asyncio.wait_for(stop.wait(), 1.0)
             if os.getppid() != parent:

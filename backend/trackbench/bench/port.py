@@ -2,15 +2,17 @@
 
 `CanPort` puts frames on a python-can bus (encoded with the DBC) and decodes what arrives; it
 counts the bits both ways (the measured bus load) and the frames the protocol rejects, by kind,
-without raising. Our own socketcand clients (the e-stop line's, the twin's) are
-bench/hub_client.py. `wire()` joins two nodes in one process: each frame's values pass through
-the DBC's scaling (`Protocol.quantise`, bit for bit what a bus would carry) and reach the other
-end at once, with no bytes, threads or clock. The dry run is the worker and the twin on a wire.
+without raising. `SendPort` only sends, over a socketcand connection left in its BCM mode, which
+receives nothing: a line that can stay open at no cost (the service's e-stop). `wire()` joins
+two nodes in one process: each frame's values pass through the DBC's scaling
+(`Protocol.quantise`, bit for bit what a bus would carry) and reach the other end at once, with
+no bytes, threads or clock. The dry run is the worker and the twin on a wire.
 """
 
 from __future__ import annotations
 
 import collections
+import socket
 import time
 from collections.abc import Callable, Mapping
 from typing import Protocol as Interface
@@ -19,6 +21,8 @@ import can
 
 from trackbench.bench.errors import BenchError, ProtocolError
 from trackbench.bench.protocol import Decoded, Protocol, frame_bits
+
+CONNECT_S = 2.0  # a socketcand server on this machine answers at once
 
 
 class Port(Interface):
@@ -33,10 +37,6 @@ class Port(Interface):
 
     def recv(self, timeout_s: float = 0.0) -> Decoded | None:
         """The next accepted frame, waiting up to `timeout_s`; None if none came."""
-        ...
-
-    def flush(self) -> None:
-        """The frames this port holds go out (most send each frame at once)."""
         ...
 
     def traffic(self) -> tuple[int, int]:
@@ -77,15 +77,55 @@ class CanPort:
             except ProtocolError as exc:
                 self.rejected[exc.kind] += 1
 
-    def flush(self) -> None:
-        """Each frame went at once."""
-
     def traffic(self) -> tuple[int, int]:
         return self.frames, self.bits
 
     def _count(self, msg: can.Message) -> None:
         self.frames += 1
         self.bits += frame_bits(msg.dlc, msg.is_extended_id)
+
+
+class SendPort:
+    """Frames out through a socketcand server in BCM mode (`< send id len bytes >`): nothing
+    comes back, so nothing has to be read to keep the connection alive."""
+
+    def __init__(self, host: str, port: int, channel: str, protocol: Protocol | None = None):
+        self.protocol = protocol or Protocol()
+        self.rejected: collections.Counter[str] = collections.Counter()
+        self.frames = self.bits = 0
+        try:
+            self._socket = socket.create_connection((host, port), timeout=CONNECT_S)
+            self._socket.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            self._expect(b"< hi >")
+            self._socket.sendall(f"< open {channel} >".encode("ascii"))
+            self._expect(b"< ok >")
+        except OSError as exc:
+            raise BenchError(f"no socketcand server at {host}:{port} ({exc})") from exc
+
+    def _expect(self, reply: bytes) -> None:
+        got = self._socket.recv(len(reply))
+        if got != reply:
+            raise OSError(f"expected {reply!r}, got {got!r}")
+
+    def send(self, name: str, values: Mapping[str, float], saturate: bool = False) -> None:
+        msg = self.protocol.encode(name, values, saturate)
+        data = " ".join(f"{b:02x}" for b in msg.data)
+        line = f"< send {msg.arbitration_id:03X} {msg.dlc:X} {data} >"
+        try:
+            self._socket.sendall(line.encode("ascii"))
+        except OSError as exc:
+            raise BenchError(f"the bus refused {name}: {exc}") from exc
+        self.frames += 1
+        self.bits += frame_bits(msg.dlc)
+
+    def recv(self, timeout_s: float = 0.0) -> Decoded | None:
+        return None
+
+    def traffic(self) -> tuple[int, int]:
+        return self.frames, self.bits
+
+    def close(self) -> None:
+        self._socket.close()
 
 
 class WireEnd:
@@ -126,9 +166,6 @@ class WireEnd:
     def recv(self, timeout_s: float = 0.0) -> Decoded | None:
         """Nothing arrives later on a wire: an empty inbox is None at once."""
         return self._inbox.popleft() if self._inbox else None
-
-    def flush(self) -> None:
-        """Each frame reached the other end at once."""
 
     def traffic(self) -> tuple[int, int]:
         return self.frames, self.bits

@@ -13,10 +13,11 @@ injected for tests are bench/twin_faults.py.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import gc
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 from trackbench.bench.port import Port
@@ -317,18 +318,18 @@ class TwinNode:
         if not self.lockstep:
             self._period(now)
 
-    def run_for(self, seconds: float, stop: Callable[[], bool] = lambda: False) -> None:
-        """Paced periods for `seconds` of wall time (or until `stop()`)."""
-        end = time.perf_counter() + seconds
-        self.run_until(lambda: stop() or time.perf_counter() >= end)
+    def check_idle(self) -> None:
+        """A lockstep twin without a MOTOR_CMD for LOCKSTEP_IDLE_S of wall time has lost its
+        worker: back to its own clock, its drives off."""
+        if self.lockstep and time.perf_counter() - self._last_command_wall > LOCKSTEP_IDLE_S:
+            self._leave_lockstep(idle=True)
 
-    def run_until(self, stop: Callable[[], bool]) -> None:
-        """Periods until `stop()` is true: paced on the wall clock, or one per MOTOR_CMD.
-
-        The collector is frozen and runs only its youngest generation, once a second of
-        periods at a known point: a full collection can stall a process for tens of
-        milliseconds, longer than the worker's 20 ms link watchdog.
-        """
+    @contextlib.contextmanager
+    def own_process(self) -> Iterator[None]:
+        """This process is the twin's: its scheduling follows the clock, and the collector is
+        frozen and runs only its youngest generation, once a second of periods at a known
+        point: a full collection can stall a process for tens of milliseconds, longer than the
+        worker's 20 ms link watchdog."""
         self._own_process = True
         prefer_realtime(TWIN_PRIORITY)
         gc.collect()
@@ -336,13 +337,18 @@ class TwinNode:
         gc.disable()
         self.pacer.start()
         try:
+            yield
+        finally:
+            gc.enable()
+
+    def run_until(self, stop: Callable[[], bool]) -> None:
+        """Periods until `stop()` is true, on a port that waits for frames: paced on the wall
+        clock, or one per MOTOR_CMD (a twin hosting its hub: bench/twin_host.py)."""
+        with self.own_process():
             while not stop():
                 if not self.lockstep:
                     self.step(self.pacer.wait())
                 elif (frame := self.port.recv(LOCKSTEP_POLL_S)) is not None:
                     self.take(frame)
-                elif time.perf_counter() - self._last_command_wall > LOCKSTEP_IDLE_S:
-                    self._leave_lockstep(idle=True)
-                self.port.flush()  # a period's frames (or an answer's) in one write
-        finally:
-            gc.enable()
+                else:
+                    self.check_idle()

@@ -1,26 +1,28 @@
-"""`trackbench twin`: the bench digital twin as its own process; it starts the loopback CAN hub.
+"""`trackbench twin`: the bench digital twin as its own process, hosting the loopback CAN hub.
 
-On its own hub the twin speaks through bench/hub_client.py's HubPort (a period's frames in one
-write); on any other bus (`--bus`) through python-can, as every other node.
+The hub runs on an event loop in the twin's thread and the twin is its local node
+(bench/twin_host.py); with `--bus` the twin joins another bus through python-can instead.
 """
 
 from __future__ import annotations
 
 import argparse
+import asyncio
 import json
 import os
 import signal
-import subprocess
-import sys
 import threading
+import time
+from collections.abc import Callable
 from typing import Any
 
-from trackbench.bench.bus import DEFAULT_HUB_PORT, BusConfig, open_bus
+from trackbench.bench.bus import DEFAULT_CHANNEL, DEFAULT_HUB_PORT, BusConfig, hub_secret, open_bus
 from trackbench.bench.errors import BenchError, BusConfigError
-from trackbench.bench.hub_client import HubPort
-from trackbench.bench.port import CanPort
+from trackbench.bench.hub import Hub
+from trackbench.bench.port import CanPort, Port
 from trackbench.bench.twin import TwinNode
 from trackbench.bench.twin_faults import Fault
+from trackbench.bench.twin_host import LocalPort, run_hosted
 from trackbench.bench.twin_model import Axle, TwinModel, TwinParameters
 from trackbench.cli.bench_args import add_axle
 from trackbench.cli.errors import UsageError
@@ -63,39 +65,48 @@ def add_subparser(commands: argparse._SubParsersAction[Any]) -> None:
     twin.set_defaults(func=run_twin, prog=twin.prog)
 
 
-def _start_hub(host: str, port: int) -> tuple[subprocess.Popen[str], int]:
-    """`trackbench hub` as its own process (not a thread: it would share the twin's GIL)."""
-    hub = subprocess.Popen(
-        [sys.executable, "-m", "trackbench", "hub", "--host", host, "--port", str(port)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.DEVNULL,
-        text=True,
-    )
-    assert hub.stdout is not None
-    line = hub.stdout.readline()
+def _ready(config: BusConfig) -> None:
+    print(json.dumps({"twin": "ready", "bus": config.describe()}), flush=True)
+
+
+def _on_bus(
+    text: str, make_node: Callable[[Port], TwinNode], until: Callable[[], bool]
+) -> TwinNode:
+    """The twin as one more node on a python-can bus (`--bus`)."""
     try:
-        return hub, int(json.loads(line)["port"])
-    except (json.JSONDecodeError, KeyError, TypeError):
-        _stop(hub)
-        raise BusConfigError(f"hub: could not listen on {host}:{port}") from None
-
-
-def _stop(hub: subprocess.Popen[str] | None) -> None:
-    if hub is None:
-        return
-    hub.terminate()
+        config = BusConfig.parse(text)
+        bus = open_bus(config)
+    except BenchError as exc:
+        raise UsageError(str(exc)) from None
+    _ready(config)
+    node = make_node(CanPort(bus))
     try:
-        hub.wait(5)
-    except subprocess.TimeoutExpired:
-        hub.kill()
-        hub.wait()
+        node.run_until(until)
+    finally:
+        bus.shutdown()
+    return node
 
 
-def _close(port: CanPort | HubPort) -> None:
-    if isinstance(port, CanPort):
-        port.bus.shutdown()
-    else:
-        port.close()
+def _hosting_hub(
+    host: str, port: int, make_node: Callable[[Port], TwinNode], until: Callable[[], bool]
+) -> TwinNode:
+    """The twin with its hub on one event loop in this thread (bench/twin_host.py)."""
+    loop = asyncio.new_event_loop()
+    try:
+        hub = Hub(host, port, DEFAULT_CHANNEL, hub_secret())
+        loop.run_until_complete(hub.serve())
+    except (BusConfigError, OSError) as exc:
+        loop.close()
+        raise UsageError(f"--host/--port: {exc}") from None
+    _ready(BusConfig.hub(hub.port, host))
+    local = LocalPort(hub)
+    node = make_node(local)
+    try:
+        run_hosted(node, local, loop, until)
+    finally:
+        loop.run_until_complete(hub.close())
+        loop.close()
+    return node
 
 
 def _watch_parent(stop: threading.Event) -> None:
@@ -122,28 +133,20 @@ def run_twin(args: argparse.Namespace) -> int:
         signal.signal(signum, lambda *_: stop.set())
     if args.exit_with_parent:
         _watch_parent(stop)
-    hub = None
-    try:
-        if args.bus:
-            config = BusConfig.parse(args.bus)
-            port: CanPort | HubPort = CanPort(open_bus(config))
-        else:
-            hub, hub_port = _start_hub(args.host, args.port)
-            config = BusConfig.hub(hub_port, args.host)
-            port = HubPort(args.host, hub_port, config.opened_channel())
-    except BenchError as exc:
-        _stop(hub)
-        raise UsageError(str(exc)) from None
-    print(json.dumps({"twin": "ready", "bus": config.describe()}), flush=True)
-    node = TwinNode(port, TwinModel(params), faults, lockstep=args.clock == "lockstep")
-    try:
-        if args.duration_s:
-            node.run_for(args.duration_s, stop.is_set)
-        else:
-            node.run_until(stop.is_set)
-    finally:
-        _close(port)
-        _stop(hub)
+    lockstep = args.clock == "lockstep"
+
+    def make_node(port: Port) -> TwinNode:
+        return TwinNode(port, TwinModel(params), faults, lockstep=lockstep)
+
+    end = time.perf_counter() + args.duration_s if args.duration_s else float("inf")
+
+    def until() -> bool:
+        return stop.is_set() or time.perf_counter() >= end
+
+    if args.bus:
+        node = _on_bus(args.bus, make_node, until)
+    else:
+        node = _hosting_hub(args.host, args.port, make_node, until)
     stats = node.stats
     print(
         json.dumps(

@@ -3,8 +3,8 @@
 Pressing must never wait for a bus to open: python-can's socketcand client needs a handshake and
 the hub's 20 ms raw-mode grace before its first frame. On a socketcand bus (the twin's hub, a
 bench reached over the network) the line therefore stays open in socketcand's BCM mode, which
-sends and receives nothing (`bench.hub_client.SendPort`); any other interface opens its bus for
-each press, having no such mode. A lost connection is opened again once, at once.
+sends and receives nothing (`bench.port.SendPort`); any other interface opens its bus for each
+press, having no such mode. A lost connection is opened again once, at once.
 
 A press sends ESTOP_WORKER (command 1) `REPEATS` times: a lost frame must not lose the e-stop.
 The bench latches it. A reset withdraws the service's own e-stop command (ESTOP_WORKER 0) and
@@ -20,8 +20,7 @@ from contextlib import contextmanager
 from trackbench.bench.bus import BusConfig, open_bus
 from trackbench.bench.client import BenchClient
 from trackbench.bench.errors import BenchError
-from trackbench.bench.hub_client import SendPort
-from trackbench.bench.port import CanPort
+from trackbench.bench.port import CanPort, SendPort
 
 REPEATS = 3
 CAUSE_OPERATOR = 1  # the DBC's EStopCause "operator"

@@ -1,0 +1,129 @@
+"""The twin with its hub in one process, on one event loop: the bench and its bus together.
+
+A lockstep period over CAN was worker → hub → twin → hub → worker: three processes woken on a
+2-core machine, the twin's frames formatted and parsed twice. With the twin on its hub's event
+loop it is worker → hub and twin → worker (measured in docs/bench.md, "Lockstep over CAN").
+
+The twin is the hub's local node (`LocalPort`): what the hub's clients send reaches it decoded,
+with no socket between, and its own frames go to every client in one write a period. In lockstep
+it steps inside the callback that received the worker's MOTOR_CMD. On its own clock (realtime)
+it keeps its paced loop, and the event loop runs once before each period: a frame between two
+other clients then waits up to a period, as at a gateway with a 1 ms cycle.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import collections
+from collections.abc import Callable, Mapping
+
+import can
+
+from trackbench.bench.errors import ProtocolError
+from trackbench.bench.hub import Frame, Hub
+from trackbench.bench.protocol import Decoded, Protocol, frame_bits
+from trackbench.bench.twin import LOCKSTEP_POLL_S, TwinNode
+
+
+class LocalPort:
+    """The twin's port on its hub: frames from the hub's clients in, its own out at `flush()`."""
+
+    def __init__(self, hub: Hub, protocol: Protocol | None = None) -> None:
+        self.hub = hub
+        self.protocol = protocol or Protocol()
+        self.rejected: collections.Counter[str] = collections.Counter()
+        self.frames = self.bits = 0
+        self.arrived: Callable[[], None] = lambda: None  # after each delivery
+        self._inbox: collections.deque[Decoded] = collections.deque()
+        self._held: list[Frame] = []
+        hub.attach(self)
+
+    def deliver(self, frames: list[Frame], stamp: float) -> None:
+        """Frames (id in hex, data) another client sent, arrived at `stamp` (time.time())."""
+        for can_id, data in frames:
+            msg = can.Message(
+                arbitration_id=int(can_id, 16),
+                data=data,
+                is_extended_id=len(can_id) != 3,
+                timestamp=stamp,
+            )
+            self.frames += 1
+            self.bits += frame_bits(msg.dlc, msg.is_extended_id)
+            try:
+                self._inbox.append(self.protocol.decode(msg))
+            except ProtocolError as exc:
+                self.rejected[exc.kind] += 1
+        self.arrived()
+
+    def send(self, name: str, values: Mapping[str, float], saturate: bool = False) -> None:
+        msg = self.protocol.encode(name, values, saturate)
+        self._held.append((f"{msg.arbitration_id:03X}".encode("ascii"), bytes(msg.data)))
+        self.frames += 1
+        self.bits += frame_bits(msg.dlc)
+
+    def flush(self) -> None:
+        """The frames sent since the last flush, to every client in one write each."""
+        if self._held:
+            self.hub.broadcast(self, self._held)
+            self._held = []
+
+    def recv(self, timeout_s: float = 0.0) -> Decoded | None:
+        """The next frame delivered; nothing arrives while the caller waits (the loop delivers)."""
+        return self._inbox.popleft() if self._inbox else None
+
+    def traffic(self) -> tuple[int, int]:
+        return self.frames, self.bits
+
+
+def run_hosted(
+    node: TwinNode, port: LocalPort, loop: asyncio.AbstractEventLoop, stop: Callable[[], bool]
+) -> None:
+    """The twin's periods until `stop()`: paced, the loop run once before each; in lockstep the
+    loop runs until the twin leaves it, each MOTOR_CMD stepping the twin as it arrives."""
+    port.arrived = lambda: _take_lockstep(node, port, loop)
+    with node.own_process():
+        while not stop():
+            if node.lockstep:
+                _serve_lockstep(node, port, loop, stop)
+            else:
+                now = node.pacer.wait()
+                _run_once(loop)
+                node.step(now)
+                port.flush()
+                _take_lockstep(node, port, loop)  # what came with a switch into lockstep
+
+
+def _take_lockstep(node: TwinNode, port: LocalPort, loop: asyncio.AbstractEventLoop) -> None:
+    """In lockstep every frame is taken as it comes and its answer goes at once; on the wall
+    clock they wait in the inbox for the next period."""
+    while node.lockstep and (frame := port.recv()) is not None:
+        node.take(frame)
+    port.flush()
+    if not node.lockstep and loop.is_running():
+        loop.stop()  # back to the paced periods (after this pass, in realtime anyway)
+
+
+def _serve_lockstep(
+    node: TwinNode, port: LocalPort, loop: asyncio.AbstractEventLoop, stop: Callable[[], bool]
+) -> None:
+    """The loop until the twin leaves lockstep (a TWIN_CLOCK, or 1 s without a command) or
+    `stop()`; both are looked at every LOCKSTEP_POLL_S."""
+    watch_next: list[asyncio.TimerHandle] = []
+
+    def watch() -> None:
+        node.check_idle()
+        port.flush()
+        if stop() or not node.lockstep:
+            loop.stop()
+        else:
+            watch_next[:] = [loop.call_later(LOCKSTEP_POLL_S, watch)]
+
+    watch_next.append(loop.call_later(LOCKSTEP_POLL_S, watch))
+    loop.run_forever()
+    watch_next[0].cancel()
+
+
+def _run_once(loop: asyncio.AbstractEventLoop) -> None:
+    """One pass of the event loop: the I/O that is ready and its callbacks, no waiting."""
+    loop.call_soon(loop.stop)
+    loop.run_forever()
