@@ -20,6 +20,7 @@ import contextlib
 import dataclasses
 import os
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -126,12 +127,13 @@ class Pacer:
         self._started = self._last = time.perf_counter()
         self._deadline = self._last + self.period_s
 
-    def wait(self) -> float:
-        """Block until the next period begins; returns its start time (perf_counter seconds)."""
+    def wait(self, sleep: Callable[[float], None] = time.sleep) -> float:
+        """Block until the next period begins; returns its start time (perf_counter seconds).
+        `sleep(s)` waits (a twin hosting its hub runs the hub's event loop meanwhile)."""
         deadline = self._deadline
         remaining = deadline - time.perf_counter()
         if remaining > self.spin_s:
-            time.sleep(remaining - self.spin_s)
+            sleep(remaining - self.spin_s)
         now = time.perf_counter()
         while now < deadline:
             now = time.perf_counter()
@@ -180,9 +182,9 @@ class StepPacer(Pacer):
         super().__init__(period_s, spin_s, scheduling)
         self.pace = pace
 
-    def wait(self) -> float:
+    def wait(self, sleep: Callable[[float], None] = time.sleep) -> float:
         if self.pace == "realtime":
-            return super().wait()
+            return super().wait(sleep)
         now = time.perf_counter()
         actual = now - self._last
         self.period.add(actual)

@@ -265,7 +265,7 @@ def test_watchdog_removes_motor_torque_within_50_ms_of_the_last_command(twin):
     assert all(abs(v) < 1.0 for t, v in feedback if t > tripped[0] + 0.011)
     stats = bench.stop()
     assert stats["watchdog_trips"] == 1
-    assert 0.048 <= stats["trip_silence_s"] <= 0.049 + stats["trip_own_gap_s"]
+    assert 0.0475 <= stats["trip_silence_s"] <= 0.0485 + stats["trip_own_gap_s"]
 
 
 @pytest.mark.realtime

@@ -293,7 +293,7 @@ def test_killing_the_worker_makes_the_twin_remove_motor_torque_within_50_ms(twin
     assert tripped is not None
     stats = bench.stop()
     assert stats["watchdog_trips"] == 1
-    assert 0.048 <= stats["trip_silence_s"] <= 0.049 + stats["trip_own_gap_s"]
+    assert 0.0475 <= stats["trip_silence_s"] <= 0.0485 + stats["trip_own_gap_s"]
 
 
 def test_the_bench_estop_frame_ends_the_run_in_the_safe_state(twin):

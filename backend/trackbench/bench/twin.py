@@ -33,6 +33,10 @@ from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S
 WATCHDOG_S = 0.05  # issue 4: without commands or heartbeat for 50 ms the drive removes torque
 # it trips that much earlier, so that its own 1 ms period and pacing jitter keep it within 50 ms
 WATCHDOG_MARGIN_S = 0.002
+# the silence is read between two periods' starts, each late by its own wake-up: the 48th period
+# counts whichever side of 48 ms the two fell (a twin hosting its hub woke ≈ 10 µs later in the
+# period that relayed the last command than in a silent one, and tripped a period late: 49.0 ms)
+WATCHDOG_JITTER_PERIODS = 0.5
 ESTOP_PRESSURE_PA = 3e6  # assumption: the bench's emergency brake pressure, top of the test range
 
 GC_EVERY_TICKS = 1000  # one young-generation collection a second
@@ -51,7 +55,7 @@ class NodeStats:
     received: int = 0
     watchdog_trips: int = 0
     # the last trip: the silence it saw, and how long its own previous period took (a twin the
-    # host did not run trips late by that much; on time it trips at the first period past 48 ms)
+    # host did not run trips late by that much; on time it trips at the 48th period of silence)
     trip_silence_s: float | None = None
     trip_own_gap_s: float | None = None
     estops: int = 0
@@ -61,8 +65,9 @@ class NodeStats:
 
 
 class TwinNode:
-    """The twin on a port. `run_until(stop)` in its own process; `take(frame)` is one received
-    frame (in lockstep a MOTOR_CMD steps one period); `step(now)` is one realtime period."""
+    """The twin on a port. `run_until(stop)` in its own process (or bench/twin_host.py's loop on
+    its own hub); `take(frame)` is one received frame (in lockstep a MOTOR_CMD steps one
+    period); `step(now)` is one realtime period."""
 
     def __init__(
         self,
@@ -78,7 +83,7 @@ class TwinNode:
         self.stats = NodeStats()
         self.lockstep = False
         self._lockstep_allowed = lockstep
-        self._own_process = False  # run_until: the twin's process, whose scheduling is its own
+        self._own_process = False  # own_process(): its scheduling is the twin's to choose
         self._transmitter = Transmitter(self.protocol, faults, self._send)
         self._last_command_wall = 0.0
         self._truth: dict[str, float] = {}  # TWIN_TRUTH fields for the next lockstep restart
@@ -234,7 +239,8 @@ class TwinNode:
 
     def _safety(self, now: float) -> None:
         silent = now - self._last_command
-        starved = self._first_command is not None and silent >= WATCHDOG_S - WATCHDOG_MARGIN_S
+        limit = WATCHDOG_S - WATCHDOG_MARGIN_S - WATCHDOG_JITTER_PERIODS * self.period_s
+        starved = self._first_command is not None and silent >= limit
         if self._button(now):
             self._latch()
         estop = self._estop_active(now)

@@ -2,13 +2,14 @@
 
 A lockstep period over CAN was worker → hub → twin → hub → worker: three processes woken on a
 2-core machine, the twin's frames formatted and parsed twice. With the twin on its hub's event
-loop it is worker → hub and twin → worker (measured in docs/bench.md, "Lockstep over CAN").
+loop it is worker → twin → worker, two processes (docs/bench.md, "Transport between processes":
+stop 1 in lockstep at max pace 3.16× real time against 1.81×).
 
 The twin is the hub's local node (`LocalPort`): what the hub's clients send reaches it decoded,
 with no socket between, and its own frames go to every client in one write a period. In lockstep
 it steps inside the callback that received the worker's MOTOR_CMD. On its own clock (realtime)
-it keeps its paced loop, and the event loop runs once before each period: a frame between two
-other clients then waits up to a period, as at a gateway with a 1 ms cycle.
+it keeps its paced loop, and the event loop runs while it waits for its next period: the hub
+relays at once between the twin's periods, and waits during one (≈ 0.1 ms on a quiet host).
 """
 
 from __future__ import annotations
@@ -86,8 +87,8 @@ def run_hosted(
             if node.lockstep:
                 _serve_lockstep(node, port, loop, stop)
             else:
-                now = node.pacer.wait()
-                _run_once(loop)
+                now = node.pacer.wait(lambda seconds: _run_for(loop, seconds))
+                _run_once(loop)  # a late period did not wait: what came meanwhile
                 node.step(now)
                 port.flush()
                 _take_lockstep(node, port, loop)  # what came with a switch into lockstep
@@ -96,11 +97,12 @@ def run_hosted(
 def _take_lockstep(node: TwinNode, port: LocalPort, loop: asyncio.AbstractEventLoop) -> None:
     """In lockstep every frame is taken as it comes and its answer goes at once; on the wall
     clock they wait in the inbox for the next period."""
+    stepping = node.lockstep
     while node.lockstep and (frame := port.recv()) is not None:
         node.take(frame)
     port.flush()
-    if not node.lockstep and loop.is_running():
-        loop.stop()  # back to the paced periods (after this pass, in realtime anyway)
+    if stepping and not node.lockstep:
+        loop.stop()  # back to the paced periods
 
 
 def _serve_lockstep(
@@ -121,6 +123,13 @@ def _serve_lockstep(
     watch_next.append(loop.call_later(LOCKSTEP_POLL_S, watch))
     loop.run_forever()
     watch_next[0].cancel()
+
+
+def _run_for(loop: asyncio.AbstractEventLoop, seconds: float) -> None:
+    """The event loop for `seconds`: the hub relays at once while the twin waits for its next
+    period (its selector waits to the microsecond: cli/twin.py)."""
+    loop.call_later(seconds, loop.stop)
+    loop.run_forever()
 
 
 def _run_once(loop: asyncio.AbstractEventLoop) -> None:

@@ -1,4 +1,5 @@
-"""`trackbench hub`: the loopback CAN hub as its own process (the twin starts one)."""
+"""`trackbench hub`: the loopback CAN hub alone, for nodes that all join it with `--bus` (the
+twin hosts its own)."""
 
 from __future__ import annotations
 

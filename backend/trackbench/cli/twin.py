@@ -10,6 +10,7 @@ import argparse
 import asyncio
 import json
 import os
+import selectors
 import signal
 import threading
 import time
@@ -91,7 +92,9 @@ def _hosting_hub(
     host: str, port: int, make_node: Callable[[Port], TwinNode], until: Callable[[], bool]
 ) -> TwinNode:
     """The twin with its hub on one event loop in this thread (bench/twin_host.py)."""
-    loop = asyncio.new_event_loop()
+    # select(2) waits to the microsecond; epoll, asyncio's default, rounds up to the
+    # millisecond, a whole period late for the twin's clock
+    loop = asyncio.SelectorEventLoop(selectors.SelectSelector())
     try:
         hub = Hub(host, port, DEFAULT_CHANNEL, hub_secret())
         loop.run_until_complete(hub.serve())
