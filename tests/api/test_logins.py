@@ -6,17 +6,28 @@ from __future__ import annotations
 import concurrent.futures
 import statistics
 import time
+from collections.abc import Iterator
 
 import httpx
 import pytest
 
 from tests.api.helpers import FIRST_STOP, launch, wait_end
-from tests.server import PASSWORDS, rss_mb
+from tests.server import PASSWORDS, Service, rss_mb, running_service
 from trackbench.service.logins import FREE_FAILURES_USER
 
 pytestmark = pytest.mark.system
 
 API = "/api/v1"
+# the back-off's cap for this module's service: the 200 parallel logins' wait is waited out, and
+# at the default 300 s it took 47–340 s of CI (how many hashes end inside the wait varies)
+MAX_WAIT_S = 8
+
+
+@pytest.fixture(scope="module")
+def service(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Service]:
+    env = {"TRACKBENCH_LOGIN_MAX_WAIT_S": str(MAX_WAIT_S)}
+    with running_service(tmp_path_factory.mktemp("service"), env=env) as running:
+        yield running
 
 
 def attempt(service, user: str, password: str) -> httpx.Response:
@@ -89,6 +100,8 @@ def test_200_parallel_logins_beside_a_run_get_429s_and_change_nothing_of_the_run
     assert attacked["summary"]["loop"]["periods"] == alone["summary"]["loop"]["periods"]
     assert grown_mb < 300, grown_mb  # 40 argon2 hashes at once held ≈ 2.5 GiB
     # the longest wait any answer gave: hashes still running when the first 429s went out end
-    # later as 401s that lengthen the wait, and say so
-    wait_out(max(answers, key=lambda a: float(a.headers.get("Retry-After", 0))))
+    # later as 401s that lengthen the wait, and say so; never beyond the service's cap
+    longest = max(answers, key=lambda a: float(a.headers.get("Retry-After", 0)))
+    assert 1 <= float(longest.headers["Retry-After"]) <= MAX_WAIT_S, longest.headers
+    wait_out(longest)
     assert attempt(service, "admin", PASSWORDS["admin"]).status_code == 200

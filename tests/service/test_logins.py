@@ -32,6 +32,17 @@ def test_the_back_off_doubles_from_its_base_to_its_cap():
     assert backoff_s(10_000) == MAX_DELAY_S
 
 
+def test_a_throttle_with_a_lower_cap_never_waits_longer():
+    """The cap is a setting (`login_max_wait_s`); a key failing on and on waits at most it."""
+    clock = Clock()
+    throttle = LoginThrottle(clock, max_delay_s=8.0)
+    waits = []
+    for _ in range(FREE_FAILURES_USER + 8):
+        throttle.failed("ana", "10.0.0.1")
+        waits.append(throttle.wait_s("ana", "10.0.0.1"))
+    assert max(waits) == 8.0 and waits[-1] == 8.0, waits
+
+
 def test_a_user_waits_after_the_free_failures_and_even_the_right_password_waits():
     clock = Clock()
     throttle = LoginThrottle(clock)

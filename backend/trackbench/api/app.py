@@ -132,7 +132,7 @@ def create_app(
         lifespan=lifespan(settings, on_ready),
     )
     app.state.settings = settings
-    app.state.logins = LoginThrottle()
+    app.state.logins = LoginThrottle(max_delay_s=settings.login_max_wait_s)
     errors.install(app)
     # outermost last: headers on every answer, cross-site changes refused before their body
     # is read, then the body cap (api/security.py)

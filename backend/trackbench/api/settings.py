@@ -14,6 +14,7 @@ from pydantic import Field, SecretStr, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from trackbench.service.admission import Caps
+from trackbench.service.logins import BASE_DELAY_S, MAX_DELAY_S
 
 MIN_PASSWORD_LENGTH = 12  # assumption: NIST SP 800-63B asks at least 8; a shared lab account more
 
@@ -47,6 +48,10 @@ class Settings(BaseSettings):
     # assumption: a shift's break; a console left open longer asks for the password again
     session_idle_minutes: float = Field(60.0, gt=0, le=24 * 60)
     cookie_secure: bool = False
+    # issue 15: the longest back-off after failed logins (service/logins.py)
+    login_max_wait_s: float = Field(
+        MAX_DELAY_S, ge=BASE_DELAY_S, le=86400, description="the longest wait after failed logins"
+    )
     # issue 15: HTTPS by uvicorn itself, or behind a TLS proxy whose forwarded headers are
     # trusted from its address only
     tls_certfile: Path | None = Field(None, description="PEM certificate: serve HTTPS")

@@ -6,8 +6,9 @@ and every CPU, beside the 1 kHz loop, and each failure wrote an audit row.
 
 - **Back-off.** Each key (the user name, lower-cased; the client's address) counts its failures;
   beyond its free ones every further failure doubles the wait before the next attempt, from
-  BASE_DELAY_S up to MAX_DELAY_S (OWASP Authentication Cheat Sheet: exponential back-off rather
-  than a lockout an attacker could impose). A failure that starts a wait is answered 401 with
+  BASE_DELAY_S up to a cap, MAX_DELAY_S unless the setting `login_max_wait_s` says otherwise
+  (OWASP Authentication Cheat Sheet: exponential back-off rather than a lockout an attacker
+  could impose). A failure that starts a wait is answered 401 with
   Retry-After; an attempt inside the wait is answered 429 with Retry-After and costs no hash
   (attempts already hashing when a wait starts end later and lengthen it: their 401s say so).
   A success clears both keys; a key forgotten after FORGET_S without failure. At most MAX_KEYS
@@ -59,8 +60,11 @@ class _Record:
 class LoginThrottle:
     """The state of every key (module docstring); thread-safe."""
 
-    def __init__(self, clock: Callable[[], float] = time.monotonic) -> None:
+    def __init__(
+        self, clock: Callable[[], float] = time.monotonic, max_delay_s: float = MAX_DELAY_S
+    ) -> None:
         self._clock = clock
+        self._max_delay_s = max_delay_s
         self._lock = threading.Lock()
         self._records: collections.OrderedDict[tuple[str, str], _Record] = collections.OrderedDict()
         self._slots = threading.BoundedSemaphore(HASH_SLOTS)
@@ -105,7 +109,9 @@ class LoginThrottle:
                 record.failures += 1
                 record.last = now
                 if record.failures > free:
-                    record.blocked_until = now + backoff_s(record.failures - free)
+                    record.blocked_until = now + backoff_s(
+                        record.failures - free, self._max_delay_s
+                    )
                 self._records[key] = record  # newest last
                 if record.failures & (record.failures - 1) == 0:  # 1, 2, 4, 8, …
                     audit.append((f"{key[0]}:{key[1]}", record.failures))
@@ -126,9 +132,9 @@ class LoginThrottle:
             del self._records[key]
 
 
-def backoff_s(excess: int) -> float:
+def backoff_s(excess: int, max_delay_s: float = MAX_DELAY_S) -> float:
     """The wait after the `excess`-th failure beyond the free ones: BASE·2^(excess − 1), capped."""
-    return min(BASE_DELAY_S * math.pow(2.0, min(excess - 1, 30)), MAX_DELAY_S)
+    return min(BASE_DELAY_S * math.pow(2.0, min(excess - 1, 30)), max_delay_s)
 
 
 def _keys(username: str, client: str) -> tuple[tuple[str, str], tuple[str, str]]:
