@@ -95,12 +95,20 @@ class Protocol:
 
     def decode(self, msg: can.Message) -> Decoded:
         """Named physical values of a received frame; raises a ProtocolError subclass if bad."""
-        codec = self._codec_by_id.get(msg.arbitration_id)
-        if codec is None or msg.is_extended_id:
-            raise UnknownFrameError(f"unknown frame id 0x{msg.arbitration_id:X}")
-        if msg.dlc != codec.length:
-            raise WrongLengthError(f"{codec.name}: expected DLC {codec.length}, got {msg.dlc}")
-        return Decoded(codec.name, codec.decode(bytes(msg.data)), msg.timestamp)
+        return self.decode_frame(
+            msg.arbitration_id, bytes(msg.data), msg.timestamp, msg.is_extended_id
+        )
+
+    def decode_frame(
+        self, frame_id: int, data: bytes, timestamp: float, extended_id: bool = False
+    ) -> Decoded:
+        """`decode` of a frame's id and bytes (a hub's local node has no python-can message)."""
+        codec = self._codec_by_id.get(frame_id)
+        if codec is None or extended_id:
+            raise UnknownFrameError(f"unknown frame id 0x{frame_id:X}")
+        if len(data) != codec.length:
+            raise WrongLengthError(f"{codec.name}: expected DLC {codec.length}, got {len(data)}")
+        return Decoded(codec.name, codec.decode(data), timestamp)
 
     def lockstep_answers(self) -> tuple[str, ...]:
         """The frames a lockstep twin sends in answer to each MOTOR_CMD, their counters

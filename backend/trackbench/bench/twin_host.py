@@ -18,8 +18,6 @@ import asyncio
 import collections
 from collections.abc import Callable, Mapping
 
-import can
-
 from trackbench.bench.errors import ProtocolError
 from trackbench.bench.hub import Frame, Hub
 from trackbench.bench.protocol import Decoded, Protocol, frame_bits
@@ -42,16 +40,13 @@ class LocalPort:
     def deliver(self, frames: list[Frame], stamp: float) -> None:
         """Frames (id in hex, data) another client sent, arrived at `stamp` (time.time())."""
         for can_id, data in frames:
-            msg = can.Message(
-                arbitration_id=int(can_id, 16),
-                data=data,
-                is_extended_id=len(can_id) != 3,
-                timestamp=stamp,
-            )
+            extended = len(can_id) != 3
             self.frames += 1
-            self.bits += frame_bits(msg.dlc, msg.is_extended_id)
+            self.bits += frame_bits(len(data), extended)
             try:
-                self._inbox.append(self.protocol.decode(msg))
+                self._inbox.append(
+                    self.protocol.decode_frame(int(can_id, 16), data, stamp, extended)
+                )
             except ProtocolError as exc:
                 self.rejected[exc.kind] += 1
         self.arrived()
@@ -79,8 +74,10 @@ class LocalPort:
 def run_hosted(
     node: TwinNode, port: LocalPort, loop: asyncio.AbstractEventLoop, stop: Callable[[], bool]
 ) -> None:
-    """The twin's periods until `stop()`: paced, the loop run once before each; in lockstep the
-    loop runs until the twin leaves it, each MOTOR_CMD stepping the twin as it arrives."""
+    """The twin's periods until `stop()`. Paced, the event loop runs while the twin waits for
+    its next period, and once more after (what came while the pacer spun, or while a late
+    period did not wait); in lockstep the loop runs until the twin leaves it, each MOTOR_CMD
+    stepping the twin as it arrives."""
     port.arrived = lambda: _take_lockstep(node, port, loop)
     with node.own_process():
         while not stop():
@@ -88,7 +85,7 @@ def run_hosted(
                 _serve_lockstep(node, port, loop, stop)
             else:
                 now = node.pacer.wait(lambda seconds: _run_for(loop, seconds))
-                _run_once(loop)  # a late period did not wait: what came meanwhile
+                _run_once(loop)  # what came while the pacer spun its last 200 µs
                 node.step(now)
                 port.flush()
                 _take_lockstep(node, port, loop)  # what came with a switch into lockstep
