@@ -57,7 +57,9 @@ def login(body: LoginIn, request: Request, response: Response, db: StoreDep) -> 
         for key, failures in throttle.failed(body.username, client):
             audit(db, body.username, "login_failed", key, failures=failures)
         raise HTTPException(
-            401, "Wrong user name or password.", headers=_failed_headers(throttle, body, client)
+            401,
+            "Wrong user name or password.",
+            headers=_failed_headers(throttle, body.username, client),
         )
     throttle.succeeded(body.username, client)
     accounts.purge_expired(db)
@@ -80,10 +82,10 @@ def _retry_after(wait_s: float) -> str:
     return str(math.ceil(wait_s))
 
 
-def _failed_headers(throttle: LoginThrottle, body: LoginIn, client: str) -> dict[str, str]:
+def _failed_headers(throttle: LoginThrottle, username: str, client: str) -> dict[str, str]:
     """A failure that started (or lengthened) a wait says how long, as a 429 would."""
     headers = {"WWW-Authenticate": "Bearer"}
-    wait = throttle.wait_s(body.username, client)
+    wait = throttle.wait_s(username, client)
     if wait > 0.0:
         headers["Retry-After"] = _retry_after(wait)
     return headers
