@@ -56,54 +56,79 @@ class SignalLayout:
 class FrameCodec:
     """One DBC message: `encode` values to bytes, `decode` bytes to values, `quantise` both."""
 
-    __slots__ = ("_scaling", "frame_id", "length", "name", "signals")
+    __slots__ = ("_reading", "_scaling", "frame_id", "length", "name", "signals")
 
     def __init__(self, message: Message) -> None:
         self.name = message.name
         self.frame_id = message.frame_id
         self.length = message.length
         self.signals = tuple(_layout(message, signal) for signal in message.signals)
-        # per signal what encoding needs, flat: this runs for every frame of every period
+        # per signal what each direction needs, flat: this runs for every frame of every period
+        # (measured alternately in one process against reading the layouts' attributes: a
+        # MEAS_FAST frame's encode 3.7 → 2.2 µs, its decode 3.2 → 2.0 µs)
         self._scaling = tuple(
-            (s.name, s.offset, s.scale, s.minimum, s.maximum, s.tolerance) for s in self.signals
+            (s.name, s.offset, s.scale, s.minimum, s.maximum, s.tolerance, s.start, s.mask)
+            for s in self.signals
+        )
+        self._reading = tuple(
+            (
+                s.name,
+                s.start,
+                s.mask,
+                1 << (s.length - 1) if s.signed else 0,  # the sign bit: raw − 2^length if set
+                1 << s.length,
+                s.scale,
+                s.offset,
+                s.minimum,
+                s.maximum,
+            )
+            for s in self.signals
         )
 
     def encode(self, values: Mapping[str, float], saturate: bool = False) -> bytes:
-        """The payload carrying `values` (every signal of the frame, physical units).
+        """The payload carrying `values` (every signal of the frame, physical units):
+        raw = round((value − offset) / scale) per signal, after the range check or clip.
 
         Out of range raises EncodeError, unless `saturate`: then values are clipped to the
         range, as a sensor's output saturates at its full scale.
         """
         packed = 0
-        for s, raw in zip(self.signals, self._raws(values, saturate), strict=True):
-            packed |= (raw & s.mask) << s.start
+        try:
+            for name, offset, scale, low, high, tolerance, start, mask in self._scaling:
+                value = values[name]
+                if saturate:
+                    value = low if value < low else (high if value > high else value)
+                elif not low - tolerance <= value <= high + tolerance:
+                    self._refuse(name, value)
+                packed |= (round((value - offset) / scale) & mask) << start
+        except KeyError as exc:
+            raise EncodeError(f"{self.name}: expected a value for {exc.args[0]}") from None
         return packed.to_bytes(self.length, "little")
 
     def decode(self, data: bytes) -> Values:
         """The physical values in `data`; OutOfRangeError when one is outside its DBC range."""
         packed = int.from_bytes(data, "little")
         values: Values = {}
-        for s in self.signals:
-            raw = (packed >> s.start) & s.mask
-            if s.signed and raw >> (s.length - 1):
-                raw -= 1 << s.length
-            value = raw * s.scale + s.offset
-            if value < s.minimum or value > s.maximum:
+        for name, start, mask, sign, span, scale, offset, low, high in self._reading:
+            raw = (packed >> start) & mask
+            if raw & sign:
+                raw -= span
+            value = raw * scale + offset
+            if value < low or value > high:
                 raise OutOfRangeError(
-                    f"{self.name}.{s.name}: expected a value in [{s.minimum}, {s.maximum}], "
-                    f"got {value}"
+                    f"{self.name}.{name}: expected a value in [{low}, {high}], got {value}"
                 )
-            values[s.name] = value
+            values[name] = value
         return values
 
     def quantise(self, values: Mapping[str, float], saturate: bool = False) -> Values:
         """decode(encode(values)), computed without the bytes (the ranges fit the bit widths).
 
-        The loop of `_raws` written out again: this runs for every frame of a dry run, and the
+        The loop of `encode` written out again: this runs for every frame of a dry run, and a
         call per signal would double its cost."""
         out: Values = {}
         try:
-            for name, offset, scale, low, high, tolerance in self._scaling:
+            for name, offset, scale, low, high, tolerance, _, _ in self._scaling:
                 value = values[name]
                 if saturate:
                     value = low if value < low else (high if value > high else value)
@@ -113,21 +138,6 @@ class FrameCodec:
         except KeyError as exc:
             raise EncodeError(f"{self.name}: expected a value for {exc.args[0]}") from None
         return out
-
-    def _raws(self, values: Mapping[str, float], saturate: bool) -> list[int]:
-        """raw = round((value − offset) / scale) per signal, after the range check or clip."""
-        raws = []
-        try:
-            for name, offset, scale, low, high, tolerance in self._scaling:
-                value = values[name]
-                if saturate:
-                    value = low if value < low else (high if value > high else value)
-                elif not low - tolerance <= value <= high + tolerance:
-                    self._refuse(name, value)
-                raws.append(round((value - offset) / scale))
-        except KeyError as exc:
-            raise EncodeError(f"{self.name}: expected a value for {exc.args[0]}") from None
-        return raws
 
     def _refuse(self, name: str, value: float) -> None:
         s = next(s for s in self.signals if s.name == name)

@@ -52,10 +52,11 @@ class LocalPort:
         self.arrived()
 
     def send(self, name: str, values: Mapping[str, float], saturate: bool = False) -> None:
-        msg = self.protocol.encode(name, values, saturate)
-        self._held.append((f"{msg.arbitration_id:03X}".encode("ascii"), bytes(msg.data)))
+        """Frame `name` held for the next flush: its codec's bytes, no python-can message."""
+        codec = self.protocol.codec(name)
+        self._held.append((b"%03X" % codec.frame_id, codec.encode(values, saturate)))
         self.frames += 1
-        self.bits += frame_bits(msg.dlc)
+        self.bits += frame_bits(codec.length)
 
     def flush(self) -> None:
         """The frames sent since the last flush, to every client in one write each."""

@@ -272,7 +272,7 @@ class BenchRun:
         self.order("service_lost")
 
     def order(self, order: str) -> None:
-        """An order for the loop, taken before its next period (execute.py `_take_orders`:
+        """An order for the loop, taken before its next period (execute.py `_order_taker`:
         an unknown one is an e-stop there)."""
         with contextlib.suppress(BrokenPipeError, OSError):  # ended already: nothing to stop
             self._control.send(order)
