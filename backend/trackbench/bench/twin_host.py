@@ -76,9 +76,8 @@ def run_hosted(
     node: TwinNode, port: LocalPort, loop: asyncio.AbstractEventLoop, stop: Callable[[], bool]
 ) -> None:
     """The twin's periods until `stop()`. Paced, the event loop runs while the twin waits for
-    its next period, and once more after (what came while the pacer spun, or while a late
-    period did not wait); in lockstep the loop runs until the twin leaves it, each MOTOR_CMD
-    stepping the twin as it arrives."""
+    its next period, and once more after it (a late period does not wait); in lockstep the
+    loop runs until the twin leaves it, each MOTOR_CMD stepping the twin as it arrives."""
     port.arrived = lambda: _take_lockstep(node, port, loop)
     with node.own_process():
         while not stop():
@@ -86,7 +85,7 @@ def run_hosted(
                 _serve_lockstep(node, port, loop, stop)
             else:
                 now = node.pacer.wait(lambda seconds: _run_for(loop, seconds))
-                _run_once(loop)  # what came while the pacer spun its last 200 µs
+                _run_once(loop)  # a late period did not wait: what came meanwhile
                 node.step(now)
                 port.flush()
                 _take_lockstep(node, port, loop)  # what came with a switch into lockstep
