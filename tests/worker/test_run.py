@@ -29,7 +29,7 @@ from trackbench.worker.loop import BenchLoop
 from trackbench.worker.plan import parse_plan
 from trackbench.worker.recorder import Recorder
 from trackbench.worker.run import BenchRun, RunResult, dry_run
-from trackbench.worker.safety import AlarmMonitor, Limit
+from trackbench.worker.safety import AlarmMonitor, Limit, link_trip_age_s
 from trackbench.worker.settings import LoopSettings
 
 pytestmark = pytest.mark.system
@@ -268,8 +268,9 @@ def test_an_estop_latches_the_bench_until_its_reset_and_runs_follow_on_either_cl
 
 @pytest.mark.realtime
 def test_lost_bench_frames_put_a_realtime_loop_in_the_safe_state_within_20_ms(twin):
-    """Real-time behaviour: the loop trips at the first period past 20 ms without a frame; a
-    period that the host delayed is allowed for (it trips at once when it runs)."""
+    """Real-time behaviour: the loop trips at the first period whose frame age is past its
+    threshold (20 ms less one and a half periods: `link_trip_age_s`); a period that the host
+    delayed is allowed for (it trips at once when it runs)."""
     bench = twin("--fault", "kind=silence,at=1.0")
     result = BenchRun(SHORT, REALTIME, bench.config).collect()
     assert result.outcome == "aborted"
@@ -278,9 +279,10 @@ def test_lost_bench_frames_put_a_realtime_loop_in_the_safe_state_within_20_ms(tw
     t = result.data[:, COLUMN["t_s"]]
     trip = int(np.searchsorted(t, safe.t_s))
     own_gap = t[trip] - t[trip - 1]
-    # not tripped in the period before: its frame age then was at most 20 ms less a period
-    assert safe.value - own_gap <= REALTIME.link_timeout_s - REALTIME.period_s + 1e-6
-    assert safe.value > REALTIME.link_timeout_s - REALTIME.period_s
+    threshold = link_trip_age_s(REALTIME.period_s, REALTIME.link_timeout_s)
+    # not tripped in the period before: its frame age then was at most the threshold
+    assert safe.value - own_gap <= threshold + 1e-6
+    assert safe.value > threshold
     assert t[-1] > safe.t_s
 
 

@@ -37,7 +37,13 @@ from trackbench.physics.brakes import PA_PER_MPA, RPM_PER_RAD_S
 from trackbench.worker.hold import HOLD_MAX_S, Hold, HoldState, resume_index, unscored_stops
 from trackbench.worker.link import Commands, Link, Measurements
 from trackbench.worker.recorder import Recorder
-from trackbench.worker.safety import CRITICAL, AlarmMonitor, StuckSensor, default_limits
+from trackbench.worker.safety import (
+    CRITICAL,
+    AlarmMonitor,
+    StuckSensor,
+    default_limits,
+    link_trip_age_s,
+)
 from trackbench.worker.sample_row import sample_row
 from trackbench.worker.settings import LoopSettings
 from trackbench.worker.spin_up import SpinUp
@@ -56,6 +62,7 @@ class BenchLoop:
             prepare_axle(settings.bench, settings.period_s)
         self.commands = Commands()
         self.alarms = AlarmMonitor(settings.limits or default_limits(settings.bench))
+        self._link_trip_s = link_trip_age_s(settings.period_s, settings.link_timeout_s)
         # (sensor, Measurements field, live while turning (speed) or while braking (torque))
         self._stuck = [
             (StuckSensor(name), name, name.startswith("speed"))
@@ -175,15 +182,13 @@ class BenchLoop:
             )
             if change.level == CRITICAL:
                 self._go_safe(t, StopCause.CRITICAL_LIMIT, change.describe())
-        # trip in the last period that still commands the safe state within 20 ms of the frame
-        period, timeout = self.settings.period_s, self.settings.link_timeout_s
-        if m.fast_age_s + period > timeout and t > timeout:
+        if m.fast_age_s > self._link_trip_s and t > self.settings.link_timeout_s:
             age = m.fast_age_s
             self._go_safe(
                 t, StopCause.LINK_LOST, f"no bench measurement for {age * 1e3:.0f} ms", age
             )
         # a stuck sensor is one whose fresh frames keep the same value; stale frames are the link
-        fresh = m.fast_age_s <= 2 * period
+        fresh = m.fast_age_s <= 2 * self.settings.period_s
         turning = fresh and max(m.speed_rpm_left, m.speed_rpm_right) > 10 * STANDSTILL_RPM
         braking = turning and max(self.commands.pressure_pa) > 0.0
         for sensor, name, is_speed in self._stuck:

@@ -220,3 +220,23 @@ class StuckSensor:
             self._last, self._since = value, now
             return False
         return now - self._since >= STUCK_S
+
+
+# a period may start this share of itself late and still command the safe state within the link
+# timeout, as the twin's watchdog allows (bench/twin.py WATCHDOG_JITTER_PERIODS); session 16's
+# bench read 20.0x ms once without it: the tripping period had started some µs late
+LINK_JITTER_PERIODS = 0.5
+
+
+def link_trip_age_s(period_s: float, timeout_s: float) -> float:
+    """The age of the last bench frame past which the loop goes safe.
+
+    The last period to command the safe state within `timeout_s` of that frame is the one whose
+    age exceeds timeout − period; tripping at timeout − 1.5·period keeps a period that starts up
+    to half a period late within it. The allowance shrinks to nothing at a timeout of three
+    periods, so the threshold stays at two periods or more there: a fresh frame that arrives
+    just after a period's start reads up to two periods old. A shorter timeout (two periods at
+    the least, `LoopSettings`) trips on such a frame: the admin chose it, and it errs safe.
+    """
+    allowance = min(LINK_JITTER_PERIODS * period_s, max(0.0, timeout_s - 3 * period_s))
+    return timeout_s - period_s - allowance
