@@ -53,9 +53,17 @@ debian:
 
 # every tier (pyproject.toml's markers): unit, api, system, browser (realtime within system);
 # every test's outcome and duration also in artifacts/pytest.xml (JUnit), for the suite's budget
+# The suite is CPU-bound (serially 88 % of a core: a service, its twin and worker take turns),
+# so all but the realtime tests run in TEST_WORKERS processes, a module's tests in one of them
+# (its service started once): four API modules took 109 s against 158 s serially. The realtime
+# tests (their subject is the wall clock) then run alone, so no other test loads their bounds.
+TEST_WORKERS ?= 2
+PYTEST := TRACKBENCH_TEST_DEBIAN=required $(BIN)/python -m pytest
 test: lint debian
 	node --test tests/frontend/
-	TRACKBENCH_TEST_DEBIAN=required $(BIN)/python -m pytest --durations=20 --junitxml=artifacts/pytest.xml
+	$(PYTEST) -n $(TEST_WORKERS) --dist loadfile -m "not realtime" --durations=20 \
+		--junitxml=artifacts/pytest.xml
+	$(PYTEST) -m realtime --durations=5 --junitxml=artifacts/pytest-realtime.xml
 
 # the tiers without processes or a browser, for the edit-test loop (issue 16: ≤ 2 min)
 test-fast: $(STAMP)

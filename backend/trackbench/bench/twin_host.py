@@ -85,7 +85,7 @@ def run_hosted(
                 _serve_lockstep(node, port, loop, stop)
             else:
                 now = node.pacer.wait(lambda seconds: _run_for(loop, seconds))
-                _run_once(loop)  # a late period did not wait: what came meanwhile
+                _run_once(loop)  # what came since the loop stopped; all of it if it did not wait
                 node.step(now)
                 port.flush()
                 _take_lockstep(node, port, loop)  # what came with a switch into lockstep
