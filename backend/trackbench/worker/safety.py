@@ -223,8 +223,9 @@ class StuckSensor:
 
 
 # a period may start this share of itself late and still command the safe state within the link
-# timeout, as the twin's watchdog allows (bench/twin.py WATCHDOG_JITTER_PERIODS); session 16's
-# bench read 20.0x ms once without it: the tripping period had started some µs late
+# timeout, as the twin's watchdog allows (bench/twin.py WATCHDOG_JITTER_PERIODS). Measured: the
+# loop's periods fall on the twin's (the tripping age read 19.000 ± 0.0001 ms, 5 runs): with the
+# threshold at timeout − period the age sat on it, and a hair decided between 19 ms and 20.0x
 LINK_JITTER_PERIODS = 0.5
 
 
