@@ -52,11 +52,13 @@ debian:
 		$(APT_GET) install -y -qq --no-install-recommends docker-compose)
 
 # every tier (pyproject.toml's markers): unit, api, system, browser (realtime within system);
-# every test's outcome and duration also in artifacts/pytest.xml (JUnit), for the suite's budget
+# every test's outcome and duration also in artifacts/pytest.xml and pytest-realtime.xml (JUnit),
+# for the suite's budget.
 # The suite is CPU-bound (serially 88 % of a core: a service, its twin and worker take turns),
 # so all but the realtime tests run in TEST_WORKERS processes, a module's tests in one of them
-# (its service started once): four API modules took 109 s against 158 s serially. The realtime
-# tests (their subject is the wall clock) then run alone, so no other test loads their bounds.
+# (its service started once): four API modules took 109 s against 158 s serially, and `.ci/run`
+# on a clean clone 13.5 min (16.7 beside a CPU hog). The realtime tests (their subject is the
+# wall clock) then run alone, so no other test loads their bounds.
 TEST_WORKERS ?= 2
 PYTEST := TRACKBENCH_TEST_DEBIAN=required $(BIN)/python -m pytest
 test: lint debian
