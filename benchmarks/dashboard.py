@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 from playwright.sync_api import Browser, BrowserContext, sync_playwright
-from tests.browser.pages import ARGS, CHROMIUM, VIEWPORT
+from tests.browser.pages import ARGS, CHROMIUM, VIEWPORT, wait_for_js
 from tests.server import PASSWORDS, Service
 
 from benchmarks.report import Figure, cpu_hog
@@ -65,7 +65,7 @@ def first_load(browser: Browser, service: Service) -> Figure:
         try:
             page = context.new_page()
             page.goto(f"{service.url}/#/console")
-            page.wait_for_function(f"performance.getEntriesByName('{MARK}').length > 0")
+            wait_for_js(page, f"performance.getEntriesByName('{MARK}').length > 0")
             marks.append(page.evaluate(f"performance.getEntriesByName('{MARK}')[0].startTime"))
             ready.append(
                 page.evaluate(
@@ -104,11 +104,16 @@ def live(browser: Browser, service: Service, hogged: bool) -> Iterator[Figure]:
         page = context.new_page()
         page.add_init_script(RECORDER)
         with cpu_hog() if hogged else contextlib.nullcontext():
-            run = context.request.post(f"{service.url}/api/v1/runs", data=RUN).json()
-            assert context.request.post(f"{service.url}/api/v1/runs/{run['id']}/launch").ok
-            watchers = _watchers(service, run["id"])
-            page.goto(f"{service.url}/#/live/{run['id']}")
-            page.wait_for_function(
+            origin = {"Origin": service.url}  # a request with the session cookie names its page
+            run = context.request.post(f"{service.url}/api/v1/runs", data=RUN, headers=origin)
+            assert run.ok, run.text()
+            run_id = run.json()["id"]
+            launch = f"{service.url}/api/v1/runs/{run_id}/launch"
+            assert context.request.post(launch, headers=origin).ok
+            watchers = _watchers(service, run_id)
+            page.goto(f"{service.url}/#/live/{run_id}")
+            wait_for_js(
+                page,
                 "['completed', 'aborted', 'failed'].includes("
                 "document.querySelector('.status')?.dataset.status)",
                 timeout=RUN_TIMEOUT_MS,
