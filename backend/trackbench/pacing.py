@@ -24,6 +24,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+from trackbench.sched_slice import SLICE_MIN_NS, set_slice
+
 BIN_US = 10
 BINS = 2000  # 0–20 ms; later values land in the last bin
 RESYNC_PERIODS = 20  # behind by more than this, catching up would only burst: restart the grid
@@ -215,7 +217,8 @@ def scheduling_for(clock: Clock, priority: int) -> str:
     the twin with the worker), the normal scheduler at `LOCKSTEP_NICE`: ahead of the service's
     work (argon2 logins, reports) by weight, sharing the cores fairly with other benches' loops.
     Four lockstep benches at FIFO on two cores starved one another: the lowest-priority twins
-    went unanswered for 1 s, their runs aborted (`make bench` lab: 2 of 4 completed)."""
+    went unanswered for 1 s, their runs aborted (`make bench` lab: 2 of 4 completed). The
+    shortest slice lets the loop, waking, preempt the service at once (sched_slice.py)."""
     if clock == "realtime":
         return prefer_realtime(priority)
     with contextlib.suppress(AttributeError, OSError):
@@ -223,8 +226,12 @@ def scheduling_for(clock: Clock, priority: int) -> str:
     try:
         os.setpriority(os.PRIO_PROCESS, 0, LOCKSTEP_NICE)
     except OSError:  # an ordinary user may not raise its priority: nice 0
-        return "normal"
-    return f"nice:{LOCKSTEP_NICE}"
+        granted = "normal"
+    else:
+        granted = f"nice:{LOCKSTEP_NICE}"
+    if set_slice(SLICE_MIN_NS):
+        granted += f",slice:{SLICE_MIN_NS // 1000}us"
+    return granted
 
 
 def normal_scheduling() -> None:
@@ -236,6 +243,7 @@ def normal_scheduling() -> None:
         os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
     with contextlib.suppress(OSError):  # a raised nice of the parent's is kept if need be
         os.setpriority(os.PRIO_PROCESS, 0, 0)
+    set_slice(0)  # the kernel's own slice: a loop's short one is inherited and outlives the above
 
 
 def prefer_realtime(priority: int) -> str:
