@@ -1,7 +1,8 @@
 """The layers only point down (issue 16): a package imports its own modules and those of the
 layers below it, never a layer above and never a sibling of its own layer.
 
-    arrays, pacing   the array types and the loop's clock: no project imports
+    sched_slice      the fair scheduler's slice, through sched_setattr(2): no project imports
+    arrays, pacing   the array types and the loop's clock
     physics          the paper's equations and parameters
     contracts        what crosses processes: channels, events, messages, plans (a step's road
                      is a physics Road), the verdict rule
@@ -25,6 +26,7 @@ ROOT = Path(__file__).resolve().parents[1] / "backend" / "trackbench"
 LAYERS: tuple[frozenset[str], ...] = tuple(
     frozenset(names)
     for names in (
+        ("sched_slice",),
         ("arrays", "pacing"),
         ("physics",),
         ("contracts",),

@@ -26,7 +26,8 @@ def test_the_command_line_imports_no_layer_above_the_worker_until_a_command_runs
     )
     loaded = set(json.loads(done.stdout))
     ours = {m.split(".")[1] for m in loaded if m.startswith("trackbench.")}
-    assert ours <= {"arrays", "pacing", "physics", "contracts", "loadsim", "bench", "worker", "cli"}
+    below = {"sched_slice", "arrays", "pacing", "physics", "contracts", "loadsim", "bench"}
+    assert ours <= below | {"worker", "cli"}
     heavy = {"fastapi", "starlette", "sqlalchemy", "alembic", "uvicorn", "plotly", "websockets"}
     assert not loaded & (heavy | {"scipy.signal", "scipy.stats"}), loaded & heavy
 
