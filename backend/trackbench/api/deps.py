@@ -11,30 +11,19 @@ from pydantic import AfterValidator
 from sqlalchemy.orm import Session
 
 from trackbench.api import auth
-from trackbench.api.schemas import ID_MAX
+from trackbench.api.schemas import ID_MAX, in_utc
 from trackbench.service.accounts import Principal
 from trackbench.service.manager import RunManager
 from trackbench.service.scheduler import Scheduler
 from trackbench.store.db import Store
-from trackbench.store.models import AuditEntry, Run, as_utc
+from trackbench.store.models import AuditEntry, Run
 
 # SQLite's INTEGER: a larger id cannot exist, and must not reach the driver
 Id = Annotated[int, Path(ge=1, le=ID_MAX)]
 IdQuery = Annotated[int | None, Query(ge=1, le=ID_MAX)]
 
 
-def _in_utc(value: datetime | None) -> datetime | None:
-    """A time as the store keeps it: UTC (a naive one taken as UTC), within years 1–9999; a
-    time whose UTC falls outside (0001-01-01T00:00+01:00) would overflow at the driver."""
-    if value is None:
-        return None
-    try:
-        return as_utc(value)
-    except OverflowError:
-        raise ValueError("a time within the years 1 to 9999 in UTC") from None
-
-
-WhenQuery = Annotated[datetime | None, AfterValidator(_in_utc), Query()]
+WhenQuery = Annotated[datetime | None, AfterValidator(in_utc), Query()]
 
 
 def store(request: Request) -> Store:

@@ -4,20 +4,36 @@ physics and worker modules; these models check shape, and ranges the API alone k
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validator
 
 from trackbench.bench.truth import FIELDS as TRUTH_FIELDS
 from trackbench.contracts.calibration import SENSORS
 from trackbench.loadsim.plant import Motor
 from trackbench.physics.brakes import RPM_PER_RAD_S, BrakeSystem
+from trackbench.store.models import as_utc
 from trackbench.worker.settings import LINK_TIMEOUT_RANGE_S
 
 ID_MAX = 2**63 - 1  # SQLite's INTEGER
 Role = Literal["technician", "manager", "admin"]
 TokenRole = Literal["technician", "manager", "admin", "bench"]  # bench: a bench agent's (issue 17)
 NAME = r"^[A-Za-z0-9][A-Za-z0-9 ._-]{0,63}$"
+
+
+def in_utc(value: datetime | None) -> datetime | None:
+    """A time as the store keeps it: UTC (a naive one taken as UTC), within years 1–9999; a
+    time whose UTC falls outside (0001-01-01T00:00+01:00) would overflow at the driver, and a
+    naive and an aware time cannot be compared."""
+    if value is None:
+        return None
+    try:
+        return as_utc(value)
+    except OverflowError:
+        raise ValueError("a time within the years 1 to 9999 in UTC") from None
+
+
+UtcTime = Annotated[datetime, AfterValidator(in_utc)]
 STEPS_MAX = 1000  # steps in a plan
 
 
@@ -303,8 +319,8 @@ class LaunchIn(Strict):
 
 class CalibrationIn(Strict):
     sensor: Literal[*SENSORS]  # type: ignore[valid-type]
-    calibrated_at: datetime
-    due_at: datetime
+    calibrated_at: UtcTime
+    due_at: UtcTime
     certificate: str = Field(
         min_length=1, max_length=128, description="the certificate's reference"
     )
